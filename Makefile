@@ -1,0 +1,108 @@
+# sublift -- plain Makefile, no configure step.
+#   make               library + CLI (libc and libm only; zlib if present, for .inr.gz)
+#   make test          build and run every test; ends with "N passed, N failed"
+#   make sanitize      the tests under ASan + UBSan
+#   make bench         benchmarks (Draco rows when libdraco-dev is installed)
+#   make config=debug  unoptimized build in build/debug
+MAKEFLAGS += -r
+config  ?= release
+BUILD   ?= build/$(config)
+CC      ?= cc
+CXX     ?= c++
+
+WARN    := -Wall -Wextra -Wshadow -Wcast-qual -Wstrict-prototypes -Wvla -Wno-unused-parameter
+INC     := -Icodec -Ientropy -Ilift -Imesh -Iremesh
+CFLAGS  := -std=c11 -g $(WARN) -ffp-contract=off $(INC) $(EXTRA_CFLAGS)
+CXXFLAGS:= -std=c++17 -g -Wall -Wextra -ffp-contract=off $(INC) $(EXTRA_CFLAGS)
+LDLIBS  := -lm
+
+ifeq ($(config),release)
+  CFLAGS   += -O2
+  CXXFLAGS += -O2
+endif
+ifeq ($(config),debug)
+  CFLAGS   += -O0
+  CXXFLAGS += -O0
+endif
+ifeq ($(config),sanitize)
+  SAN      := -O1 -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all
+  CFLAGS   += $(SAN)
+  CXXFLAGS += $(SAN)
+  LDFLAGS  += -fsanitize=address,undefined
+endif
+
+# Optional zlib: only the remesher's .inr.gz reader uses it.
+HAVE_ZLIB := $(shell test -f /usr/include/zlib.h && echo 1)
+ifeq ($(HAVE_ZLIB),1)
+  CFLAGS += -DSL_HAVE_ZLIB=1
+  LDLIBS := -lz $(LDLIBS)
+endif
+HAVE_OPENMESH := $(shell test -d /usr/include/OpenMesh && echo 1)
+HAVE_DRACO    := $(shell test -d /usr/include/draco && echo 1)
+
+LIB_SRC    := $(wildcard entropy/*.c lift/*.c mesh/*.c codec/*.c)
+REMESH_SRC := $(wildcard remesh/*.c)
+LIB        := $(BUILD)/libsublift.a
+REMESH_LIB := $(BUILD)/libslremesh.a
+CLI        := $(BUILD)/sublift
+
+TESTS      := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/t_*.c))
+ifeq ($(HAVE_OPENMESH),1)
+  TESTS    += $(patsubst tests/%.cpp,$(BUILD)/tests/%,$(wildcard tests/tx_*.cpp))
+endif
+BENCHES    := $(patsubst bench/%.c,$(BUILD)/bench/%,$(wildcard bench/b_*.c))
+ifeq ($(HAVE_DRACO),1)
+  BENCHES  += $(patsubst bench/%.cpp,$(BUILD)/bench/%,$(wildcard bench/bx_*.cpp))
+endif
+
+all: $(LIB) $(CLI)
+
+$(LIB): $(LIB_SRC:%.c=$(BUILD)/%.o)
+	@rm -f $@
+	ar rcs $@ $^
+$(REMESH_LIB): $(REMESH_SRC:%.c=$(BUILD)/%.o)
+	@rm -f $@
+	ar rcs $@ $^
+$(CLI): $(patsubst %.c,$(BUILD)/%.o,$(wildcard tools/*.c)) $(REMESH_LIB) $(LIB)
+	$(CC) $(LDFLAGS) $^ $(LDLIBS) -o $@
+
+$(BUILD)/tests/%: $(BUILD)/tests/%.o $(REMESH_LIB) $(LIB)
+	$(CC) $(LDFLAGS) $^ $(LDLIBS) -o $@
+$(BUILD)/tests/tx_%: $(BUILD)/tests/tx_%.o $(REMESH_LIB) $(LIB)
+	$(CXX) $(LDFLAGS) $^ -lOpenMeshTools -lOpenMeshCore $(LDLIBS) -o $@
+$(BUILD)/bench/%: $(BUILD)/bench/%.o $(REMESH_LIB) $(LIB)
+	$(CC) $(LDFLAGS) $^ $(LDLIBS) -o $@
+$(BUILD)/bench/bx_%: $(BUILD)/bench/bx_%.o $(REMESH_LIB) $(LIB)
+	$(CXX) $(LDFLAGS) $^ -ldraco $(LDLIBS) -o $@
+
+$(BUILD)/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) -MMD -MP -c $< -o $@
+$(BUILD)/%.o: %.cpp
+	@mkdir -p $(dir $@)
+	$(CXX) $(CXXFLAGS) -MMD -MP -c $< -o $@
+
+-include $(shell find build/$(config) -name '*.d' 2>/dev/null)
+
+test: $(TESTS) $(CLI)
+ifneq ($(HAVE_OPENMESH),1)
+	@echo "note: libopenmesh-dev not installed: OpenMesh oracle tests (tests/tx_*.cpp) not built"
+endif
+	@SUBLIFT=$(CLI) BUILD=$(BUILD) ./tests/run.sh $(TESTS) $(wildcard tests/sh_*.sh)
+
+sanitize:
+	$(MAKE) config=sanitize test
+
+bench: $(BENCHES) $(CLI)
+ifneq ($(HAVE_DRACO),1)
+	@echo "note: Draco rows need 'apt-get install libdraco-dev draco'"
+endif
+	@SUBLIFT=$(CLI) BUILD=$(BUILD) ./bench/run.sh
+
+bench-large: $(BENCHES) $(CLI)
+	@SUBLIFT=$(CLI) BUILD=$(BUILD) LARGE=1 ./bench/run.sh
+
+clean:
+	rm -rf build
+
+.PHONY: all test sanitize bench bench-large clean

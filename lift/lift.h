@@ -1,0 +1,127 @@
+/* lift.h -- integer-to-integer lifting wavelet transforms over subdivision hierarchies.
+ *
+ * lift/ depends on nothing but libc. It defines the flat neighbour tables of one refinement step
+ * (lift_Level, filled by mesh/mesh_hier.c) and the kernels that walk them.
+ *
+ * Conventions shared by every scheme (see docs/FORMAT.md, "Hierarchy numbering"):
+ *  - Levels run from 0 (base mesh) to L (finest). lift_Level k describes the step level k -> k+1.
+ *  - Slot numbering of level k+1 (the "fine" level of step k):
+ *      quad (Catmull-Clark topology): [0,nv) old vertices (type v), [nv,nv+ne) edge points (type e),
+ *                                     [nv+ne, nv+ne+nf) face points (type f);
+ *      tri  (Loop 1-to-4 split):      [0,nv) old vertices, [nv,nv+ne) edge points;
+ *      dual (Doo-Sabin):              one slot per (vertex, face) corner; the designated corner of coarse
+ *                                     vertex v has slot v, so coarse levels are again a prefix.
+ *    Hence level k's vertices are a prefix of level k+1's for all three topologies.
+ *  - Every table holds slot indices of the fine level (so kernels index the coordinate array directly),
+ *    except where a comment says "coarse face index".
+ *  - Coordinates are interleaved int32 xyz: slot i is xyz[3*i .. 3*i+2].
+ *  - LIFT_NONE marks a missing neighbour (the second face of a boundary edge, a boundary edge's wing).
+ */
+#ifndef LIFT_H
+#define LIFT_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define LIFT_NONE UINT32_MAX
+
+typedef enum { LIFT_TOPO_QUAD = 1, LIFT_TOPO_TRI = 2, LIFT_TOPO_DUAL = 3 } lift_Topology;
+
+/* Compressed sparse rows: row r is idx[start[r] .. start[r+1]-1]. */
+typedef struct {
+  uint32_t rows;
+  const uint32_t *start; /* rows + 1 entries, start[0] == 0 */
+  const uint32_t *idx;   /* start[rows] entries */
+} lift_Csr;
+
+/* One refinement step, coarse level k (nv vertices, ne edges, nf faces) -> fine level k+1 (nFine slots).
+ * Rings around a vertex are in rotation order, consistent with face orientation (counter-clockwise seen
+ * from the side the faces' normals point to); for a boundary vertex the ring starts at a boundary edge
+ * and walks through the faces, ending at the other boundary edge. */
+typedef struct {
+  lift_Topology topo;
+  uint32_t nv, ne, nf; /* coarse counts */
+  uint32_t nFine;      /* fine slot count (vertices of level k+1) */
+
+  /* quad and tri ---------------------------------------------------------------------------------- */
+  const uint32_t *edgeVerts; /* 2*ne: endpoints (slots < nv); edge point of edge e is slot nv+e     */
+  const uint32_t *edgeFaces; /* 2*ne, quad: face-point slots of the 1..2 adjacent faces, LIFT_NONE  */
+  const uint32_t *edgeWings; /* 2*ne, tri: opposite vertex of the triangle left/right of the edge,
+                                LIFT_NONE on a boundary                                             */
+  lift_Csr faceVerts;        /* nf rows: corners in face order (slots < nv)                         */
+  lift_Csr faceEdges;        /* nf rows: edge-point slots, entry j = edge (corner j, corner j+1)    */
+  lift_Csr vertEdges;        /* nv rows: edge-point slots of incident edges, in ring order          */
+  lift_Csr vertVerts;        /* nv rows: the other endpoint of vertEdges entry j, same order        */
+  lift_Csr vertFaces;        /* nv rows: quad: face-point slots; tri: coarse face indices; in ring
+                                order (face j lies between ring edges j and j+1)                    */
+  const uint8_t *vertBoundary; /* nv: 1 if the vertex lies on a boundary                            */
+
+  /* dual (Doo-Sabin) ------------------------------------------------------------------------------ */
+  lift_Csr faceCorners;      /* nf rows: fine slot of each corner of coarse face f, in face order
+                                (corner j belongs to coarse vertex faceVerts[f][j])                 */
+  lift_Csr vertCorners;      /* nv rows: fine slots of v's corners in ring (face) order; the first
+                                entry is the designated corner, slot v                              */
+
+  /* the refined mesh, all topologies --------------------------------------------------------------- */
+  lift_Csr fineFaces;        /* faces of level k+1 as slot lists                                    */
+} lift_Level;
+
+/* ---- schemes ----------------------------------------------------------------------------------- */
+typedef enum {
+  LIFT_LINEAR = 1,         /* Bertram linear B-spline wavelet, quad topology                         */
+  LIFT_CUBIC = 2,          /* Bertram cubic (six-step integer form, last s-lift halved), quad        */
+  LIFT_QUINTIC = 3,        /* Bertram quintic (last s-lift divided by four), quad                    */
+  LIFT_LOOP = 4,           /* Loop wavelets with update and scale tracking, tri                      */
+  LIFT_CATMULL_CLARK = 5,  /* Catmull-Clark wavelets (F-E-V factorization, scale tracking), quad     */
+  LIFT_DOO_SABIN = 6,      /* Doo-Sabin wavelets (LDL^T face lifts + V-face ladder), dual            */
+  LIFT_INTERP_QUAD = 7,    /* predict-only interpolating (Kobbelt-style 4-point / tensor), quad      */
+  LIFT_INTERP_TRI = 8,     /* predict-only interpolating (modified butterfly), tri                   */
+  LIFT_SCHEME_COUNT = 9
+} lift_Scheme;
+
+enum { LIFT_OK = 0, LIFT_ERR_PARAM = -1, LIFT_ERR_MEMORY = -2, LIFT_ERR_RANGE = -3, LIFT_ERR_TOPOLOGY = -4 };
+
+/* Supported input coordinate range: |x| <= LIFT_MAX_COORD. Larger input is rejected (LIFT_ERR_RANGE)
+ * so that no intermediate overflows int32 storage or int64 accumulators. */
+#define LIFT_MAX_COORD (1 << 24)
+
+const char *lift_schemeName(lift_Scheme s);      /* "cubic", ...; NULL for an unknown id              */
+int lift_schemeTopology(lift_Scheme s);          /* LIFT_TOPO_* the scheme runs on, 0 if unknown      */
+
+/* A plan holds everything that depends on connectivity only: fixed-point weights, per-slot scales
+ * (scale tracking, MATH.md R3) and scratch. schemes[k] is the scheme of step k (level k -> k+1), so
+ * each level may use its own scheme of the hierarchy's topology. Plans are immutable after creation
+ * and may be shared by threads. */
+typedef struct lift_Plan lift_Plan;
+int  lift_planCreate(lift_Plan **plan, const lift_Level *lev, int levels, const lift_Scheme *schemes);
+void lift_planFree(lift_Plan *plan); /* accepts NULL */
+
+/* One step in place over the first lev[k].nFine slots of xyz (interleaved xyz, int32):
+ * analysis turns level k+1 positions into level k scaling values (slots < nv) + details (the rest);
+ * synthesis is its exact inverse. */
+void lift_analyzeStep(const lift_Plan *plan, int k, int32_t *xyz);
+void lift_synthesizeStep(const lift_Plan *plan, int k, int32_t *xyz);
+/* All steps: analysis from L down to 0; synthesis from 0 up to level `upto` (0..L). */
+int  lift_analyze(const lift_Plan *plan, int32_t *xyz);   /* checks the range first: LIFT_ERR_RANGE */
+void lift_synthesize(const lift_Plan *plan, int32_t *xyz, int upto);
+
+/* True-scale preview of level k (0..L) from its stored scaling values (after synthesis to level k):
+ * out[3*i+c] = xyz[3*i+c] / scale(k, i), the MATH.md preview rule (4^(L-k) for B-spline levels,
+ * 1/sigma for scale-tracked slots, 1 for interpolating levels). */
+void lift_preview(const lift_Plan *plan, int k, const int32_t *xyz, double *out);
+/* scale(k, i) for the slots of level k (nVerts(k) values). */
+void lift_levelScale(const lift_Plan *plan, int k, double *scaleOut);
+
+/* Refine positions of level k to level k+1 with zero details, in floating point (previews, LOD). */
+void lift_refineZero(const lift_Plan *plan, int k, double *pos);
+
+int lift_checkRange(const int32_t *xyz, size_t slots); /* LIFT_OK or LIFT_ERR_RANGE */
+
+#ifdef __cplusplus
+}
+#endif
+#endif

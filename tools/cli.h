@@ -1,0 +1,23 @@
+/* cli.h -- the `sublift` command-line tool: one file per subcommand (tools/cmd_*.c).
+ * Each command returns the process exit status: 0 ok, 1 error (after one line "sublift CMD: reason"
+ * on stderr), 2 usage error. `--help` prints usage to stdout and returns 0. */
+#ifndef CLI_H
+#define CLI_H
+
+typedef struct {
+  const char *name;
+  const char *summary;
+  int (*run)(int argc, char **argv); /* argv[0] is the command name */
+} cli_Command;
+
+int cmd_info(int argc, char **argv);
+int cmd_remesh(int argc, char **argv);
+int cmd_encode(int argc, char **argv);
+int cmd_decode(int argc, char **argv);
+int cmd_verify(int argc, char **argv);
+int cmd_demo(int argc, char **argv);
+
+/* Print "sublift CMD: message" to stderr; returns 1 (for `return cli_fail(...)`). */
+int cli_fail(const char *cmd, const char *fmt, ...);
+
+#endif
