@@ -1,0 +1,463 @@
+/* mesh_hier.c -- refinement hierarchies: the flat neighbour tables of every level (lift_Level).
+ *
+ * The numbering implemented here is normative (docs/FORMAT.md, "Hierarchy numbering"): the decoder
+ * rebuilds the hierarchy from the decoded base mesh, so encoder and decoder must agree slot by slot.
+ *  - Edges are numbered in order of first appearance, walking faces in order and each face's corners in
+ *    order; edge e = (a, b) is oriented as first met (a -> b in face edgeFaces[2e]).
+ *  - Rings around a vertex start at its first corner in face order (interior vertex) or at its boundary
+ *    edge with an outgoing half-edge (boundary vertex) and turn from a face to the face across the face's
+ *    edge entering the vertex.
+ *  - quad fine faces: per coarse face f, per corner k: (c_k, e_k, f, e_{k-1}), e_k = edge (c_k, c_{k+1}).
+ *  - tri fine faces: per triangle (a,b,c) with edges e0=ab, e1=bc, e2=ca: (a,e0,e2) (b,e1,e0) (c,e2,e1)
+ *    (e0,e1,e2).
+ *  - dual: the designated corner of v is its ring's first corner and gets slot v; the other corners get
+ *    slots nv, nv+1, ... in corner order. Fine faces: F-faces (per face, its corners), then E-faces (per
+ *    edge (a,b): (a,k2) (b,k2) (b,k1) (a,k1), k1 = face with a->b, k2 = face with b->a), then V-faces (per
+ *    vertex, its corners in ring order). */
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "mesh_hier.h"
+
+/* Every array of a hierarchy is one allocation recorded here, so mesh_freeHier frees them all. */
+typedef struct {
+  void **blocks;
+  size_t count, cap;
+} hier_Store;
+
+static void *store_alloc(hier_Store *s, size_t n, size_t size) {
+  if (s->count == s->cap) {
+    size_t cap = s->cap ? 2 * s->cap : 64;
+    void **b = realloc(s->blocks, cap * sizeof *b);
+    if (!b) return NULL;
+    s->blocks = b;
+    s->cap = cap;
+  }
+  void *p = calloc(n ? n : 1, size);
+  if (p) s->blocks[s->count++] = p;
+  return p;
+}
+
+static void store_free(hier_Store *s) {
+  if (!s) return;
+  for (size_t i = 0; i < s->count; i++) free(s->blocks[i]);
+  free(s->blocks);
+  free(s);
+}
+
+static int fail(mesh_Err *err, int code, const char *fmt, ...) {
+  if (err) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err->msg, sizeof err->msg, fmt, ap);
+    va_end(ap);
+  }
+  return code;
+}
+
+/* The coarse mesh of one step plus everything derived from it while building the step. */
+typedef struct {
+  uint32_t nv, nf, nh;      /* vertices, faces, corners (= half-edges)                    */
+  const uint32_t *fs, *fi;  /* face CSR                                                   */
+  uint32_t ne;
+  uint32_t *cornerFace;     /* nh: face of each corner                                     */
+  uint32_t *cornerEdge;     /* nh: edge of the half-edge leaving each corner               */
+  uint32_t *edgeV;          /* 2*ne: (a, b) as first met                                   */
+  uint32_t *edgeHe;         /* 2*ne: corner of a->b, corner of b->a (LIFT_NONE: boundary)  */
+} hier_Coarse;
+
+static inline uint32_t next_corner(const hier_Coarse *c, uint32_t k) {
+  uint32_t f = c->cornerFace[k];
+  return k + 1 < c->fs[f + 1] ? k + 1 : c->fs[f];
+}
+static inline uint32_t prev_corner(const hier_Coarse *c, uint32_t k) {
+  uint32_t f = c->cornerFace[k];
+  return k > c->fs[f] ? k - 1 : c->fs[f + 1] - 1;
+}
+
+static uint64_t hash_key(uint32_t a, uint32_t b) {
+  uint64_t k = ((uint64_t)(a < b ? a : b) << 32) | (a < b ? b : a);
+  k ^= k >> 33;
+  k *= 0xff51afd7ed558ccdULL;
+  k ^= k >> 33;
+  return k;
+}
+
+/* Edges, corner tables and manifold checks for one coarse mesh. Scratch goes into the store too (it is
+ * small next to the tables and keeps the error paths simple). */
+static int build_edges(hier_Coarse *c, hier_Store *s, mesh_Err *err) {
+  uint32_t nh = c->nh;
+  c->cornerFace = store_alloc(s, nh, sizeof(uint32_t));
+  c->cornerEdge = store_alloc(s, nh, sizeof(uint32_t));
+  c->edgeV = store_alloc(s, 2 * (size_t)nh, sizeof(uint32_t));
+  c->edgeHe = store_alloc(s, 2 * (size_t)nh, sizeof(uint32_t));
+  size_t cap = 16;
+  while (cap < 2 * (size_t)nh) cap *= 2;
+  uint32_t *table = store_alloc(s, cap, sizeof(uint32_t)); /* edge id + 1, 0 = empty */
+  if (!c->cornerFace || !c->cornerEdge || !c->edgeV || !c->edgeHe || !table)
+    return fail(err, MESH_ERR_MEMORY, "out of memory building edges");
+  for (uint32_t f = 0; f < c->nf; f++)
+    for (uint32_t k = c->fs[f]; k < c->fs[f + 1]; k++) c->cornerFace[k] = f;
+  uint32_t ne = 0;
+  for (uint32_t k = 0; k < nh; k++) {
+    uint32_t a = c->fi[k], b = c->fi[next_corner(c, k)];
+    size_t h = (size_t)hash_key(a, b) & (cap - 1);
+    for (;;) {
+      uint32_t t = table[h];
+      if (t == 0) {
+        table[h] = ++ne;
+        c->edgeV[2 * (ne - 1)] = a;
+        c->edgeV[2 * (ne - 1) + 1] = b;
+        c->edgeHe[2 * (ne - 1)] = k;
+        c->edgeHe[2 * (ne - 1) + 1] = LIFT_NONE;
+        c->cornerEdge[k] = ne - 1;
+        break;
+      }
+      uint32_t e = t - 1, ea = c->edgeV[2 * e], eb = c->edgeV[2 * e + 1];
+      if ((ea == a && eb == b) || (ea == b && eb == a)) {
+        if (ea == a)
+          return fail(err, MESH_ERR_INVALID, "edge (%u,%u) is used twice in the same direction "
+                      "(inconsistent orientation or non-manifold)", a, b);
+        if (c->edgeHe[2 * e + 1] != LIFT_NONE)
+          return fail(err, MESH_ERR_INVALID, "edge (%u,%u) has more than two faces", a, b);
+        c->edgeHe[2 * e + 1] = k;
+        c->cornerEdge[k] = e;
+        break;
+      }
+      h = (h + 1) & (cap - 1);
+    }
+  }
+  c->ne = ne;
+  return MESH_OK;
+}
+
+/* Rings in rotation order: ringEdge (edge ids), ringVert, ringFace (coarse faces) and ringCorner (the corner
+ * of v in ringFace). Row v has deg(v) edges; faces: deg(v) (interior) or deg(v) - 1 (boundary). */
+typedef struct {
+  uint32_t *start;    /* nv+1, edges per vertex                */
+  uint32_t *edge, *vert;
+  uint32_t *fstart;   /* nv+1, faces per vertex                */
+  uint32_t *face, *corner;
+  uint8_t *boundary;
+} hier_Rings;
+
+static int build_rings(const hier_Coarse *c, hier_Store *s, hier_Rings *r, mesh_Err *err) {
+  uint32_t nv = c->nv, nh = c->nh;
+  uint32_t *firstCorner = store_alloc(s, nv, sizeof(uint32_t));
+  uint32_t *cornerCount = store_alloc(s, nv, sizeof(uint32_t));
+  uint32_t *bstart = store_alloc(s, nv, sizeof(uint32_t)); /* corner whose outgoing edge is boundary */
+  r->start = store_alloc(s, (size_t)nv + 1, sizeof(uint32_t));
+  r->fstart = store_alloc(s, (size_t)nv + 1, sizeof(uint32_t));
+  r->boundary = store_alloc(s, nv, 1);
+  if (!firstCorner || !cornerCount || !bstart || !r->start || !r->fstart || !r->boundary)
+    return fail(err, MESH_ERR_MEMORY, "out of memory building rings");
+  for (uint32_t v = 0; v < nv; v++) firstCorner[v] = bstart[v] = LIFT_NONE;
+  for (uint32_t k = 0; k < nh; k++) {
+    uint32_t v = c->fi[k], e = c->cornerEdge[k];
+    if (firstCorner[v] == LIFT_NONE) firstCorner[v] = k;
+    cornerCount[v]++;
+    if (c->edgeHe[2 * e + 1] == LIFT_NONE) {
+      if (bstart[v] != LIFT_NONE)
+        return fail(err, MESH_ERR_INVALID, "vertex %u is non-manifold (several boundary fans)", v);
+      bstart[v] = k;
+    }
+  }
+  uint32_t edges = 0, faces = 0;
+  for (uint32_t v = 0; v < nv; v++) {
+    if (firstCorner[v] == LIFT_NONE)
+      return fail(err, MESH_ERR_INVALID, "vertex %u is not used by any face", v);
+    r->boundary[v] = bstart[v] != LIFT_NONE;
+    r->start[v] = edges;
+    r->fstart[v] = faces;
+    edges += cornerCount[v] + r->boundary[v];
+    faces += cornerCount[v];
+  }
+  r->start[nv] = edges;
+  r->fstart[nv] = faces;
+  r->edge = store_alloc(s, edges, sizeof(uint32_t));
+  r->vert = store_alloc(s, edges, sizeof(uint32_t));
+  r->face = store_alloc(s, faces, sizeof(uint32_t));
+  r->corner = store_alloc(s, faces, sizeof(uint32_t));
+  if (!r->edge || !r->vert || !r->face || !r->corner)
+    return fail(err, MESH_ERR_MEMORY, "out of memory building rings");
+  for (uint32_t v = 0; v < nv; v++) {
+    uint32_t k0 = r->boundary[v] ? bstart[v] : firstCorner[v], k = k0;
+    uint32_t ne = r->start[v], nf = r->fstart[v], nfEnd = r->fstart[v + 1];
+    for (;;) {
+      if (nf == nfEnd)
+        return fail(err, MESH_ERR_INVALID, "vertex %u is non-manifold (its faces form several fans)", v);
+      r->edge[ne] = c->cornerEdge[k];
+      r->vert[ne++] = c->fi[next_corner(c, k)];
+      r->face[nf] = c->cornerFace[k];
+      r->corner[nf++] = k;
+      uint32_t kp = prev_corner(c, k), ep = c->cornerEdge[kp];
+      /* the face across edge (p, v) holds v -> p; that half-edge's corner is v's corner there */
+      uint32_t other = c->edgeHe[2 * ep] == kp ? c->edgeHe[2 * ep + 1] : c->edgeHe[2 * ep];
+      if (other == LIFT_NONE) { /* reached the closing boundary edge */
+        r->edge[ne] = ep;
+        r->vert[ne++] = c->fi[kp];
+        break;
+      }
+      k = other;
+      if (k == k0) break;
+    }
+    if (nf != nfEnd || ne != r->start[v + 1])
+      return fail(err, MESH_ERR_INVALID, "vertex %u is non-manifold (its faces form several fans)", v);
+  }
+  return MESH_OK;
+}
+
+static int csr_alloc(hier_Store *s, lift_Csr *out, uint32_t rows, uint64_t entries, uint32_t **start,
+                     uint32_t **idx) {
+  *start = store_alloc(s, (size_t)rows + 1, sizeof(uint32_t));
+  *idx = store_alloc(s, (size_t)entries, sizeof(uint32_t));
+  out->rows = rows;
+  out->start = *start;
+  out->idx = *idx;
+  return *start && *idx;
+}
+
+/* Copy ring rows, mapping each entry through base + table[entry] (or base + entry if table is NULL). */
+static int ring_csr(hier_Store *s, lift_Csr *out, uint32_t nv, const uint32_t *rstart, const uint32_t *ridx,
+                    uint32_t base) {
+  uint32_t *st, *ix;
+  if (!csr_alloc(s, out, nv, rstart[nv], &st, &ix)) return 0;
+  memcpy(st, rstart, ((size_t)nv + 1) * sizeof *st);
+  for (uint32_t i = 0; i < rstart[nv]; i++) ix[i] = base + ridx[i];
+  return 1;
+}
+
+static int build_level(mesh_Hier *h, int k, const hier_Coarse *c, const hier_Rings *r, hier_Store *s,
+                       mesh_Err *err) {
+  lift_Level *lv = &h->lev[k];
+  uint32_t nv = c->nv, ne = c->ne, nf = c->nf, nh = c->nh;
+  memset(lv, 0, sizeof *lv);
+  lv->topo = h->topo;
+  lv->nv = nv;
+  lv->ne = ne;
+  lv->nf = nf;
+  uint32_t *st, *ix;
+  int ok = 1;
+
+  /* tables shared by the primal topologies */
+  if (h->topo != LIFT_TOPO_DUAL) {
+    uint32_t *ev = store_alloc(s, 2 * (size_t)ne, sizeof(uint32_t));
+    ok = ok && ev;
+    if (ok) memcpy(ev, c->edgeV, 2 * (size_t)ne * sizeof *ev);
+    lv->edgeVerts = ev;
+    ok = ok && csr_alloc(s, &lv->faceVerts, nf, nh, &st, &ix);
+    if (ok) {
+      memcpy(st, c->fs, ((size_t)nf + 1) * sizeof *st);
+      memcpy(ix, c->fi, (size_t)nh * sizeof *ix);
+    }
+    ok = ok && csr_alloc(s, &lv->faceEdges, nf, nh, &st, &ix);
+    if (ok) {
+      memcpy(st, c->fs, ((size_t)nf + 1) * sizeof *st);
+      for (uint32_t i = 0; i < nh; i++) ix[i] = nv + c->cornerEdge[i];
+    }
+    ok = ok && ring_csr(s, &lv->vertEdges, nv, r->start, r->edge, nv);
+    ok = ok && ring_csr(s, &lv->vertVerts, nv, r->start, r->vert, 0);
+    ok = ok && ring_csr(s, &lv->vertFaces, nv, r->fstart, r->face, h->topo == LIFT_TOPO_QUAD ? nv + ne : 0);
+    uint8_t *bd = store_alloc(s, nv, 1);
+    ok = ok && bd;
+    if (ok) memcpy(bd, r->boundary, nv);
+    lv->vertBoundary = bd;
+  }
+  if (!ok) return fail(err, MESH_ERR_MEMORY, "out of memory building level %d", k);
+
+  if (h->topo == LIFT_TOPO_QUAD) {
+    uint32_t *efc = store_alloc(s, 2 * (size_t)ne, sizeof(uint32_t));
+    if (!efc) return fail(err, MESH_ERR_MEMORY, "out of memory");
+    for (uint32_t e = 0; e < ne; e++) {
+      efc[2 * e] = nv + ne + c->cornerFace[c->edgeHe[2 * e]];
+      uint32_t o = c->edgeHe[2 * e + 1];
+      efc[2 * e + 1] = o == LIFT_NONE ? LIFT_NONE : nv + ne + c->cornerFace[o];
+    }
+    lv->edgeFaces = efc;
+    lv->nFine = nv + ne + nf;
+    if (!csr_alloc(s, &lv->fineFaces, nh, 4 * (uint64_t)nh, &st, &ix))
+      return fail(err, MESH_ERR_MEMORY, "out of memory");
+    for (uint32_t q = 0; q <= nh; q++) st[q] = 4 * q;
+    for (uint32_t kk = 0; kk < nh; kk++) {
+      uint32_t *o = ix + 4 * (size_t)kk;
+      o[0] = c->fi[kk];
+      o[1] = nv + c->cornerEdge[kk];
+      o[2] = nv + ne + c->cornerFace[kk];
+      o[3] = nv + c->cornerEdge[prev_corner(c, kk)];
+    }
+  } else if (h->topo == LIFT_TOPO_TRI) {
+    uint32_t *w = store_alloc(s, 2 * (size_t)ne, sizeof(uint32_t));
+    if (!w) return fail(err, MESH_ERR_MEMORY, "out of memory");
+    for (uint32_t e = 0; e < ne; e++)
+      for (int side = 0; side < 2; side++) {
+        uint32_t he = c->edgeHe[2 * e + side];
+        w[2 * e + side] = he == LIFT_NONE ? LIFT_NONE : c->fi[prev_corner(c, he)];
+      }
+    lv->edgeWings = w;
+    lv->nFine = nv + ne;
+    if (!csr_alloc(s, &lv->fineFaces, 4 * nf, 12 * (uint64_t)nf, &st, &ix))
+      return fail(err, MESH_ERR_MEMORY, "out of memory");
+    for (uint32_t q = 0; q <= 4 * nf; q++) st[q] = 3 * q;
+    for (uint32_t f = 0; f < nf; f++) {
+      const uint32_t *cv = c->fi + 3 * (size_t)f;
+      uint32_t e0 = nv + c->cornerEdge[3 * f], e1 = nv + c->cornerEdge[3 * f + 1],
+               e2 = nv + c->cornerEdge[3 * f + 2];
+      uint32_t t[12] = {cv[0], e0, e2, cv[1], e1, e0, cv[2], e2, e1, e0, e1, e2};
+      memcpy(ix + 12 * (size_t)f, t, sizeof t);
+    }
+  } else { /* dual */
+    uint32_t *slot = store_alloc(s, nh, sizeof(uint32_t));
+    if (!slot) return fail(err, MESH_ERR_MEMORY, "out of memory");
+    for (uint32_t kk = 0; kk < nh; kk++) slot[kk] = LIFT_NONE;
+    for (uint32_t v = 0; v < nv; v++) slot[r->corner[r->fstart[v]]] = v;
+    uint32_t next = nv;
+    for (uint32_t kk = 0; kk < nh; kk++)
+      if (slot[kk] == LIFT_NONE) slot[kk] = next++;
+    lv->nFine = nh;
+    int okd = csr_alloc(s, &lv->faceVerts, nf, nh, &st, &ix);
+    if (okd) {
+      memcpy(st, c->fs, ((size_t)nf + 1) * sizeof *st);
+      memcpy(ix, c->fi, (size_t)nh * sizeof *ix);
+    }
+    okd = okd && csr_alloc(s, &lv->faceCorners, nf, nh, &st, &ix);
+    if (okd) {
+      memcpy(st, c->fs, ((size_t)nf + 1) * sizeof *st);
+      memcpy(ix, slot, (size_t)nh * sizeof *ix);
+    }
+    okd = okd && csr_alloc(s, &lv->vertCorners, nv, r->fstart[nv], &st, &ix);
+    if (okd) {
+      memcpy(st, r->fstart, ((size_t)nv + 1) * sizeof *st);
+      for (uint32_t i = 0; i < r->fstart[nv]; i++) ix[i] = slot[r->corner[i]];
+    }
+    uint32_t nFaces = nf + ne + nv;
+    uint64_t entries = (uint64_t)nh + 4 * (uint64_t)ne + r->fstart[nv];
+    okd = okd && csr_alloc(s, &lv->fineFaces, nFaces, entries, &st, &ix);
+    if (!okd) return fail(err, MESH_ERR_MEMORY, "out of memory");
+    uint32_t q = 0, pos = 0;
+    for (uint32_t f = 0; f < nf; f++) {
+      st[q++] = pos;
+      for (uint32_t kk = c->fs[f]; kk < c->fs[f + 1]; kk++) ix[pos++] = slot[kk];
+    }
+    for (uint32_t e = 0; e < ne; e++) {
+      /* k1 holds a->b at corner he1 (a's corner); k2 holds b->a at corner he2 (b's corner) */
+      uint32_t he1 = c->edgeHe[2 * e], he2 = c->edgeHe[2 * e + 1];
+      st[q++] = pos;
+      ix[pos++] = slot[next_corner(c, he2)]; /* (a, k2) */
+      ix[pos++] = slot[he2];                 /* (b, k2) */
+      ix[pos++] = slot[next_corner(c, he1)]; /* (b, k1) */
+      ix[pos++] = slot[he1];                 /* (a, k1) */
+    }
+    for (uint32_t v = 0; v < nv; v++) {
+      st[q++] = pos;
+      for (uint32_t i = r->fstart[v]; i < r->fstart[v + 1]; i++) ix[pos++] = slot[r->corner[i]];
+    }
+    st[q] = pos;
+  }
+  return MESH_OK;
+}
+
+/* Vertex counts of every level from the base counts, before anything is allocated. */
+static int predict_counts(mesh_Hier *h, uint32_t nv, uint32_t ne, uint32_t nf, uint32_t nh,
+                          uint64_t maxVertices, mesh_Err *err) {
+  uint64_t V = nv, E = ne, F = nf, H = nh;
+  h->nVerts[0] = nv;
+  h->nFaces[0] = nf;
+  for (int k = 0; k < h->levels; k++) {
+    uint64_t V2, E2, F2, H2;
+    if (h->topo == LIFT_TOPO_QUAD) { V2 = V + E + F; E2 = 2 * E + H; F2 = H; H2 = 4 * H; }
+    else if (h->topo == LIFT_TOPO_TRI) { V2 = V + E; E2 = 2 * E + 3 * F; F2 = 4 * F; H2 = 4 * H; }
+    else { V2 = H; E2 = 2 * H; F2 = F + E + V; H2 = 2 * H + 4 * E; }
+    V = V2; E = E2; F = F2; H = H2;
+    if (V > maxVertices || V > MESH_MAX_VERTICES || H > UINT32_MAX / 4)
+      return fail(err, MESH_ERR_LIMIT, "level %u would have more vertices than the limit (%u)",
+                  (unsigned)(k + 1), (unsigned)(maxVertices < MESH_MAX_VERTICES ? maxVertices : MESH_MAX_VERTICES));
+    h->nVerts[k + 1] = (uint32_t)V;
+    h->nFaces[k + 1] = (uint32_t)F;
+  }
+  return MESH_OK;
+}
+
+const lift_Csr *mesh_hierFaces(const mesh_Hier *h, int k) {
+  if (!h || k < 0 || k > h->levels) return NULL;
+  return k == 0 ? &h->baseFaces : &h->lev[k - 1].fineFaces;
+}
+
+void mesh_freeHier(mesh_Hier *h) {
+  if (!h) return;
+  store_free(h->priv);
+  memset(h, 0, sizeof *h);
+}
+
+int mesh_buildHier(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, uint32_t nf,
+                   const uint32_t *faceStart, const uint32_t *faceIdx, uint64_t maxVertices, mesh_Err *err) {
+  if (!h) return fail(err, MESH_ERR_PARAM, "no hierarchy given");
+  memset(h, 0, sizeof *h);
+  if (topo != LIFT_TOPO_QUAD && topo != LIFT_TOPO_TRI && topo != LIFT_TOPO_DUAL)
+    return fail(err, MESH_ERR_PARAM, "unknown topology %d", (int)topo);
+  if (levels < 0 || levels > MESH_MAX_LEVELS)
+    return fail(err, MESH_ERR_PARAM, "level count %u outside 0..%u", (unsigned)levels, MESH_MAX_LEVELS);
+  if (!faceStart || (!faceIdx && nf) || nv == 0 || nf == 0)
+    return fail(err, MESH_ERR_PARAM, "empty base mesh (%u vertices, %u faces)", nv, nf);
+  if (nv > MESH_MAX_VERTICES || faceStart[0] != 0)
+    return fail(err, MESH_ERR_LIMIT, "base mesh too large or malformed (%u vertices)", nv);
+  for (uint32_t f = 0; f < nf; f++) {
+    uint32_t a = faceStart[f], b = faceStart[f + 1];
+    if (b < a || b - a < 3 || b - a > MESH_MAX_FACE_DEGREE)
+      return fail(err, MESH_ERR_INVALID, "face %u has %u corners", f, b >= a ? b - a : 0);
+    if (topo == LIFT_TOPO_TRI && b - a != 3)
+      return fail(err, MESH_ERR_INVALID, "face %u has %u corners; the triangle topology needs triangles", f, b - a);
+    for (uint32_t i = a; i < b; i++) {
+      if (faceIdx[i] >= nv) return fail(err, MESH_ERR_INVALID, "face %u: vertex index %u out of range", f, faceIdx[i]);
+      for (uint32_t j = a; j < i; j++)
+        if (faceIdx[j] == faceIdx[i]) return fail(err, MESH_ERR_INVALID, "face %u repeats vertex %u", f, faceIdx[i]);
+    }
+  }
+  if ((uint64_t)faceStart[nf] > UINT32_MAX / 4)
+    return fail(err, MESH_ERR_LIMIT, "base mesh too large (%u corners)", faceStart[nf]);
+
+  hier_Store *s = calloc(1, sizeof *s);
+  if (!s) return fail(err, MESH_ERR_MEMORY, "out of memory");
+  h->priv = s;
+  h->topo = topo;
+  h->levels = levels;
+
+  uint32_t *bs, *bi;
+  int rc = MESH_OK;
+  if (!csr_alloc(s, &h->baseFaces, nf, faceStart[nf], &bs, &bi)) goto fail_mem;
+  memcpy(bs, faceStart, ((size_t)nf + 1) * sizeof *bs);
+  memcpy(bi, faceIdx, (size_t)faceStart[nf] * sizeof *bi);
+
+  /* Edges and rings of each coarse mesh are scratch: they live in a temporary store, freed per level. */
+  hier_Coarse c = {nv, nf, faceStart[nf], bs, bi, 0, NULL, NULL, NULL, NULL};
+  for (int k = 0; k < levels || k == 0; k++) {
+    hier_Store *tmp = calloc(1, sizeof *tmp);
+    if (!tmp) goto fail_mem;
+    if ((rc = build_edges(&c, tmp, err)) < 0) { store_free(tmp); goto fail_rc; }
+    if (k == 0) {
+      if (topo == LIFT_TOPO_DUAL)
+        for (uint32_t e = 0; e < c.ne && rc >= 0; e++)
+          if (c.edgeHe[2 * e + 1] == LIFT_NONE)
+            rc = fail(err, MESH_ERR_INVALID, "edge (%u,%u) is on a boundary; the dual topology needs a closed mesh",
+                      c.edgeV[2 * e], c.edgeV[2 * e + 1]);
+      if (rc >= 0) rc = predict_counts(h, nv, c.ne, nf, c.nh, maxVertices ? maxVertices : UINT64_MAX, err);
+    }
+    hier_Rings r;
+    if (rc >= 0) rc = build_rings(&c, tmp, &r, err); /* also validates the base when levels == 0 */
+    if (rc >= 0 && k < levels) rc = build_level(h, k, &c, &r, s, err);
+    store_free(tmp);
+    if (rc < 0) goto fail_rc;
+    if (k == levels) break;
+    const lift_Level *lv = &h->lev[k];
+    hier_Coarse nc = {lv->nFine, lv->fineFaces.rows, lv->fineFaces.start[lv->fineFaces.rows],
+                      lv->fineFaces.start, lv->fineFaces.idx, 0, NULL, NULL, NULL, NULL};
+    c = nc;
+  }
+  return MESH_OK;
+
+fail_mem:
+  rc = fail(err, MESH_ERR_MEMORY, "out of memory");
+fail_rc:
+  mesh_freeHier(h);
+  return rc;
+}
