@@ -106,3 +106,4 @@ clean:
 	rm -rf build
 
 .PHONY: all test sanitize bench bench-large clean
+.SECONDARY:

@@ -6,6 +6,11 @@
 
 static const cli_Command k_commands[] = {
   {"info", "describe a mesh file or a .slift stream", cmd_info},
+  {"remesh", "remesh an isosurface into a semi-regular integer mesh", cmd_remesh},
+  {"encode", "compress a mesh with subdivision connectivity to a .slift stream", cmd_encode},
+  {"decode", "decompress a .slift stream (optionally only up to a level)", cmd_decode},
+  {"verify", "check that a stream decodes to exactly a given mesh", cmd_verify},
+  {"demo", "the main job: remesh a built-in isosurface, encode, decode, verify, print sizes", cmd_demo},
 };
 
 int cli_fail(const char *cmd, const char *fmt, ...) {

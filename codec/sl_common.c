@@ -1,0 +1,295 @@
+/* sl_common.c -- pieces shared by the encoder and the decoder: names, byte helpers, CRC-32, and the
+ * coefficient context model (FORMAT.md#coefficients). */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "sl_internal.h"
+
+const char *sl_errorName(int code) {
+  switch (code) {
+    case SL_OK: return "ok";
+    case SL_AGAIN: return "need more input";
+    case SL_DONE: return "done";
+    case SL_ERR_PARAM: return "invalid parameter";
+    case SL_ERR_DST_SMALL: return "destination buffer too small";
+    case SL_ERR_TRUNCATED: return "truncated stream";
+    case SL_ERR_CORRUPT: return "corrupted stream";
+    case SL_ERR_VERSION: return "not a sublift stream or unsupported format version";
+    case SL_ERR_LIMIT: return "stream exceeds the decoder's limits";
+    case SL_ERR_MEMORY: return "out of memory";
+    case SL_ERR_TOPOLOGY: return "no usable subdivision connectivity";
+    case SL_ERR_RANGE: return "coordinate out of range";
+    case SL_ERR_TRAILING: return "trailing bytes after the frame";
+    case SL_ERR_INVALID_MESH: return "invalid mesh";
+    default: return "unknown error";
+  }
+}
+
+static const char *const k_schemeNames[] = {"auto", "linear", "cubic", "quintic", "loop", "cc", "ds",
+                                            "interp-quad", "interp-tri"};
+static const int k_schemeTopo[] = {0, SL_TOPO_QUAD, SL_TOPO_QUAD, SL_TOPO_QUAD, SL_TOPO_TRI, SL_TOPO_QUAD,
+                                   SL_TOPO_DUAL, SL_TOPO_QUAD, SL_TOPO_TRI};
+#define SCHEME_IDS ((int)(sizeof k_schemeNames / sizeof k_schemeNames[0]))
+
+const char *sl_schemeName(int scheme) {
+  return scheme >= 0 && scheme < SCHEME_IDS ? k_schemeNames[scheme] : NULL;
+}
+int sl_schemeFromName(const char *name) {
+  if (!name) return SL_ERR_PARAM;
+  for (int i = 0; i < SCHEME_IDS; i++)
+    if (!strcmp(name, k_schemeNames[i])) return i;
+  if (!strcmp(name, "catmull-clark")) return SL_SCHEME_CATMULL_CLARK;
+  if (!strcmp(name, "doo-sabin")) return SL_SCHEME_DOO_SABIN;
+  return SL_ERR_PARAM;
+}
+int sl_topologyOfScheme(int scheme) {
+  return scheme > 0 && scheme < SCHEME_IDS ? k_schemeTopo[scheme] : 0;
+}
+
+void sl_setWhy(char *why, size_t cap, const char *fmt, ...) {
+  if (!why || !cap) return;
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(why, cap, fmt, ap);
+  va_end(ap);
+}
+
+void sl_freeMesh(sl_Mesh *m) {
+  if (!m) return;
+  free(m->pos);
+  free(m->faceStart);
+  free(m->faceIndex);
+  memset(m, 0, sizeof *m);
+}
+
+void sl_defaultCParams(sl_cParams *p) {
+  memset(p, 0, sizeof *p);
+  p->scheme = SL_SCHEME_AUTO;
+  p->topology = SL_TOPO_ANY;
+  p->maxLevels = SL_MAX_LEVELS;
+}
+void sl_defaultDParams(sl_dParams *p) {
+  memset(p, 0, sizeof *p);
+  p->maxVertices = SL_DEFAULT_MAX_VERTICES;
+}
+
+/* ---- bytes ------------------------------------------------------------------------------------------ */
+/* CRC-32 (ISO-HDLC: reflected polynomial 0xEDB88320, init and final xor 0xFFFFFFFF). */
+static const uint32_t k_crcTable[256] = {
+  0x00000000u, 0x77073096u, 0xee0e612cu, 0x990951bau, 0x076dc419u, 0x706af48fu,
+  0xe963a535u, 0x9e6495a3u, 0x0edb8832u, 0x79dcb8a4u, 0xe0d5e91eu, 0x97d2d988u,
+  0x09b64c2bu, 0x7eb17cbdu, 0xe7b82d07u, 0x90bf1d91u, 0x1db71064u, 0x6ab020f2u,
+  0xf3b97148u, 0x84be41deu, 0x1adad47du, 0x6ddde4ebu, 0xf4d4b551u, 0x83d385c7u,
+  0x136c9856u, 0x646ba8c0u, 0xfd62f97au, 0x8a65c9ecu, 0x14015c4fu, 0x63066cd9u,
+  0xfa0f3d63u, 0x8d080df5u, 0x3b6e20c8u, 0x4c69105eu, 0xd56041e4u, 0xa2677172u,
+  0x3c03e4d1u, 0x4b04d447u, 0xd20d85fdu, 0xa50ab56bu, 0x35b5a8fau, 0x42b2986cu,
+  0xdbbbc9d6u, 0xacbcf940u, 0x32d86ce3u, 0x45df5c75u, 0xdcd60dcfu, 0xabd13d59u,
+  0x26d930acu, 0x51de003au, 0xc8d75180u, 0xbfd06116u, 0x21b4f4b5u, 0x56b3c423u,
+  0xcfba9599u, 0xb8bda50fu, 0x2802b89eu, 0x5f058808u, 0xc60cd9b2u, 0xb10be924u,
+  0x2f6f7c87u, 0x58684c11u, 0xc1611dabu, 0xb6662d3du, 0x76dc4190u, 0x01db7106u,
+  0x98d220bcu, 0xefd5102au, 0x71b18589u, 0x06b6b51fu, 0x9fbfe4a5u, 0xe8b8d433u,
+  0x7807c9a2u, 0x0f00f934u, 0x9609a88eu, 0xe10e9818u, 0x7f6a0dbbu, 0x086d3d2du,
+  0x91646c97u, 0xe6635c01u, 0x6b6b51f4u, 0x1c6c6162u, 0x856530d8u, 0xf262004eu,
+  0x6c0695edu, 0x1b01a57bu, 0x8208f4c1u, 0xf50fc457u, 0x65b0d9c6u, 0x12b7e950u,
+  0x8bbeb8eau, 0xfcb9887cu, 0x62dd1ddfu, 0x15da2d49u, 0x8cd37cf3u, 0xfbd44c65u,
+  0x4db26158u, 0x3ab551ceu, 0xa3bc0074u, 0xd4bb30e2u, 0x4adfa541u, 0x3dd895d7u,
+  0xa4d1c46du, 0xd3d6f4fbu, 0x4369e96au, 0x346ed9fcu, 0xad678846u, 0xda60b8d0u,
+  0x44042d73u, 0x33031de5u, 0xaa0a4c5fu, 0xdd0d7cc9u, 0x5005713cu, 0x270241aau,
+  0xbe0b1010u, 0xc90c2086u, 0x5768b525u, 0x206f85b3u, 0xb966d409u, 0xce61e49fu,
+  0x5edef90eu, 0x29d9c998u, 0xb0d09822u, 0xc7d7a8b4u, 0x59b33d17u, 0x2eb40d81u,
+  0xb7bd5c3bu, 0xc0ba6cadu, 0xedb88320u, 0x9abfb3b6u, 0x03b6e20cu, 0x74b1d29au,
+  0xead54739u, 0x9dd277afu, 0x04db2615u, 0x73dc1683u, 0xe3630b12u, 0x94643b84u,
+  0x0d6d6a3eu, 0x7a6a5aa8u, 0xe40ecf0bu, 0x9309ff9du, 0x0a00ae27u, 0x7d079eb1u,
+  0xf00f9344u, 0x8708a3d2u, 0x1e01f268u, 0x6906c2feu, 0xf762575du, 0x806567cbu,
+  0x196c3671u, 0x6e6b06e7u, 0xfed41b76u, 0x89d32be0u, 0x10da7a5au, 0x67dd4accu,
+  0xf9b9df6fu, 0x8ebeeff9u, 0x17b7be43u, 0x60b08ed5u, 0xd6d6a3e8u, 0xa1d1937eu,
+  0x38d8c2c4u, 0x4fdff252u, 0xd1bb67f1u, 0xa6bc5767u, 0x3fb506ddu, 0x48b2364bu,
+  0xd80d2bdau, 0xaf0a1b4cu, 0x36034af6u, 0x41047a60u, 0xdf60efc3u, 0xa867df55u,
+  0x316e8eefu, 0x4669be79u, 0xcb61b38cu, 0xbc66831au, 0x256fd2a0u, 0x5268e236u,
+  0xcc0c7795u, 0xbb0b4703u, 0x220216b9u, 0x5505262fu, 0xc5ba3bbeu, 0xb2bd0b28u,
+  0x2bb45a92u, 0x5cb36a04u, 0xc2d7ffa7u, 0xb5d0cf31u, 0x2cd99e8bu, 0x5bdeae1du,
+  0x9b64c2b0u, 0xec63f226u, 0x756aa39cu, 0x026d930au, 0x9c0906a9u, 0xeb0e363fu,
+  0x72076785u, 0x05005713u, 0x95bf4a82u, 0xe2b87a14u, 0x7bb12baeu, 0x0cb61b38u,
+  0x92d28e9bu, 0xe5d5be0du, 0x7cdcefb7u, 0x0bdbdf21u, 0x86d3d2d4u, 0xf1d4e242u,
+  0x68ddb3f8u, 0x1fda836eu, 0x81be16cdu, 0xf6b9265bu, 0x6fb077e1u, 0x18b74777u,
+  0x88085ae6u, 0xff0f6a70u, 0x66063bcau, 0x11010b5cu, 0x8f659effu, 0xf862ae69u,
+  0x616bffd3u, 0x166ccf45u, 0xa00ae278u, 0xd70dd2eeu, 0x4e048354u, 0x3903b3c2u,
+  0xa7672661u, 0xd06016f7u, 0x4969474du, 0x3e6e77dbu, 0xaed16a4au, 0xd9d65adcu,
+  0x40df0b66u, 0x37d83bf0u, 0xa9bcae53u, 0xdebb9ec5u, 0x47b2cf7fu, 0x30b5ffe9u,
+  0xbdbdf21cu, 0xcabac28au, 0x53b39330u, 0x24b4a3a6u, 0xbad03605u, 0xcdd70693u,
+  0x54de5729u, 0x23d967bfu, 0xb3667a2eu, 0xc4614ab8u, 0x5d681b02u, 0x2a6f2b94u,
+  0xb40bbe37u, 0xc30c8ea1u, 0x5a05df1bu, 0x2d02ef8du
+};
+
+uint32_t sl_crc32(const uint8_t *p, size_t n) {
+  uint32_t c = 0xffffffffu;
+  for (size_t i = 0; i < n; i++) c = k_crcTable[(c ^ p[i]) & 0xff] ^ (c >> 8);
+  return c ^ 0xffffffffu;
+}
+
+int sl_readVarint(const uint8_t *p, size_t n, uint32_t *v) {
+  uint32_t x = 0;
+  for (int i = 0; i < 5; i++) {
+    if ((size_t)i >= n) return 0;
+    uint32_t b = p[i];
+    if (i == 4 && b > 0x0f) return -1; /* beyond 32 bits */
+    x |= (b & 0x7f) << (7 * i);
+    if (!(b & 0x80)) {
+      if (i > 0 && b == 0) return -1; /* non-minimal encoding */
+      *v = x;
+      return i + 1;
+    }
+  }
+  return -1;
+}
+size_t sl_writeVarint(uint8_t *p, uint32_t v) {
+  size_t n = 0;
+  while (v >= 0x80) {
+    p[n++] = (uint8_t)(v | 0x80);
+    v >>= 7;
+  }
+  p[n++] = (uint8_t)v;
+  return n;
+}
+void sl_put32(uint8_t *p, uint32_t v) {
+  p[0] = (uint8_t)v; p[1] = (uint8_t)(v >> 8); p[2] = (uint8_t)(v >> 16); p[3] = (uint8_t)(v >> 24);
+}
+uint32_t sl_get32(const uint8_t *p) {
+  return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+void sl_putF64(uint8_t *p, double v) {
+  uint64_t u;
+  memcpy(&u, &v, 8);
+  sl_put32(p, (uint32_t)u);
+  sl_put32(p + 4, (uint32_t)(u >> 32));
+}
+double sl_getF64(const uint8_t *p) {
+  uint64_t u = (uint64_t)sl_get32(p) | (uint64_t)sl_get32(p + 4) << 32;
+  double v;
+  memcpy(&v, &u, 8);
+  return v;
+}
+
+/* ---- context model ----------------------------------------------------------------------------------- */
+void sl_initCoefModels(sl_CoefModels *cm) {
+  for (int i = 0; i < SL_CTX_COUNT; i++) ent_intInit(&cm->m[i]);
+}
+void sl_initBaseModels(sl_BaseModels *bm) {
+  ent_intInit(&bm->degree);
+  ent_intInit(&bm->oldIndex);
+  for (int c = 0; c < 3; c++) ent_intInit(&bm->coord[c]);
+  ent_bitInit(&bm->isNew);
+}
+
+void sl_freeLevelCtx(sl_LevelCtx *c) {
+  if (!c) return;
+  free(c->sameStart);
+  free(c->same);
+  free(c->coarseStart);
+  free(c->coarse);
+  memset(c, 0, sizeof *c);
+}
+
+/* Append the earlier detail slots of a CSR row (slots in [first, s)). */
+static uint32_t add_row(uint32_t *out, uint32_t n, const lift_Csr *csr, uint32_t row, uint32_t first, uint32_t s,
+                        uint32_t skip) {
+  for (uint32_t k = csr->start[row]; k < csr->start[row + 1]; k++) {
+    uint32_t t = csr->idx[k];
+    if (t >= first && t < s && t != skip) {
+      if (out) out[n] = t;
+      n++;
+    }
+  }
+  return n;
+}
+
+/* Neighbour lists, two passes: count (out == NULL), then fill. See FORMAT.md#coefficients. */
+static uint32_t level_nbrs(const lift_Level *lv, uint32_t baseVerts, uint32_t s, uint32_t *same, uint32_t *nSame,
+                           uint32_t *coarse, uint32_t *nCoarse, const uint32_t *cornerFace, const uint32_t *cornerVert) {
+  uint32_t first = lv->nv, ns = 0, nc = 0;
+  uint32_t *S = same, *C = coarse; /* NULL: count only */
+#define PUSH(arr, n, v) do { if (arr) (arr)[n] = (v); (n)++; } while (0)
+  if (lv->topo == LIFT_TOPO_DUAL) {
+    uint32_t f = cornerFace[s - first], v = cornerVert[s - first];
+    ns = add_row(S, ns, &lv->faceCorners, f, first, s, s);
+    ns = add_row(S, ns, &lv->vertCorners, v, first, s, s);
+    if (v >= baseVerts) PUSH(C, nc, v);
+  } else if (s < lv->nv + lv->ne) { /* edge point */
+    uint32_t e = s - lv->nv, a = lv->edgeVerts[2 * e], b = lv->edgeVerts[2 * e + 1];
+    ns = add_row(S, ns, &lv->vertEdges, a, first, s, s);
+    ns = add_row(S, ns, &lv->vertEdges, b, first, s, s);
+    if (a >= baseVerts) PUSH(C, nc, a);
+    if (b >= baseVerts) PUSH(C, nc, b);
+    if (lv->topo == LIFT_TOPO_TRI)
+      for (int w = 0; w < 2; w++) {
+        uint32_t x = lv->edgeWings[2 * e + w];
+        if (x != LIFT_NONE && x >= baseVerts) PUSH(C, nc, x);
+      }
+  } else { /* face point */
+    uint32_t f = s - lv->nv - lv->ne;
+    for (uint32_t k = lv->faceEdges.start[f]; k < lv->faceEdges.start[f + 1]; k++) {
+      uint32_t es = lv->faceEdges.idx[k], e = es - lv->nv;
+      PUSH(S, ns, es);
+      for (int side = 0; side < 2; side++) {
+        uint32_t g = lv->edgeFaces[2 * e + side];
+        if (g != LIFT_NONE && g < s) PUSH(S, ns, g);
+      }
+    }
+    for (uint32_t k = lv->faceVerts.start[f]; k < lv->faceVerts.start[f + 1]; k++)
+      if (lv->faceVerts.idx[k] >= baseVerts) PUSH(C, nc, lv->faceVerts.idx[k]);
+  }
+#undef PUSH
+  *nSame = ns;
+  *nCoarse = nc;
+  return ns + nc;
+}
+
+int sl_buildLevelCtx(sl_LevelCtx *c, const lift_Level *lv, uint32_t baseVerts) {
+  memset(c, 0, sizeof *c);
+  uint32_t first = lv->nv, end = lv->nFine, n = end - first;
+  c->first = first;
+  c->end = end;
+  c->typeSplit = lv->topo == LIFT_TOPO_QUAD ? lv->nv + lv->ne : end;
+  uint32_t *cornerFace = NULL, *cornerVert = NULL;
+  if (lv->topo == LIFT_TOPO_DUAL) { /* which F-face and V-face each detail slot belongs to */
+    cornerFace = malloc((size_t)n * sizeof *cornerFace + 1);
+    cornerVert = malloc((size_t)n * sizeof *cornerVert + 1);
+    if (!cornerFace || !cornerVert) goto oom;
+    for (uint32_t f = 0; f < lv->faceCorners.rows; f++)
+      for (uint32_t k = lv->faceCorners.start[f]; k < lv->faceCorners.start[f + 1]; k++)
+        if (lv->faceCorners.idx[k] >= first) cornerFace[lv->faceCorners.idx[k] - first] = f;
+    for (uint32_t v = 0; v < lv->vertCorners.rows; v++)
+      for (uint32_t k = lv->vertCorners.start[v]; k < lv->vertCorners.start[v + 1]; k++)
+        if (lv->vertCorners.idx[k] >= first) cornerVert[lv->vertCorners.idx[k] - first] = v;
+  }
+  c->sameStart = malloc(((size_t)n + 1) * sizeof(uint32_t));
+  c->coarseStart = malloc(((size_t)n + 1) * sizeof(uint32_t));
+  if (!c->sameStart || !c->coarseStart) goto oom;
+  size_t totS = 0, totC = 0;
+  for (uint32_t s = first; s < end; s++) {
+    uint32_t ns, nc;
+    level_nbrs(lv, baseVerts, s, NULL, &ns, NULL, &nc, cornerFace, cornerVert);
+    c->sameStart[s - first] = (uint32_t)totS;
+    c->coarseStart[s - first] = (uint32_t)totC;
+    totS += ns;
+    totC += nc;
+  }
+  c->sameStart[n] = (uint32_t)totS;
+  c->coarseStart[n] = (uint32_t)totC;
+  c->same = malloc(totS * sizeof(uint32_t) + 1);
+  c->coarse = malloc(totC * sizeof(uint32_t) + 1);
+  if (!c->same || !c->coarse) goto oom;
+  for (uint32_t s = first; s < end; s++) {
+    uint32_t ns, nc;
+    level_nbrs(lv, baseVerts, s, c->same + c->sameStart[s - first], &ns, c->coarse + c->coarseStart[s - first], &nc,
+               cornerFace, cornerVert);
+  }
+  free(cornerFace);
+  free(cornerVert);
+  return SL_OK;
+oom:
+  free(cornerFace);
+  free(cornerVert);
+  sl_freeLevelCtx(c);
+  return SL_ERR_MEMORY;
+}

@@ -1,0 +1,467 @@
+/* sl_dec.c -- the decoder: frame header, progressive level-by-level decoding, one-shot decoding.
+ * Every count is checked before it sizes an allocation; every block is CRC-checked before it is
+ * decoded; the range decoder never reads outside its block. docs/FORMAT.md is the specification. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "sl_internal.h"
+
+/* Coefficients beyond this cannot come from a valid encoder (inputs are within 2^24); rejecting them
+ * keeps every synthesis intermediate far from int32/int64 limits. */
+#define DEC_MAX_COEF (1 << 30)
+
+enum { ST_HEADER, ST_BASE, ST_LEVEL, ST_ORDER, ST_DONE, ST_ERROR };
+
+struct sl_DCtx_s {
+  sl_dParams dp;
+  uint8_t *buf;
+  size_t len, cap, pos;  /* bytes fed, capacity, parse position                                 */
+  size_t maxFrame;       /* no valid frame with this header is longer                           */
+  int state, err;
+  sl_frameInfo fi;
+  mesh_Hier h;
+  lift_Plan *plan;
+  int32_t *coef, *xyz;   /* decoded coefficients (contexts read these) and the synthesis state   */
+  double *preview;
+  sl_CoefModels *cm;
+  int ready;             /* level whose mesh sl_nextLevel returns next, -1 if none              */
+  int decoded;           /* levels fully decoded so far (0 = none, 1 = base, ...)               */
+  uint32_t *vertSlot, *faceSlot;
+  uint8_t *faceRot;
+};
+
+/* ---- header ---------------------------------------------------------------------------------------- */
+static int parse_header(sl_frameInfo *fi, const uint8_t *p, size_t n, uint64_t maxVertices) {
+  memset(fi, 0, sizeof *fi);
+  if (n < 4) return memcmp(p, SL_MAGIC, n) ? SL_ERR_VERSION : SL_AGAIN;
+  if (memcmp(p, SL_MAGIC, 4)) return SL_ERR_VERSION;
+  if (n < 8) return SL_AGAIN;
+  fi->formatVersion = p[4];
+  if (p[4] != SL_FORMAT_VERSION) return SL_ERR_VERSION;
+  fi->flags = p[5];
+  if (p[5] & ~SL_FLAGS_KNOWN) return SL_ERR_CORRUPT;
+  fi->hasQuant = (p[5] & SL_FLAG_QUANT) != 0;
+  fi->keepOrder = (p[5] & SL_FLAG_ORDER) != 0;
+  fi->topology = p[6];
+  fi->levels = p[7];
+  if (fi->topology < SL_TOPO_QUAD || fi->topology > SL_TOPO_DUAL || fi->levels > SL_MAX_LEVELS) return SL_ERR_CORRUPT;
+  size_t at = 8;
+  for (uint32_t k = 0; k < fi->levels; k++, at++) {
+    if (at >= n) return SL_AGAIN;
+    fi->scheme[k] = p[at];
+    if (sl_topologyOfScheme(p[at]) != (int)fi->topology) return SL_ERR_CORRUPT;
+  }
+  for (uint32_t k = 0; k <= fi->levels; k++) {
+    uint32_t *dst[3] = {&fi->vertexCount[k], &fi->faceCount[k], &fi->cornerCount[k]};
+    for (int i = 0; i < 3; i++) {
+      int r = sl_readVarint(p + at, n - at, dst[i]);
+      if (r == 0) return SL_AGAIN;
+      if (r < 0) return SL_ERR_CORRUPT;
+      at += (size_t)r;
+    }
+  }
+  if (fi->hasQuant) {
+    if (n - at < 32) return SL_AGAIN;
+    for (int c = 0; c < 3; c++) fi->origin[c] = sl_getF64(p + at + 8 * c);
+    fi->step = sl_getF64(p + at + 24);
+    at += 32;
+  }
+  if (n - at < 4) return SL_AGAIN;
+  if (sl_get32(p + at) != sl_crc32(p, at)) return SL_ERR_CORRUPT;
+  at += 4;
+  fi->headerSize = at;
+  if (fi->hasQuant && (!isfinite(fi->origin[0]) || !isfinite(fi->origin[1]) || !isfinite(fi->origin[2]) ||
+                       !isfinite(fi->step) || !(fi->step > 0)))
+    return SL_ERR_CORRUPT;
+  for (uint32_t k = 0; k <= fi->levels; k++) {
+    if (fi->vertexCount[k] > maxVertices || fi->faceCount[k] > 4 * maxVertices ||
+        fi->cornerCount[k] > 8 * maxVertices + 64)
+      return SL_ERR_LIMIT;
+    if (fi->vertexCount[k] == 0 || fi->faceCount[k] == 0 || fi->cornerCount[k] < 3 * (uint64_t)fi->faceCount[k] ||
+        fi->cornerCount[k] > MESH_MAX_FACE_DEGREE * (uint64_t)fi->faceCount[k] ||
+        (k > 0 && fi->vertexCount[k] <= fi->vertexCount[k - 1]))
+      return SL_ERR_CORRUPT;
+  }
+  return SL_OK;
+}
+
+int sl_getFrameInfo(sl_frameInfo *fi, const void *src, size_t n) {
+  if (!fi || (!src && n)) return SL_ERR_PARAM;
+  sl_frameInfo tmp;
+  int rc = parse_header(&tmp, src, n, UINT32_MAX);
+  *fi = tmp;
+  return rc;
+}
+
+/* Largest frame a header allows (FORMAT.md#blocks: every block no larger than its raw form). */
+static size_t frame_bound(const sl_frameInfo *fi) {
+  uint64_t L = fi->levels, nv = fi->vertexCount[L], nf = fi->faceCount[L];
+  uint64_t b = fi->headerSize + 16 * (L + 3) + fi->faceCount[0] + 4ull * fi->cornerCount[0] +
+               12ull * fi->vertexCount[0] + 12 * nv + (fi->keepOrder ? 4 * (nv + nf) + nf + 8 : 0);
+  return b > SIZE_MAX ? SIZE_MAX : (size_t)b;
+}
+
+/* ---- context --------------------------------------------------------------------------------------- */
+sl_DCtx *sl_createDCtx(const sl_dParams *dp) {
+  sl_DCtx *d = calloc(1, sizeof *d);
+  if (!d) return NULL;
+  if (dp) d->dp = *dp;
+  else sl_defaultDParams(&d->dp);
+  if (d->dp.maxVertices == 0) d->dp.maxVertices = SL_DEFAULT_MAX_VERTICES;
+  d->maxFrame = SL_HEADER_MAX;
+  d->ready = -1;
+  return d;
+}
+
+void sl_freeDCtx(sl_DCtx *d) {
+  if (!d) return;
+  free(d->buf);
+  mesh_freeHier(&d->h);
+  lift_planFree(d->plan);
+  free(d->coef);
+  free(d->xyz);
+  free(d->preview);
+  free(d->cm);
+  free(d->vertSlot);
+  free(d->faceSlot);
+  free(d->faceRot);
+  free(d);
+}
+
+static int fail(sl_DCtx *d, int rc) {
+  d->state = ST_ERROR;
+  d->err = rc;
+  return rc;
+}
+
+static int append(sl_DCtx *d, const uint8_t *data, size_t size) {
+  if (size > d->maxFrame || d->len > d->maxFrame - size) return fail(d, SL_ERR_TRAILING);
+  if (d->len + size > d->cap) {
+    size_t cap = d->cap ? d->cap : 4096;
+    while (cap < d->len + size) cap = cap > SIZE_MAX / 2 ? SIZE_MAX : 2 * cap;
+    if (cap > d->maxFrame) cap = d->maxFrame;
+    uint8_t *b = realloc(d->buf, cap);
+    if (!b) return fail(d, SL_ERR_MEMORY);
+    d->buf = b;
+    d->cap = cap;
+  }
+  memcpy(d->buf + d->len, data, size);
+  d->len += size;
+  return SL_OK;
+}
+
+static int step(sl_DCtx *d);
+
+int sl_feed(sl_DCtx *d, const void *data, size_t size) {
+  if (!d || (!data && size)) return SL_ERR_PARAM;
+  if (d->state == ST_ERROR) return d->err;
+  const uint8_t *p = data;
+  /* until the header is known, take only what it can need, so its counts bound the rest */
+  while (d->state == ST_HEADER && size) {
+    size_t take = SL_HEADER_MAX - d->len < size ? SL_HEADER_MAX - d->len : size;
+    int rc = append(d, p, take);
+    if (rc < 0) return rc;
+    p += take;
+    size -= take;
+    rc = step(d);
+    if (rc < 0) return rc;
+    if (rc == SL_AGAIN && d->len == SL_HEADER_MAX) return fail(d, SL_ERR_CORRUPT);
+  }
+  return size ? append(d, p, size) : SL_OK;
+}
+
+/* The next block if complete: SL_OK with its mode and payload, SL_AGAIN, or an error. */
+static int take_block(sl_DCtx *d, int *mode, const uint8_t **payload, size_t *n) {
+  uint32_t len;
+  int r = sl_readVarint(d->buf + d->pos, d->len - d->pos, &len);
+  if (r == 0) return SL_AGAIN;
+  if (r < 0 || len > d->maxFrame) return SL_ERR_CORRUPT;
+  size_t need = (size_t)r + 1 + len + 4;
+  if (d->len - d->pos < need) return SL_AGAIN;
+  const uint8_t *b = d->buf + d->pos + r;
+  if (sl_get32(b + 1 + len) != sl_crc32(b, (size_t)len + 1)) return SL_ERR_CORRUPT;
+  if (b[0] != SL_BLOCK_CODED && b[0] != SL_BLOCK_RAW) return SL_ERR_CORRUPT;
+  *mode = b[0];
+  *payload = b + 1;
+  *n = len;
+  d->pos += need;
+  return SL_OK;
+}
+
+static int dec_finish(const ent_Dec *e, size_t n) {
+  return ent_decStatus(e) == ENT_OK && ent_decConsumed(e) == n ? SL_OK : SL_ERR_CORRUPT;
+}
+
+/* Base block: faces (canonical numbering) and base coefficients; then build hierarchy and plan. */
+static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
+  const sl_frameInfo *fi = &d->fi;
+  uint32_t nv = fi->vertexCount[0], nf = fi->faceCount[0], nh = fi->cornerCount[0];
+  uint32_t *fs = malloc(((size_t)nf + 1) * sizeof *fs), *fx = malloc((size_t)nh * sizeof *fx);
+  int32_t *coef = malloc(3 * (size_t)nv * sizeof *coef);
+  int rc = SL_OK;
+  if (!fs || !fx || !coef) { rc = SL_ERR_MEMORY; goto done; }
+  uint32_t corners = 0;
+  if (mode == SL_BLOCK_RAW) {
+    size_t at = 0;
+    for (uint32_t f = 0; f < nf; f++) {
+      if (at >= n) { rc = SL_ERR_CORRUPT; goto done; }
+      uint32_t deg = p[at++];
+      if (deg < 3 || deg > nh - corners || n - at < 4 * (size_t)deg) { rc = SL_ERR_CORRUPT; goto done; }
+      fs[f] = corners;
+      for (uint32_t k = 0; k < deg; k++, at += 4) fx[corners++] = sl_get32(p + at);
+    }
+    if (corners != nh || n - at != 12 * (size_t)nv) { rc = SL_ERR_CORRUPT; goto done; }
+    for (size_t i = 0; i < 3 * (size_t)nv; i++, at += 4) coef[i] = (int32_t)sl_get32(p + at);
+  } else {
+    sl_BaseModels bm;
+    sl_initBaseModels(&bm);
+    ent_Dec e;
+    ent_decInit(&e, p, n);
+    uint32_t next = 0;
+    for (uint32_t f = 0; f < nf && !e.over; f++) {
+      uint32_t deg = ent_decUInt(&e, &bm.degree);
+      if (deg > MESH_MAX_FACE_DEGREE - 3 || deg + 3 > nh - corners) { rc = SL_ERR_CORRUPT; goto done; }
+      deg += 3;
+      fs[f] = corners;
+      for (uint32_t k = 0; k < deg; k++) {
+        uint32_t v;
+        if (ent_decBit(&e, &bm.isNew)) {
+          v = next++;
+        } else {
+          uint32_t u = ent_decUInt(&e, &bm.oldIndex);
+          if (u >= next) { rc = SL_ERR_CORRUPT; goto done; }
+          v = next - 1 - u;
+        }
+        fx[corners++] = v;
+      }
+    }
+    if (corners != nh || next != nv) { rc = SL_ERR_CORRUPT; goto done; }
+    int64_t prev[3] = {0, 0, 0};
+    for (uint32_t s = 0; s < nv; s++)
+      for (int a = 0; a < 3; a++) {
+        int64_t x = prev[a] + ent_decSInt(&e, &bm.coord[a]);
+        if (x > DEC_MAX_COEF || x < -DEC_MAX_COEF) { rc = SL_ERR_CORRUPT; goto done; }
+        coef[3 * (size_t)s + a] = (int32_t)x;
+        prev[a] = x;
+      }
+    if ((rc = dec_finish(&e, n)) != SL_OK) goto done;
+  }
+  fs[nf] = corners;
+  for (uint32_t k = 0; k < nh; k++)
+    if (fx[k] >= nv) { rc = SL_ERR_CORRUPT; goto done; }
+  for (size_t i = 0; i < 3 * (size_t)nv; i++)
+    if (coef[i] > DEC_MAX_COEF || coef[i] < -DEC_MAX_COEF) { rc = SL_ERR_CORRUPT; goto done; }
+  mesh_Err err;
+  int L = (int)fi->levels;
+  int hr = mesh_buildHier(&d->h, (lift_Topology)fi->topology, L, nv, nf, fs, fx, d->dp.maxVertices, &err);
+  if (hr < 0) { rc = hr == MESH_ERR_MEMORY ? SL_ERR_MEMORY : hr == MESH_ERR_LIMIT ? SL_ERR_LIMIT : SL_ERR_CORRUPT; goto done; }
+  for (int k = 0; k <= L; k++) {
+    const lift_Csr *f = mesh_hierFaces(&d->h, k);
+    if (d->h.nVerts[k] != fi->vertexCount[k] || d->h.nFaces[k] != fi->faceCount[k] ||
+        f->start[f->rows] != fi->cornerCount[k]) { rc = SL_ERR_CORRUPT; goto done; }
+  }
+  lift_Scheme sc[SL_MAX_LEVELS];
+  for (int k = 0; k < L; k++) sc[k] = (lift_Scheme)fi->scheme[k];
+  int pr = L ? lift_planCreate(&d->plan, d->h.lev, L, sc) : LIFT_OK;
+  if (pr != LIFT_OK) { rc = pr == LIFT_ERR_MEMORY ? SL_ERR_MEMORY : SL_ERR_CORRUPT; goto done; }
+  size_t n3 = 3 * (size_t)fi->vertexCount[L];
+  d->coef = malloc(n3 * sizeof *d->coef);
+  d->xyz = malloc(n3 * sizeof *d->xyz);
+  d->preview = malloc(n3 * sizeof *d->preview);
+  d->cm = malloc(sizeof *d->cm);
+  if (!d->coef || !d->xyz || !d->preview || !d->cm) { rc = SL_ERR_MEMORY; goto done; }
+  memcpy(d->coef, coef, 3 * (size_t)nv * sizeof *coef);
+  memcpy(d->xyz, coef, 3 * (size_t)nv * sizeof *coef);
+  sl_initCoefModels(d->cm);
+done:
+  free(fs);
+  free(fx);
+  free(coef);
+  return rc;
+}
+
+static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n) {
+  const lift_Level *lv = &d->h.lev[j - 1];
+  uint32_t first = lv->nv, end = lv->nFine;
+  size_t count = 3 * (size_t)(end - first);
+  int32_t *dst = d->coef + 3 * (size_t)first;
+  if (mode == SL_BLOCK_RAW) {
+    if (n != 4 * count) return SL_ERR_CORRUPT;
+    for (size_t i = 0; i < count; i++) {
+      dst[i] = (int32_t)sl_get32(p + 4 * i);
+      if (dst[i] > DEC_MAX_COEF || dst[i] < -DEC_MAX_COEF) return SL_ERR_CORRUPT;
+    }
+  } else {
+    sl_LevelCtx c;
+    if (sl_buildLevelCtx(&c, lv, d->h.nVerts[0]) != SL_OK) return SL_ERR_MEMORY;
+    ent_Dec e;
+    ent_decInit(&e, p, n);
+    int lc = sl_levelClass(j, d->h.levels), rc = SL_OK;
+    for (uint32_t s = first; s < end && rc == SL_OK; s++)
+      for (int a = 0; a < 3; a++) {
+        int32_t v = ent_decSInt(&e, &d->cm->m[sl_coefContext(&c, lc, s, a, d->coef)]);
+        if (v > DEC_MAX_COEF || v < -DEC_MAX_COEF) { rc = SL_ERR_CORRUPT; break; }
+        d->coef[3 * (size_t)s + a] = v;
+      }
+    sl_freeLevelCtx(&c);
+    if (rc == SL_OK) rc = dec_finish(&e, n);
+    if (rc != SL_OK) return rc;
+  }
+  memcpy(d->xyz + 3 * (size_t)first, dst, count * sizeof *dst);
+  lift_synthesizeStep(d->plan, j - 1, d->xyz);
+  return SL_OK;
+}
+
+static int decode_order(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
+  int L = d->h.levels;
+  uint32_t nv = d->h.nVerts[L], nf = d->h.nFaces[L];
+  if (mode != SL_BLOCK_CODED) return SL_ERR_CORRUPT;
+  d->vertSlot = malloc((size_t)nv * sizeof *d->vertSlot);
+  d->faceSlot = malloc((size_t)nf * sizeof *d->faceSlot);
+  d->faceRot = malloc(nf);
+  uint8_t *seen = calloc((size_t)(nv > nf ? nv : nf), 1);
+  int rc = SL_OK;
+  if (!d->vertSlot || !d->faceSlot || !d->faceRot || !seen) { rc = SL_ERR_MEMORY; goto done; }
+  ent_Dec e;
+  ent_decInit(&e, p, n);
+  int vb = (int)sl_bitlen(nv - 1), fb = (int)sl_bitlen(nf - 1);
+  for (uint32_t i = 0; i < nv && rc == SL_OK; i++) {
+    uint32_t s = ent_decBypass(&e, vb);
+    if (s >= nv || seen[s]) rc = SL_ERR_CORRUPT;
+    else seen[s] = 1, d->vertSlot[i] = s;
+  }
+  memset(seen, 0, (size_t)(nv > nf ? nv : nf));
+  const lift_Csr *ff = mesh_hierFaces(&d->h, L);
+  for (uint32_t j = 0; j < nf && rc == SL_OK; j++) {
+    uint32_t f = ent_decBypass(&e, fb);
+    if (f >= nf || seen[f]) { rc = SL_ERR_CORRUPT; break; }
+    seen[f] = 1;
+    d->faceSlot[j] = f;
+    uint32_t deg = ff->start[f + 1] - ff->start[f], r = ent_decBypass(&e, (int)sl_bitlen(deg - 1));
+    if (r >= deg) rc = SL_ERR_CORRUPT;
+    d->faceRot[j] = (uint8_t)r;
+  }
+  if (rc == SL_OK) rc = dec_finish(&e, n);
+done:
+  free(seen);
+  return rc;
+}
+
+/* Advance the state machine by at most one block. */
+static int step(sl_DCtx *d) {
+  if (d->state == ST_HEADER) {
+    int rc = parse_header(&d->fi, d->buf, d->len, d->dp.maxVertices);
+    if (rc != SL_OK) return rc == SL_AGAIN ? SL_AGAIN : fail(d, rc);
+    d->pos = d->fi.headerSize;
+    d->maxFrame = frame_bound(&d->fi);
+    if (d->len > d->maxFrame) return fail(d, SL_ERR_TRAILING);
+    d->state = ST_BASE;
+    return SL_OK;
+  }
+  int mode;
+  const uint8_t *p;
+  size_t n;
+  int rc = take_block(d, &mode, &p, &n);
+  if (rc != SL_OK) return rc == SL_AGAIN ? SL_AGAIN : fail(d, rc);
+  if (d->state == ST_BASE) rc = decode_base(d, mode, p, n);
+  else if (d->state == ST_LEVEL) rc = decode_level(d, d->decoded, mode, p, n);
+  else rc = decode_order(d, mode, p, n);
+  if (rc != SL_OK) return fail(d, rc);
+  if (d->state == ST_ORDER) {
+    d->state = ST_DONE;
+    return SL_OK;
+  }
+  d->ready = d->decoded++;
+  d->state = d->decoded <= (int)d->fi.levels ? ST_LEVEL : d->fi.keepOrder ? ST_ORDER : ST_DONE;
+  return SL_OK;
+}
+
+int sl_nextLevel(sl_DCtx *d, sl_Level *out) {
+  if (!d || !out) return SL_ERR_PARAM;
+  for (;;) {
+    if (d->state == ST_ERROR) return d->err;
+    if (d->ready >= 0) {
+      int k = d->ready, L = (int)d->fi.levels;
+      d->ready = -1;
+      const lift_Csr *f = mesh_hierFaces(&d->h, k);
+      memset(out, 0, sizeof *out);
+      out->level = k;
+      out->levels = L;
+      out->vertexCount = d->h.nVerts[k];
+      out->faceCount = f->rows;
+      out->faceStart = f->start;
+      out->faceIndex = f->idx;
+      if (L) lift_preview(d->plan, k, d->xyz, d->preview);
+      else for (size_t i = 0; i < 3 * (size_t)out->vertexCount; i++) d->preview[i] = d->xyz[i];
+      out->preview = d->preview;
+      out->pos = k == L ? d->xyz : NULL;
+      return SL_OK;
+    }
+    if (d->state == ST_DONE) return SL_DONE;
+    int rc = step(d);
+    if (rc != SL_OK) return rc;
+  }
+}
+
+int sl_endOfInput(sl_DCtx *d) {
+  if (!d) return SL_ERR_PARAM;
+  if (d->state == ST_ERROR) return d->err;
+  if (d->state != ST_DONE || d->ready >= 0) return SL_ERR_TRUNCATED;
+  return d->pos == d->len ? SL_OK : SL_ERR_TRAILING;
+}
+
+int sl_decompress(sl_Mesh *out, const void *src, size_t n, const sl_dParams *dp) {
+  if (!out || (!src && n)) return SL_ERR_PARAM;
+  memset(out, 0, sizeof *out);
+  sl_DCtx *d = sl_createDCtx(dp);
+  if (!d) return SL_ERR_MEMORY;
+  int rc = sl_feed(d, src, n);
+  sl_Level lvl;
+  while (rc >= 0 && (rc = sl_nextLevel(d, &lvl)) == SL_OK) {}
+  if (rc == SL_AGAIN) rc = SL_ERR_TRUNCATED;
+  if (rc == SL_DONE) rc = sl_endOfInput(d);
+  if (rc == SL_OK) {
+    int L = d->h.levels;
+    uint32_t nv = d->h.nVerts[L], nf = d->h.nFaces[L];
+    const lift_Csr *f = mesh_hierFaces(&d->h, L);
+    out->pos = malloc(3 * (size_t)nv * sizeof *out->pos);
+    out->faceStart = malloc(((size_t)nf + 1) * sizeof *out->faceStart);
+    out->faceIndex = malloc((size_t)f->start[nf] * sizeof *out->faceIndex);
+    if (!out->pos || !out->faceStart || !out->faceIndex) {
+      sl_freeMesh(out);
+      rc = SL_ERR_MEMORY;
+    } else {
+      out->vertexCount = nv;
+      out->faceCount = nf;
+      out->hasQuant = d->fi.hasQuant;
+      memcpy(out->origin, d->fi.origin, sizeof out->origin);
+      out->step = d->fi.step;
+      if (!d->fi.keepOrder) {
+        memcpy(out->pos, d->xyz, 3 * (size_t)nv * sizeof *out->pos);
+        memcpy(out->faceStart, f->start, ((size_t)nf + 1) * sizeof *out->faceStart);
+        memcpy(out->faceIndex, f->idx, (size_t)f->start[nf] * sizeof *out->faceIndex);
+      } else { /* back to the input's vertex and face order (FORMAT.md#order-block) */
+        uint32_t *slotToVert = malloc((size_t)nv * sizeof *slotToVert);
+        if (!slotToVert) {
+          sl_freeMesh(out);
+          rc = SL_ERR_MEMORY;
+        } else {
+          for (uint32_t i = 0; i < nv; i++) {
+            slotToVert[d->vertSlot[i]] = i;
+            memcpy(out->pos + 3 * (size_t)i, d->xyz + 3 * (size_t)d->vertSlot[i], 3 * sizeof *out->pos);
+          }
+          uint32_t c = 0;
+          for (uint32_t j = 0; j < nf; j++) {
+            uint32_t g = d->faceSlot[j], a = f->start[g], deg = f->start[g + 1] - a;
+            out->faceStart[j] = c;
+            for (uint32_t t = 0; t < deg; t++) out->faceIndex[c++] = slotToVert[f->idx[a + (d->faceRot[j] + t) % deg]];
+          }
+          out->faceStart[nf] = c;
+          free(slotToVert);
+        }
+      }
+    }
+  }
+  sl_freeDCtx(d);
+  return rc;
+}

@@ -1,0 +1,484 @@
+/* sl_enc.c -- the encoder: detect the hierarchy, run the lifting analysis, write the frame
+ * (docs/FORMAT.md). */
+#include <stdlib.h>
+#include <string.h>
+#include "sl_internal.h"
+
+typedef struct {
+  uint8_t *p;
+  size_t cap, pos;
+  int overflow;
+} enc_Out;
+
+static void out_bytes(enc_Out *o, const void *src, size_t n) {
+  if (o->overflow || n > o->cap - o->pos) {
+    o->overflow = 1;
+    return;
+  }
+  memcpy(o->p + o->pos, src, n);
+  o->pos += n;
+}
+static void out_varint(enc_Out *o, uint32_t v) {
+  uint8_t b[5];
+  out_bytes(o, b, sl_writeVarint(b, v));
+}
+
+/* Everything the encoder derives from the input before writing. */
+typedef struct {
+  mesh_Hier h;
+  lift_Plan *plan;
+  int scheme[SL_MAX_LEVELS];
+  int32_t *coef;            /* 3 * finest vertices: base coefficients then level details      */
+  uint32_t *vertSlot;       /* input vertex -> finest slot (canonical base numbering)          */
+  uint32_t *faceSlot;       /* input face -> finest face                                       */
+  uint8_t *faceRot;
+  uint32_t inputNv, inputNf;
+} enc_State;
+
+static void enc_free(enc_State *st) {
+  mesh_freeHier(&st->h);
+  lift_planFree(st->plan);
+  free(st->coef);
+  free(st->vertSlot);
+  free(st->faceSlot);
+  free(st->faceRot);
+}
+
+size_t sl_compressBound(const sl_Mesh *m) {
+  if (!m) return 0;
+  uint64_t nv = m->vertexCount, nf = m->faceCount, nh = m->faceStart ? m->faceStart[m->faceCount] : 0;
+  /* header + every block stored raw (FORMAT.md#blocks) */
+  uint64_t b = SL_HEADER_MAX + 64 + (SL_MAX_LEVELS + 3) * 16ull + nf + 4 * nh + 12 * nv /* base */
+               + 12 * nv /* details */ + 4 * (nv + nf) + nf /* order */;
+  return b > SIZE_MAX ? SIZE_MAX : (size_t)b;
+}
+
+/* ---- payloads --------------------------------------------------------------------------------------- */
+/* Coded payload of the details of one level into buf; returns its size, or 0 if it did not fit. */
+static size_t code_level(const sl_LevelCtx *c, int levelClass, const int32_t *coef, sl_CoefModels *cm,
+                         uint8_t *buf, size_t cap) {
+  ent_Enc e;
+  ent_encInit(&e, buf, cap);
+  for (uint32_t s = c->first; s < c->end; s++)
+    for (int a = 0; a < 3; a++)
+      ent_encSInt(&e, &cm->m[sl_coefContext(c, levelClass, s, a, coef)], coef[3 * (size_t)s + a]);
+  size_t n;
+  return ent_encFinish(&e, &n) == ENT_OK ? n : 0;
+}
+
+static size_t code_base(const mesh_Hier *h, const int32_t *coef, uint8_t *buf, size_t cap) {
+  sl_BaseModels bm;
+  sl_initBaseModels(&bm);
+  ent_Enc e;
+  ent_encInit(&e, buf, cap);
+  const lift_Csr *f = &h->baseFaces;
+  uint32_t next = 0;
+  for (uint32_t i = 0; i < f->rows; i++) {
+    ent_encUInt(&e, &bm.degree, f->start[i + 1] - f->start[i] - 3);
+    for (uint32_t k = f->start[i]; k < f->start[i + 1]; k++) {
+      uint32_t v = f->idx[k];
+      ent_encBit(&e, &bm.isNew, v == next);
+      if (v == next) next++;
+      else ent_encUInt(&e, &bm.oldIndex, next - 1 - v);
+    }
+  }
+  int32_t prev[3] = {0, 0, 0};
+  for (uint32_t s = 0; s < h->nVerts[0]; s++)
+    for (int a = 0; a < 3; a++) {
+      int32_t x = coef[3 * (size_t)s + a];
+      ent_encSInt(&e, &bm.coord[a], (int32_t)((int64_t)x - prev[a])); /* |x| <= 2^30: no overflow */
+      prev[a] = x;
+    }
+  size_t n;
+  return ent_encFinish(&e, &n) == ENT_OK ? n : 0;
+}
+
+static size_t raw_base(const mesh_Hier *h, const int32_t *coef, uint8_t *buf, size_t cap) {
+  const lift_Csr *f = &h->baseFaces;
+  size_t need = f->rows + 4 * (size_t)f->start[f->rows] + 12 * (size_t)h->nVerts[0], n = 0;
+  if (need > cap) return 0;
+  for (uint32_t i = 0; i < f->rows; i++) {
+    buf[n++] = (uint8_t)(f->start[i + 1] - f->start[i]);
+    for (uint32_t k = f->start[i]; k < f->start[i + 1]; k++, n += 4) sl_put32(buf + n, f->idx[k]);
+  }
+  for (size_t i = 0; i < 3 * (size_t)h->nVerts[0]; i++, n += 4) sl_put32(buf + n, (uint32_t)coef[i]);
+  return n;
+}
+
+/* FORMAT.md#blocks: varint payload size, mode byte, payload, CRC-32 of mode byte and payload. */
+static void write_block(enc_Out *o, int mode, const uint8_t *payload, size_t n) {
+  uint8_t m = (uint8_t)mode;
+  out_varint(o, (uint32_t)n);
+  size_t at = o->pos;
+  out_bytes(o, &m, 1);
+  out_bytes(o, payload, n);
+  uint8_t c[4];
+  if (!o->overflow) sl_put32(c, sl_crc32(o->p + at, n + 1));
+  else memset(c, 0, 4);
+  out_bytes(o, c, 4);
+}
+
+/* ---- scheme selection and analysis -------------------------------------------------------------------- */
+static int candidates(int topo, int out[8]) {
+  int n = 0;
+  if (topo == LIFT_TOPO_QUAD) {
+    static const int q[] = {SL_SCHEME_INTERP_QUAD, SL_SCHEME_CUBIC, SL_SCHEME_CATMULL_CLARK, SL_SCHEME_QUINTIC,
+                            SL_SCHEME_LINEAR};
+    for (size_t i = 0; i < sizeof q / sizeof q[0]; i++) out[n++] = q[i];
+  } else if (topo == LIFT_TOPO_TRI) {
+    out[n++] = SL_SCHEME_INTERP_TRI;
+    out[n++] = SL_SCHEME_LOOP;
+  } else {
+    out[n++] = SL_SCHEME_DOO_SABIN;
+  }
+  return n;
+}
+
+static int make_plan(lift_Plan **plan, const mesh_Hier *h, const int *scheme) {
+  lift_Scheme s[SL_MAX_LEVELS];
+  for (int k = 0; k < h->levels; k++) s[k] = (lift_Scheme)scheme[k];
+  return lift_planCreate(plan, h->lev, h->levels, s);
+}
+
+/* Analysis from the finest level down. With SL_SCHEME_AUTO each step takes the candidate whose details
+ * code smallest (greedy, fresh models); `best` also compares against every single-scheme plan. */
+static int analyze(enc_State *st, const sl_cParams *p, char *why, size_t whyCap) {
+  mesh_Hier *h = &st->h;
+  int L = h->levels;
+  size_t n3 = 3 * (size_t)h->nVerts[L];
+  if (L == 0) return SL_OK;
+  int cand[8], nc = 0;
+  if (p->scheme != SL_SCHEME_AUTO) {
+    if (sl_topologyOfScheme(p->scheme) != (int)h->topo) {
+      sl_setWhy(why, whyCap, "scheme %s does not run on the detected %s hierarchy", sl_schemeName(p->scheme),
+                h->topo == LIFT_TOPO_QUAD ? "quad" : h->topo == LIFT_TOPO_TRI ? "triangle" : "dual");
+      return SL_ERR_PARAM;
+    }
+    cand[nc++] = p->scheme;
+  } else {
+    nc = candidates(h->topo, cand);
+  }
+  /* drop candidates this build cannot plan */
+  int usable[8], nu = 0;
+  for (int i = 0; i < nc; i++) {
+    int sc[SL_MAX_LEVELS];
+    for (int k = 0; k < L; k++) sc[k] = cand[i];
+    lift_Plan *pl = NULL;
+    int rc = make_plan(&pl, h, sc);
+    lift_planFree(pl);
+    if (rc == LIFT_ERR_MEMORY) return SL_ERR_MEMORY;
+    if (rc == LIFT_OK) usable[nu++] = cand[i];
+  }
+  if (nu == 0) {
+    sl_setWhy(why, whyCap, "no wavelet scheme available for this hierarchy");
+    return SL_ERR_TOPOLOGY;
+  }
+  int32_t *work = malloc(n3 * sizeof *work), *trial = malloc(n3 * sizeof *trial);
+  size_t scratchCap = 16 + 12 * (size_t)h->nVerts[L];
+  uint8_t *scratch = malloc(scratchCap);
+  sl_CoefModels *cm = malloc(sizeof *cm);
+  int rc = SL_OK;
+  if (!work || !trial || !scratch || !cm) { rc = SL_ERR_MEMORY; goto done; }
+  memcpy(work, st->coef, n3 * sizeof *work);
+  for (int k = 0; k < L; k++) st->scheme[k] = usable[0];
+  for (int k = L - 1; k >= 0; k--) {
+    size_t bestSize = SIZE_MAX;
+    int bestScheme = usable[0];
+    size_t n3k = 3 * (size_t)h->nVerts[k + 1];
+    for (int i = 0; i < nu; i++) {
+      int sc[SL_MAX_LEVELS];
+      memcpy(sc, st->scheme, sizeof sc);
+      for (int j = 0; j <= k; j++) sc[j] = usable[i];
+      lift_Plan *pl = NULL;
+      if ((rc = make_plan(&pl, h, sc)) != LIFT_OK) { rc = SL_ERR_MEMORY; goto done; }
+      memcpy(trial, work, n3k * sizeof *trial);
+      int arc = lift_analyzeStep(pl, k, trial);
+      lift_planFree(pl);
+      if (arc != LIFT_OK) continue;
+      size_t size = SIZE_MAX;
+      if (nu > 1) {
+        sl_LevelCtx c;
+        if (sl_buildLevelCtx(&c, &h->lev[k], h->nVerts[0]) != SL_OK) { rc = SL_ERR_MEMORY; goto done; }
+        sl_initCoefModels(cm);
+        /* coarser coefficients are not final yet: the context sees this level's values only */
+        size = code_level(&c, sl_levelClass(k + 1, L), trial, cm, scratch, scratchCap);
+        sl_freeLevelCtx(&c);
+        if (size == 0) size = SIZE_MAX - 1;
+      }
+      if (size < bestSize || i == 0) {
+        bestSize = size;
+        bestScheme = usable[i];
+      }
+    }
+    st->scheme[k] = bestScheme;
+    for (int j = 0; j < k; j++) st->scheme[j] = bestScheme;
+    lift_Plan *pl = NULL;
+    if (make_plan(&pl, h, st->scheme) != LIFT_OK) { rc = SL_ERR_MEMORY; goto done; }
+    int arc = lift_analyzeStep(pl, k, work);
+    lift_planFree(pl);
+    if (arc != LIFT_OK) {
+      sl_setWhy(why, whyCap, "lifting overflowed at level %d (coordinates too large)", k + 1);
+      rc = SL_ERR_RANGE;
+      goto done;
+    }
+  }
+  memcpy(st->coef, work, n3 * sizeof *work);
+  (void)p->best;
+done:
+  free(work);
+  free(trial);
+  free(scratch);
+  free(cm);
+  return rc;
+}
+
+/* ---- detection and canonical numbering ------------------------------------------------------------- */
+static int mesh_rc(int rc) {
+  switch (rc) {
+    case MESH_ERR_MEMORY: return SL_ERR_MEMORY;
+    case MESH_ERR_LIMIT: return SL_ERR_LIMIT;
+    case MESH_ERR_INVALID: return SL_ERR_INVALID_MESH;
+    case MESH_ERR_NOSTRUCT: return SL_ERR_TOPOLOGY;
+    default: return SL_ERR_PARAM;
+  }
+}
+
+static int prepare(enc_State *st, const sl_Mesh *m, const sl_cParams *p, char *why, size_t whyCap) {
+  mesh_Mesh view;
+  memset(&view, 0, sizeof view);
+  view.nv = m->vertexCount;
+  view.nf = m->faceCount;
+  view.ipos = m->pos;
+  view.faceStart = m->faceStart;
+  view.faceIdx = m->faceIndex;
+  mesh_Err err = {{0}};
+  int rc = mesh_validate(&view, 0, &err);
+  if (rc < 0) {
+    sl_setWhy(why, whyCap, "invalid mesh: %s", err.msg);
+    return SL_ERR_INVALID_MESH;
+  }
+  mesh_Detect d;
+  memset(&d, 0, sizeof d);
+  int maxL = p->maxLevels < SL_MAX_LEVELS ? p->maxLevels : SL_MAX_LEVELS;
+  int topo = p->topology;
+  if (topo == SL_TOPO_ANY && p->scheme != SL_SCHEME_AUTO) topo = sl_topologyOfScheme(p->scheme);
+  rc = mesh_detect(&d, &view, topo, maxL, &err);
+  if (rc < 0) {
+    sl_setWhy(why, whyCap, "%s", err.msg);
+    mesh_freeDetect(&d);
+    return mesh_rc(rc);
+  }
+  if (d.levels == 0) {
+    sl_setWhy(why, whyCap, "no subdivision connectivity: %s", err.msg[0] ? err.msg : "no level found");
+    mesh_freeDetect(&d);
+    return SL_ERR_TOPOLOGY;
+  }
+  /* canonical base numbering: vertices by first appearance in the base faces (FORMAT.md#base-block) */
+  uint32_t bnv = d.baseNv, *ren = malloc((size_t)bnv * sizeof *ren);
+  uint32_t nh = d.baseFaceStart[d.baseNf];
+  uint32_t *idx = malloc((size_t)nh * sizeof *idx + 1);
+  if (!ren || !idx) {
+    free(ren);
+    free(idx);
+    mesh_freeDetect(&d);
+    return SL_ERR_MEMORY;
+  }
+  for (uint32_t v = 0; v < bnv; v++) ren[v] = LIFT_NONE;
+  uint32_t next = 0;
+  for (uint32_t k = 0; k < nh; k++) {
+    uint32_t v = d.baseFaceIdx[k];
+    if (ren[v] == LIFT_NONE) ren[v] = next++;
+    idx[k] = ren[v];
+  }
+  rc = mesh_buildHier(&st->h, d.topo, d.levels, bnv, d.baseNf, d.baseFaceStart, idx, 0, &err);
+  free(idx);
+  if (rc < 0 || next != bnv) {
+    sl_setWhy(why, whyCap, "cannot rebuild the detected hierarchy: %s", err.msg);
+    free(ren);
+    mesh_freeDetect(&d);
+    return rc < 0 ? mesh_rc(rc) : SL_ERR_TOPOLOGY;
+  }
+  st->vertSlot = d.vertSlot;
+  st->faceSlot = d.faceSlot;
+  st->faceRot = d.faceRot;
+  d.vertSlot = NULL;
+  d.faceSlot = NULL;
+  d.faceRot = NULL;
+  mesh_freeDetect(&d);
+  st->inputNv = m->vertexCount;
+  st->inputNf = m->faceCount;
+  for (uint32_t i = 0; i < m->vertexCount; i++)
+    if (st->vertSlot[i] < bnv) st->vertSlot[i] = ren[st->vertSlot[i]];
+  free(ren);
+  int L = st->h.levels;
+  if (st->h.nVerts[L] != m->vertexCount || st->h.nFaces[L] != m->faceCount) {
+    sl_setWhy(why, whyCap, "internal error: detected hierarchy does not cover the mesh");
+    return SL_ERR_TOPOLOGY;
+  }
+  size_t n3 = 3 * (size_t)m->vertexCount;
+  st->coef = malloc(n3 * sizeof *st->coef);
+  if (!st->coef) return SL_ERR_MEMORY;
+  for (uint32_t i = 0; i < m->vertexCount; i++)
+    memcpy(st->coef + 3 * (size_t)st->vertSlot[i], m->pos + 3 * (size_t)i, 3 * sizeof(int32_t));
+  return SL_OK;
+}
+
+/* ---- frame ------------------------------------------------------------------------------------------- */
+static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc_Out *o, sl_encodeInfo *info) {
+  const mesh_Hier *h = &st->h;
+  int L = h->levels;
+  uint8_t hdr[SL_HEADER_MAX];
+  enc_Out ho = {hdr, sizeof hdr, 0, 0};
+  out_bytes(&ho, SL_MAGIC, 4);
+  uint8_t fixed[4] = {SL_FORMAT_VERSION, (uint8_t)((m->hasQuant ? SL_FLAG_QUANT : 0) | (p->keepOrder ? SL_FLAG_ORDER : 0)),
+                      (uint8_t)h->topo, (uint8_t)L};
+  out_bytes(&ho, fixed, 4);
+  for (int k = 0; k < L; k++) {
+    uint8_t s = (uint8_t)st->scheme[k];
+    out_bytes(&ho, &s, 1);
+  }
+  for (int k = 0; k <= L; k++) {
+    const lift_Csr *f = mesh_hierFaces(h, k);
+    out_varint(&ho, h->nVerts[k]);
+    out_varint(&ho, h->nFaces[k]);
+    out_varint(&ho, f->start[f->rows]);
+  }
+  if (m->hasQuant) {
+    uint8_t q[32];
+    for (int c = 0; c < 3; c++) sl_putF64(q + 8 * c, m->origin[c]);
+    sl_putF64(q + 24, m->step);
+    out_bytes(&ho, q, 32);
+  }
+  uint8_t crc[4];
+  sl_put32(crc, sl_crc32(hdr, ho.pos));
+  out_bytes(&ho, crc, 4);
+  out_bytes(o, hdr, ho.pos);
+  size_t mark = o->pos;
+
+  size_t cap = 64 + 12 * (size_t)h->nVerts[L] + 5 * (size_t)h->baseFaces.start[h->baseFaces.rows] +
+               h->baseFaces.rows + 8 * ((size_t)st->inputNv + st->inputNf);
+  uint8_t *buf = malloc(cap);
+  sl_CoefModels *cm = malloc(sizeof *cm), *saved = malloc(sizeof *saved);
+  int rc = SL_OK;
+  if (!buf || !cm || !saved) { rc = SL_ERR_MEMORY; goto done; }
+
+  /* base block: coded unless the raw form is smaller */
+  size_t rawN = raw_base(h, st->coef, buf, cap);
+  size_t codedN = code_base(h, st->coef, buf + rawN, cap - rawN);
+  if (codedN && codedN < rawN) write_block(o, SL_BLOCK_CODED, buf + rawN, codedN);
+  else write_block(o, SL_BLOCK_RAW, buf, rawN);
+  if (info) info->baseBytes = o->pos - mark;
+
+  sl_initCoefModels(cm);
+  for (int j = 1; j <= L; j++) {
+    mark = o->pos;
+    sl_LevelCtx c;
+    if (sl_buildLevelCtx(&c, &h->lev[j - 1], h->nVerts[0]) != SL_OK) { rc = SL_ERR_MEMORY; goto done; }
+    size_t raw = 12 * (size_t)(c.end - c.first);
+    memcpy(saved, cm, sizeof *cm);
+    size_t n = code_level(&c, sl_levelClass(j, L), st->coef, cm, buf, raw < cap ? raw : cap);
+    if (n && n < raw) {
+      write_block(o, SL_BLOCK_CODED, buf, n);
+    } else { /* stored: the decoder's models do not see this level, so neither may ours */
+      memcpy(cm, saved, sizeof *cm);
+      for (size_t i = 0; i < 3 * (size_t)(c.end - c.first); i++)
+        sl_put32(buf + 4 * i, (uint32_t)st->coef[3 * (size_t)c.first + i]);
+      write_block(o, SL_BLOCK_RAW, buf, raw);
+    }
+    sl_freeLevelCtx(&c);
+    if (info) info->levelBytes[j - 1] = o->pos - mark;
+  }
+
+  if (p->keepOrder) { /* FORMAT.md#order-block: bypass-coded permutation and rotations */
+    mark = o->pos;
+    ent_Enc e;
+    ent_encInit(&e, buf, cap);
+    int vb = (int)sl_bitlen(st->inputNv - 1), fb = (int)sl_bitlen(st->inputNf - 1);
+    for (uint32_t i = 0; i < st->inputNv; i++) ent_encBypass(&e, st->vertSlot[i], vb);
+    const lift_Csr *ff = mesh_hierFaces(h, L);
+    for (uint32_t j = 0; j < st->inputNf; j++) {
+      ent_encBypass(&e, st->faceSlot[j], fb);
+      uint32_t deg = ff->start[st->faceSlot[j] + 1] - ff->start[st->faceSlot[j]];
+      ent_encBypass(&e, st->faceRot[j], (int)sl_bitlen(deg - 1));
+    }
+    size_t n;
+    if (ent_encFinish(&e, &n) != ENT_OK) { rc = SL_ERR_MEMORY; goto done; }
+    write_block(o, SL_BLOCK_CODED, buf, n);
+    if (info) info->orderBytes = o->pos - mark;
+  }
+  if (info) {
+    info->topology = (int)h->topo;
+    info->levels = L;
+    for (int k = 0; k < L; k++) info->scheme[k] = st->scheme[k];
+    for (int k = 0; k <= L; k++) {
+      info->vertexCount[k] = h->nVerts[k];
+      info->faceCount[k] = h->nFaces[k];
+    }
+    info->headerBytes = ho.pos;
+    info->totalBytes = o->pos;
+  }
+done:
+  free(buf);
+  free(cm);
+  free(saved);
+  return rc;
+}
+
+int sl_compress(void *dst, size_t dstCap, size_t *dstSize, const sl_Mesh *m, const sl_cParams *p,
+                sl_encodeInfo *info, char *why, size_t whyCap) {
+  sl_cParams def;
+  if (!p) {
+    sl_defaultCParams(&def);
+    p = &def;
+  }
+  if (why && whyCap) why[0] = 0;
+  if (info) memset(info, 0, sizeof *info);
+  if (!dst || !dstSize || !m || !m->pos || !m->faceStart || !m->faceIndex || m->vertexCount == 0 ||
+      m->faceCount == 0) {
+    sl_setWhy(why, whyCap, "empty mesh or missing buffers");
+    return SL_ERR_PARAM;
+  }
+  if (p->scheme < 0 || (p->scheme != SL_SCHEME_AUTO && !sl_topologyOfScheme(p->scheme)) || p->topology < 0 ||
+      p->topology > SL_TOPO_DUAL || p->maxLevels < 1) {
+    sl_setWhy(why, whyCap, "invalid parameters");
+    return SL_ERR_PARAM;
+  }
+  if (lift_checkRange(m->pos, m->vertexCount) != LIFT_OK) {
+    sl_setWhy(why, whyCap, "coordinates must lie within +-%d", SL_MAX_COORD);
+    return SL_ERR_RANGE;
+  }
+  enc_State st;
+  memset(&st, 0, sizeof st);
+  int rc = prepare(&st, m, p, why, whyCap);
+  if (rc == SL_OK) rc = analyze(&st, p, why, whyCap);
+  enc_Out o = {dst, dstCap, 0, 0};
+  if (rc == SL_OK) rc = write_frame(&st, m, p, &o, info);
+  if (rc == SL_OK && o.overflow) {
+    sl_setWhy(why, whyCap, "destination buffer too small (%zu bytes)", dstCap);
+    rc = SL_ERR_DST_SMALL;
+  }
+  if (rc == SL_OK) *dstSize = o.pos;
+  else if (why && whyCap && !why[0]) sl_setWhy(why, whyCap, "%s", sl_errorName(rc));
+  enc_free(&st);
+  return rc;
+}
+
+int sl_compressAlloc(void **dst, size_t *dstSize, const sl_Mesh *m, const sl_cParams *p, sl_encodeInfo *info,
+                     char *why, size_t whyCap) {
+  if (!dst || !dstSize) return SL_ERR_PARAM;
+  *dst = NULL;
+  size_t cap = sl_compressBound(m);
+  uint8_t *buf = cap ? malloc(cap) : NULL;
+  if (!buf) {
+    sl_setWhy(why, whyCap, cap ? "out of memory" : "empty mesh");
+    return cap ? SL_ERR_MEMORY : SL_ERR_PARAM;
+  }
+  int rc = sl_compress(buf, cap, dstSize, m, p, info, why, whyCap);
+  if (rc != SL_OK) {
+    free(buf);
+    return rc;
+  }
+  uint8_t *shrunk = realloc(buf, *dstSize ? *dstSize : 1);
+  *dst = shrunk ? shrunk : buf;
+  return SL_OK;
+}

@@ -1,0 +1,104 @@
+/* sl_internal.h -- codec internals shared by the encoder (sl_enc.c) and the decoder (sl_dec.c).
+ * Every constant here is part of the stream format: docs/FORMAT.md is the specification. */
+#ifndef SL_INTERNAL_H
+#define SL_INTERNAL_H
+
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include "ent.h"
+#include "lift.h"
+#include "mesh_hier.h"
+#include "sublift.h"
+
+#define SL_MAGIC "SLFT"                 /* FORMAT.md#header */
+#define SL_FLAG_QUANT 0x01u
+#define SL_FLAG_ORDER 0x02u
+#define SL_FLAGS_KNOWN (SL_FLAG_QUANT | SL_FLAG_ORDER)
+#define SL_BLOCK_CODED 0                /* FORMAT.md#blocks: payload is range-coded */
+#define SL_BLOCK_RAW 1                  /* payload is stored little-endian          */
+#define SL_DEFAULT_MAX_VERTICES (1u << 26)
+#define SL_HEADER_MAX 1024              /* no valid header is longer                */
+
+/* ---- byte helpers ---------------------------------------------------------------------------------- */
+uint32_t sl_crc32(const uint8_t *p, size_t n);
+/* LEB128: at most 5 bytes, value < 2^32. Returns bytes used, 0 if more input is needed, -1 if invalid. */
+int sl_readVarint(const uint8_t *p, size_t n, uint32_t *v);
+size_t sl_writeVarint(uint8_t *p, uint32_t v); /* writes 1..5 bytes */
+void sl_put32(uint8_t *p, uint32_t v);
+uint32_t sl_get32(const uint8_t *p);
+void sl_putF64(uint8_t *p, double v);
+double sl_getF64(const uint8_t *p);
+void sl_setWhy(char *why, size_t cap, const char *fmt, ...);
+
+/* Counts of a hierarchy as the header records them. */
+int sl_topologyOfScheme(int scheme);     /* SL_TOPO_* of a scheme id, 0 if unknown */
+
+/* ---- coefficient context model (FORMAT.md#coefficients) -------------------------------------------- */
+#define SL_CTX_LEVELS 3   /* finest, next finest, all coarser                                     */
+#define SL_CTX_TYPES 2    /* quad: edge point / face point; other topologies: one type            */
+#define SL_CTX_SAME 8     /* buckets of the same-level neighbour magnitude                        */
+#define SL_CTX_COARSE 3   /* buckets of the coarser-level neighbour magnitude                      */
+#define SL_CTX_COUNT (SL_CTX_LEVELS * SL_CTX_TYPES * SL_CTX_SAME * SL_CTX_COARSE)
+
+/* Per level: for each detail slot, the neighbours whose coefficients the decoder knows before it. */
+typedef struct {
+  uint32_t first, end;        /* detail slots [first, end) of this level                           */
+  uint32_t typeSplit;         /* slots >= typeSplit are of type 1 (quad face points)               */
+  uint32_t *sameStart, *same; /* CSR over detail slots: earlier detail slots of the same level     */
+  uint32_t *coarseStart, *coarse; /* CSR: coarser slots that hold details of coarser levels          */
+} sl_LevelCtx;
+
+int sl_buildLevelCtx(sl_LevelCtx *c, const lift_Level *lv, uint32_t baseVerts);
+void sl_freeLevelCtx(sl_LevelCtx *c);
+
+typedef struct {
+  ent_IntModel m[SL_CTX_COUNT];
+} sl_CoefModels;
+void sl_initCoefModels(sl_CoefModels *cm);
+
+/* Context index of slot s (a detail slot of c), axis `axis`, given the coefficients known so far. */
+static inline uint32_t sl_bitlen(uint32_t x) { return x ? 32u - (uint32_t)__builtin_clz(x) : 0u; }
+static inline int sl_coefContext(const sl_LevelCtx *c, int levelClass, uint32_t s, int axis,
+                                 const int32_t *xyz) {
+  uint32_t i = s - c->first;
+  uint64_t sum = 0;
+  uint32_t n0 = c->sameStart[i], n1 = c->sameStart[i + 1];
+  for (uint32_t k = n0; k < n1; k++) {
+    int64_t v = xyz[3 * (size_t)c->same[k] + axis];
+    sum += (uint64_t)(v < 0 ? -v : v);
+  }
+  uint32_t b1 = 0;
+  if (n1 > n0) {
+    uint64_t a = 2 * sum / (n1 - n0);
+    b1 = sl_bitlen(a > 0xffffffu ? 0xffffffu : (uint32_t)a);
+    if (b1 > SL_CTX_SAME - 1) b1 = SL_CTX_SAME - 1;
+  }
+  sum = 0;
+  n0 = c->coarseStart[i];
+  n1 = c->coarseStart[i + 1];
+  for (uint32_t k = n0; k < n1; k++) {
+    int64_t v = xyz[3 * (size_t)c->coarse[k] + axis];
+    sum += (uint64_t)(v < 0 ? -v : v);
+  }
+  uint32_t b2 = 0;
+  if (n1 > n0) {
+    uint64_t a = 2 * sum / (n1 - n0);
+    b2 = sl_bitlen(a > 0xffffffu ? 0xffffffu : (uint32_t)a);
+    if (b2 > SL_CTX_COARSE - 1) b2 = SL_CTX_COARSE - 1;
+  }
+  uint32_t type = s >= c->typeSplit;
+  return (int)(((levelClass * SL_CTX_TYPES + type) * SL_CTX_SAME + b1) * SL_CTX_COARSE + b2);
+}
+static inline int sl_levelClass(int level, int levels) {
+  return level == levels ? 0 : level == levels - 1 ? 1 : 2;
+}
+
+/* ---- base mesh models (FORMAT.md#base-block) -------------------------------------------------------- */
+typedef struct {
+  ent_IntModel degree, oldIndex, coord[3];
+  ent_Bit isNew;
+} sl_BaseModels;
+void sl_initBaseModels(sl_BaseModels *bm);
+
+#endif
