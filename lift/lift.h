@@ -97,21 +97,25 @@ int lift_schemeTopology(lift_Scheme s);          /* LIFT_TOPO_* the scheme runs 
  * each level may use its own scheme of the hierarchy's topology. Plans are immutable after creation
  * and may be shared by threads. */
 typedef struct lift_Plan lift_Plan;
+/* lev[0..levels) is copied shallowly: the arrays it points to (the mesh_Hier) must outlive the plan.
+ * Fails with LIFT_ERR_PARAM (unknown/unimplemented scheme), LIFT_ERR_TOPOLOGY (scheme/topology mismatch,
+ * a row longer than 1024 entries), LIFT_ERR_RANGE (a fixed-point weight out of range), LIFT_ERR_MEMORY. */
 int  lift_planCreate(lift_Plan **plan, const lift_Level *lev, int levels, const lift_Scheme *schemes);
 void lift_planFree(lift_Plan *plan); /* accepts NULL */
 
 /* One step in place over the first lev[k].nFine slots of xyz (interleaved xyz, int32):
  * analysis turns level k+1 positions into level k scaling values (slots < nv) + details (the rest);
  * synthesis is its exact inverse. */
-void lift_analyzeStep(const lift_Plan *plan, int k, int32_t *xyz);
+int  lift_analyzeStep(const lift_Plan *plan, int k, int32_t *xyz); /* LIFT_ERR_RANGE if a value left int32 */
 void lift_synthesizeStep(const lift_Plan *plan, int k, int32_t *xyz);
 /* All steps: analysis from L down to 0; synthesis from 0 up to level `upto` (0..L). */
 int  lift_analyze(const lift_Plan *plan, int32_t *xyz);   /* checks the range first: LIFT_ERR_RANGE */
 void lift_synthesize(const lift_Plan *plan, int32_t *xyz, int upto);
 
 /* True-scale preview of level k (0..L) from its stored scaling values (after synthesis to level k):
- * out[3*i+c] = xyz[3*i+c] / scale(k, i), the MATH.md preview rule (4^(L-k) for B-spline levels,
- * 1/sigma for scale-tracked slots, 1 for interpolating levels). */
+ * out[3*i+c] = xyz[3*i+c] / scale(k, i). scale(k, i) = sigma, the factor by which stored values exceed
+ * true-unit values (MATH.md preview rule): 4^-(L-k) for B-spline levels (each contributes 1/4), the
+ * product of beta's for scale-tracked slots, 1 for interpolating levels and for k = L. */
 void lift_preview(const lift_Plan *plan, int k, const int32_t *xyz, double *out);
 /* scale(k, i) for the slots of level k (nVerts(k) values). */
 void lift_levelScale(const lift_Plan *plan, int k, double *scaleOut);

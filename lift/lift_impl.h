@@ -17,7 +17,10 @@ typedef struct {
    * updated for detail slots. Must be a deterministic function of connectivity only. */
   int (*prepare)(void **state, const lift_Level *lv, double *sigmaFine, double *sigmaCoarse);
   void (*freeState)(void *state);
-  void (*fwd)(const void *state, const lift_Level *lv, int32_t *xyz);
+  /* Analysis in place; returns nonzero if a result left the int32 range (the step is then not
+   * invertible and the caller reports LIFT_ERR_RANGE). Accumulators must not overflow int64 for any
+   * int32 input (bound the weights and row lengths at prepare time). */
+  int (*fwd)(const void *state, const lift_Level *lv, int32_t *xyz);
   void (*inv)(const void *state, const lift_Level *lv, int32_t *xyz);
   /* zero-detail float refinement, pos holds nFine*3 doubles with the coarse ones in [0, 3*nv) */
   void (*refineZero)(const void *state, const lift_Level *lv, double *pos);
@@ -32,5 +35,27 @@ static inline int64_t lift_floorDiv(int64_t a, int64_t d) {
 static inline int64_t lift_roundShift(int64_t a, int s) {
   return lift_floorDiv(a + ((int64_t)1 << (s - 1)), (int64_t)1 << s);
 }
+
+/* Longest neighbour row (valence, face degree) any scheme accepts: keeps int64 sums of int32 values
+ * times small integer weights exact (prepare returns LIFT_ERR_TOPOLOGY beyond it). */
+#define LIFT_MAX_ROW 1024
+
+/* Store an int64 result into int32 storage; *ovf |= 1 when it does not fit. */
+static inline int32_t lift_store(int64_t v, int *ovf) {
+  *ovf |= (v < INT32_MIN) | (v > INT32_MAX);
+  return (int32_t)(uint32_t)(uint64_t)v;
+}
+
+/* cos(2*pi*j/n) from IEEE + - * / only (bit-identical on every conforming compiler): literals for
+ * j = 1, n <= 32, otherwise octant reduction and Taylor series (lift_plan.c). */
+double lift_cos2pi(uint32_t j, uint32_t n);
+
+/* Test hook (lift_loop.c): Loop update weights of edge e in true units; writes up to 4 vertices and
+ * weights, returns their count (0: singular system, no update), -1 on bad arguments. */
+int lift_loopUpdateWeights(const lift_Level *lv, uint32_t e, uint32_t *verts, double *w);
+
+/* The scheme tables (lift_plan.c indexes them by lift_Scheme). */
+extern const lift_SchemeOps lift_opsLinear, lift_opsCubic, lift_opsQuintic, lift_opsLoop;
+extern const lift_SchemeOps lift_opsCatmullClark, lift_opsDooSabin; /* lift_cc.c, lift_ds.c */
 
 #endif

@@ -1,0 +1,479 @@
+/* t_lift_ds.c -- Doo-Sabin integer lifting wavelets (lift/lift_ds.c) on dual hierarchies:
+ * exact round trips (random, +-2^24 extremes, smooth data) over closed meshes with face degrees and
+ * valences 3..12, L = 1..5; zero-detail synthesis == Doo-Sabin subdivision by an independent oracle;
+ * the LDL^T pivots of MATH.md §5 from the scales; small details on Doo-Sabin surfaces; errors; the
+ * order-0 entropy of the coefficients. `t_lift_ds --dump` prints a coefficient hash (bit-exactness). */
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "lift_impl.h"
+#include "mesh_hier.h"
+#include "test.h"
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+/* ---- base meshes -------------------------------------------------------------------------------- */
+#define G_MAXV 512
+#define G_MAXC 2048
+typedef struct {
+  const char *name;
+  uint32_t nv, nf;
+  uint32_t start[G_MAXV + 1], idx[G_MAXC];
+  double pos[3 * G_MAXV];
+} g_Mesh;
+
+static void g_face(g_Mesh *m, int n, const uint32_t *c) {
+  if (m->nf == 0) m->start[0] = 0;
+  for (int i = 0; i < n; i++) m->idx[m->start[m->nf] + i] = c[i];
+  m->start[m->nf + 1] = m->start[m->nf] + (uint32_t)n;
+  m->nf++;
+}
+static void g_vert(g_Mesh *m, double x, double y, double z) {
+  m->pos[3 * m->nv] = x, m->pos[3 * m->nv + 1] = y, m->pos[3 * m->nv + 2] = z;
+  m->nv++;
+}
+static void g_cube(g_Mesh *m) {
+  static const uint32_t F[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
+  memset(m, 0, sizeof *m);
+  m->name = "cube";
+  for (int i = 0; i < 8; i++) g_vert(m, (i & 1) ^ ((i >> 1) & 1) ? 1 : -1, (i & 2) ? 1 : -1, (i & 4) ? 1 : -1);
+  for (int f = 0; f < 6; f++) g_face(m, 4, F[f]);
+}
+/* n-gon prism: caps are n-gons, all vertices valence 3 */
+static void g_prism(g_Mesh *m, int n, int caps) {
+  memset(m, 0, sizeof *m);
+  m->name = caps ? "prism" : "open cylinder";
+  for (int s = 0; s < 2; s++)
+    for (int i = 0; i < n; i++) g_vert(m, cos(2 * M_PI * i / n), sin(2 * M_PI * i / n), s ? 1 : -1);
+  uint32_t c[128];
+  if (caps) {
+    for (int i = 0; i < n; i++) c[i] = (uint32_t)(n - 1 - i);
+    g_face(m, n, c);
+    for (int i = 0; i < n; i++) c[i] = (uint32_t)(n + i);
+    g_face(m, n, c);
+  }
+  for (int i = 0; i < n; i++) {
+    uint32_t q[4] = {(uint32_t)i, (uint32_t)((i + 1) % n), (uint32_t)(n + (i + 1) % n), (uint32_t)(n + i)};
+    g_face(m, 4, q);
+  }
+}
+/* bipyramid: two apices of valence n, triangles; open = one pyramid only (boundary ring) */
+static void g_bipyramid(g_Mesh *m, int n, int open) {
+  memset(m, 0, sizeof *m);
+  m->name = open ? "open cone" : "bipyramid";
+  for (int i = 0; i < n; i++) g_vert(m, cos(2 * M_PI * i / n), sin(2 * M_PI * i / n), 0.1 * (i % 3));
+  g_vert(m, 0, 0, 1.3);
+  if (!open) g_vert(m, 0.1, 0, -1.1);
+  for (int i = 0; i < n; i++) {
+    uint32_t t[3] = {(uint32_t)i, (uint32_t)((i + 1) % n), (uint32_t)n};
+    g_face(m, 3, t);
+    if (!open) {
+      uint32_t u[3] = {(uint32_t)((i + 1) % n), (uint32_t)i, (uint32_t)n + 1};
+      g_face(m, 3, u);
+    }
+  }
+}
+static void g_torus(g_Mesh *m, int a, int b) {
+  memset(m, 0, sizeof *m);
+  m->name = "torus";
+  for (int i = 0; i < a; i++)
+    for (int j = 0; j < b; j++) {
+      double u = 2 * M_PI * i / a, v = 2 * M_PI * j / b;
+      g_vert(m, (2 + cos(v)) * cos(u), (2 + cos(v)) * sin(u), sin(v));
+    }
+  for (int i = 0; i < a; i++)
+    for (int j = 0; j < b; j++) {
+      uint32_t q[4] = {(uint32_t)(i * b + j), (uint32_t)(((i + 1) % a) * b + j), (uint32_t)(((i + 1) % a) * b + (j + 1) % b),
+                       (uint32_t)(i * b + (j + 1) % b)};
+      g_face(m, 4, q);
+    }
+}
+/* ---- independent Doo-Sabin oracle ---------------------------------------------------------------- */
+/* corner i of an n-gon: sum_j a_{j-i} v_j, a_0 = (n+5)/(4n), a_j = (3 + 2 cos(2 pi j/n))/(4n) */
+static void o_doosabin(const lift_Level *lv, const double *X, double *Y) {
+  for (uint32_t f = 0; f < lv->nf; f++) {
+    uint32_t o = lv->faceVerts.start[f], n = lv->faceVerts.start[f + 1] - o;
+    for (uint32_t i = 0; i < n; i++)
+      for (int c = 0; c < 3; c++) {
+        double acc = 0;
+        for (uint32_t j = 0; j < n; j++) {
+          uint32_t d = (j + n - i) % n;
+          double a = d == 0 ? (n + 5.0) / (4.0 * n) : (3.0 + 2.0 * cos(2 * M_PI * d / n)) / (4.0 * n);
+          acc += a * X[3 * lv->faceVerts.idx[o + j] + c];
+        }
+        Y[3 * lv->faceCorners.idx[o + i] + c] = acc;
+      }
+  }
+}
+
+typedef struct {
+  mesh_Hier h;
+  lift_Plan *plan;
+  uint32_t nFine;
+} t_Setup;
+
+static int setup(t_Setup *s, const g_Mesh *m, int L) {
+  mesh_Err err = {{0}};
+  memset(s, 0, sizeof *s);
+  if (mesh_buildHier(&s->h, LIFT_TOPO_DUAL, L, m->nv, m->nf, m->start, m->idx, 1u << 22, &err)) {
+    fprintf(stderr, "%s L=%d: %s\n", m->name, L, err.msg);
+    return -1;
+  }
+  lift_Scheme sch[MESH_MAX_LEVELS];
+  for (int k = 0; k < L; k++) sch[k] = LIFT_DOO_SABIN;
+  int rc = lift_planCreate(&s->plan, s->h.lev, L, sch);
+  if (rc) {
+    fprintf(stderr, "%s L=%d: planCreate %d\n", m->name, L, rc);
+    mesh_freeHier(&s->h);
+    return rc;
+  }
+  s->nFine = s->h.nVerts[L];
+  return 0;
+}
+static void teardown(t_Setup *s) {
+  lift_planFree(s->plan);
+  mesh_freeHier(&s->h);
+}
+
+static double *refineAll(const t_Setup *s, const g_Mesh *m) {
+  double *X = malloc(3 * (size_t)s->nFine * sizeof *X), *Y = malloc(3 * (size_t)s->nFine * sizeof *Y);
+  memcpy(X, m->pos, 3 * (size_t)m->nv * sizeof *X);
+  for (int k = 0; k < s->h.levels; k++) {
+    o_doosabin(&s->h.lev[k], X, Y);
+    memcpy(X, Y, 3 * (size_t)s->h.nVerts[k + 1] * sizeof *X);
+  }
+  free(Y);
+  return X;
+}
+
+/* smooth closed-ish data: positions pushed to a bumpy sphere around the centroid, scaled, quantized */
+static void smoothData(const double *X, uint32_t n, double scale, int32_t *out) {
+  double cen[3] = {0, 0, 0};
+  for (uint32_t i = 0; i < n; i++)
+    for (int c = 0; c < 3; c++) cen[c] += X[3 * i + c] / n;
+  for (uint32_t i = 0; i < n; i++) {
+    double d[3], r = 0;
+    for (int c = 0; c < 3; c++) d[c] = X[3 * i + c] - cen[c], r += d[c] * d[c];
+    r = sqrt(r);
+    double u[3] = {d[0] / r, d[1] / r, d[2] / r};
+    double rr = 1 + 0.2 * sin(3 * u[0]) * cos(2 * u[1]) + 0.1 * sin(5 * u[2]);
+    for (int c = 0; c < 3; c++) out[3 * i + c] = (int32_t)floor(scale * rr * u[c] + 0.5);
+  }
+}
+
+static int roundTrip(const t_Setup *s, const int32_t *in, int32_t *maxAbs) {
+  size_t n = 3 * (size_t)s->nFine;
+  int32_t *x = malloc(n * sizeof *x);
+  memcpy(x, in, n * sizeof *x);
+  int rc = lift_analyze(s->plan, x);
+  if (rc) {
+    free(x);
+    return rc;
+  }
+  for (size_t i = 0; i < n; i++) {
+    int32_t a = x[i] < 0 ? -x[i] : x[i];
+    if (a > *maxAbs) *maxAbs = a;
+  }
+  lift_synthesize(s->plan, x, s->h.levels);
+  int same = memcmp(x, in, n * sizeof *x) == 0;
+  free(x);
+  return same ? 0 : 1;
+}
+
+/* order-0 entropy in bits of a band of integers (per axis, adaptive-free ideal) */
+static double entropy0(const int32_t *v, size_t n, size_t stride) {
+  if (!n) return 0;
+  int32_t lo = v[0], hi = v[0];
+  for (size_t i = 0; i < n; i++) lo = v[i * stride] < lo ? v[i * stride] : lo, hi = v[i * stride] > hi ? v[i * stride] : hi;
+  size_t span = (size_t)((int64_t)hi - lo + 1);
+  uint32_t *h = calloc(span, sizeof *h);
+  for (size_t i = 0; i < n; i++) h[v[i * stride] - lo]++;
+  double bits = 0;
+  for (size_t i = 0; i < span; i++)
+    if (h[i]) bits -= h[i] * log2((double)h[i] / (double)n);
+  free(h);
+  return bits;
+}
+/* bits/vertex: order-0 entropy per level band (base, then each level's details) and axis */
+static double bitsPerVertex(const t_Setup *s, const int32_t *coef) {
+  double bits = 0;
+  for (int k = 0; k <= s->h.levels; k++) {
+    uint32_t a = k ? s->h.nVerts[k - 1] : 0, b = s->h.nVerts[k];
+    for (int c = 0; c < 3; c++) bits += entropy0(coef + 3 * (size_t)a + c, b - a, 3);
+  }
+  return bits / s->nFine;
+}
+
+/* ---- tests --------------------------------------------------------------------------------------- */
+static int g_count(g_Mesh *list) {
+  int n = 0;
+  g_cube(&list[n++]);
+  for (int k = 3; k <= 12; k += 3) g_prism(&list[n++], k, 1);
+  for (int k = 3; k <= 12; k++) g_bipyramid(&list[n++], k, 0);
+  g_torus(&list[n++], 4, 3);
+  return n;
+}
+
+static void testRoundTrips(t_Counts *tc, g_Mesh *meshes, int nm) {
+  unsigned long long seed = 11;
+  int32_t maxAbs = 0;
+  int runs = 0;
+  for (int i = 0; i < nm; i++) {
+    for (int L = 1; L <= 5; L++) {
+      t_Setup s;
+      if (setup(&s, &meshes[i], L)) {
+        CHECKF(tc, 0, "%s L=%d: no hierarchy/plan", meshes[i].name, L);
+        continue;
+      }
+      if (s.nFine > 40000 && L > 1) {
+        teardown(&s);
+        break;
+      }
+      size_t n = 3 * (size_t)s.nFine;
+      int32_t *in = malloc(n * sizeof *in);
+      for (int pat = 0; pat < 3; pat++) {
+        for (size_t j = 0; j < n; j++) {
+          unsigned long long r = t_rand(&seed);
+          in[j] = pat == 0 ? (int32_t)(r % (2u * LIFT_MAX_COORD + 1)) - LIFT_MAX_COORD
+                : pat == 1 ? ((r & 1) ? LIFT_MAX_COORD : -LIFT_MAX_COORD)
+                           : (int32_t)(r % 2001) - 1000;
+        }
+        int rc = roundTrip(&s, in, &maxAbs);
+        CHECKF(tc, rc == 0, "%s L=%d pattern %d: %s", meshes[i].name, L, pat, rc < 0 ? "analysis range error" : "mismatch");
+        runs++;
+      }
+      double *X = refineAll(&s, &meshes[i]);
+      smoothData(X, s.nFine, 30000.0, in);
+      int rc = roundTrip(&s, in, &maxAbs);
+      CHECKF(tc, rc == 0, "%s L=%d smooth", meshes[i].name, L);
+      runs++;
+      free(X);
+      free(in);
+      teardown(&s);
+    }
+  }
+  printf("round trips: %d runs, largest |coefficient| %ld (2^%.2f)\n", runs, (long)maxAbs, log2((double)maxAbs));
+}
+
+static void testRefineZero(t_Counts *tc, g_Mesh *meshes, int nm) {
+  int compared = 0;
+  double worst = 0;
+  for (int i = 0; i < nm; i++) {
+    t_Setup s;
+    const int L = 3;
+    if (setup(&s, &meshes[i], L)) {
+      CHECK(tc, 0);
+      continue;
+    }
+    double *P = malloc(3 * (size_t)s.nFine * sizeof *P), *Y = malloc(3 * (size_t)s.nFine * sizeof *Y);
+    memcpy(P, meshes[i].pos, 3 * (size_t)meshes[i].nv * sizeof *P);
+    for (int k = 0; k < L; k++) {
+      const lift_Level *lv = &s.h.lev[k];
+      o_doosabin(lv, P, Y);
+      lift_refineZero(s.plan, k, P);
+      double err = 0;
+      for (size_t j = 0; j < 3 * (size_t)lv->nFine; j++) err = fmax(err, fabs(P[j] - Y[j]));
+      CHECKF(tc, err < 1e-12, "%s step %d: |refineZero - Doo-Sabin| = %g", meshes[i].name, k, err);
+      worst = fmax(worst, err);
+      compared++;
+    }
+    free(P), free(Y);
+    teardown(&s);
+  }
+  printf("refineZero vs Doo-Sabin oracle: %d steps, max error %.2e\n", compared, worst);
+}
+
+static int cmpD(const void *a, const void *b) {
+  double x = *(const double *)a, y = *(const double *)b;
+  return x < y ? -1 : x > y;
+}
+/* At the finest step (all sigma 1) slot i's scale is the LDL^T pivot D_ii of its corner; the scales
+ * prepare reports (coarse: the designated pivots, details: their own) are a permutation of them. */
+static void testPivots(t_Counts *tc) {
+  static const double P3[] = {.6667, .6250, .6000}, P4[] = {.5625, .5, .5, .4444},
+                      P5[] = {.5, .4346, .4345, .4303, .3846};
+  for (int n = 3; n <= 5; n++) {
+    g_Mesh m;
+    g_prism(&m, n, 1); /* 2 n-gons + n quads */
+    mesh_Hier h;
+    mesh_Err err = {{0}};
+    if (mesh_buildHier(&h, LIFT_TOPO_DUAL, 1, m.nv, m.nf, m.start, m.idx, 1u << 20, &err)) {
+      CHECK(tc, 0);
+      continue;
+    }
+    const lift_Level *lv = &h.lev[0];
+    double *sf = malloc(lv->nFine * sizeof *sf), *sc = malloc(lv->nv * sizeof *sc);
+    double *want = malloc(lv->nFine * sizeof *want), *got = malloc(lv->nFine * sizeof *got);
+    for (uint32_t i = 0; i < lv->nFine; i++) sf[i] = 1.0;
+    void *st = NULL;
+    CHECK(tc, lift_opsDooSabin.prepare(&st, lv, sf, sc) == LIFT_OK);
+    uint32_t k = 0;
+    for (uint32_t f = 0; f < lv->nf; f++) {
+      uint32_t deg = lv->faceVerts.start[f + 1] - lv->faceVerts.start[f];
+      const double *p = deg == 3 ? P3 : deg == 4 ? P4 : P5;
+      for (uint32_t j = 0; j < deg; j++) want[k++] = p[j];
+    }
+    for (uint32_t i = 0; i < lv->nFine; i++) got[i] = i < lv->nv ? sc[i] : sf[i];
+    qsort(want, k, sizeof *want, cmpD);
+    qsort(got, lv->nFine, sizeof *got, cmpD);
+    double e = 0;
+    for (uint32_t i = 0; i < k && k == lv->nFine; i++) e = fmax(e, fabs(want[i] - got[i]));
+    CHECKF(tc, k == lv->nFine && e < 6e-5, "pivots of prism(%d): max deviation %g", n, e);
+    /* each coarse scale is the largest pivot among the vertex's corners */
+    int ok = 1;
+    for (uint32_t v = 0; v < lv->nv; v++)
+      for (uint32_t j = lv->vertCorners.start[v]; j < lv->vertCorners.start[v + 1]; j++) {
+        uint32_t x = lv->vertCorners.idx[j];
+        ok &= (x < lv->nv ? sc[x] : sf[x]) <= sc[v] * (1 + 1e-9) || x == v;
+      }
+    CHECK(tc, ok);
+    lift_opsDooSabin.freeState(st);
+    free(sf), free(sc), free(want), free(got);
+    mesh_freeHier(&h);
+  }
+  printf("pivots n=3,4,5 match MATH.md 5 to 4 decimals\n");
+}
+
+static void testSubdivisionSurface(t_Counts *tc, g_Mesh *meshes, int nm) {
+  int32_t worstDetail = 0;
+  double worstBase = 0;
+  for (int i = 0; i < nm; i++) {
+    t_Setup s;
+    const int L = 4;
+    if (setup(&s, &meshes[i], L)) {
+      CHECK(tc, 0);
+      continue;
+    }
+    size_t n = 3 * (size_t)s.nFine;
+    double *P = calloc(n, sizeof *P);
+    for (uint32_t j = 0; j < 3 * meshes[i].nv; j++) P[j] = 2000000.0 * meshes[i].pos[j];
+    for (int k = 0; k < L; k++) lift_refineZero(s.plan, k, P);
+    int32_t *x = malloc(n * sizeof *x);
+    for (size_t j = 0; j < n; j++) x[j] = (int32_t)floor(P[j] + 0.5);
+    CHECK(tc, lift_analyze(s.plan, x) == 0);
+    int32_t md = 0;
+    for (size_t j = 3 * (size_t)meshes[i].nv; j < n; j++) md = abs(x[j]) > md ? abs(x[j]) : md;
+    double *pv = malloc(3 * (size_t)meshes[i].nv * sizeof *pv), mb = 0;
+    lift_preview(s.plan, 0, x, pv);
+    for (uint32_t j = 0; j < 3 * meshes[i].nv; j++) mb = fmax(mb, fabs(pv[j] - 2000000.0 * meshes[i].pos[j]));
+    CHECKF(tc, md <= 128, "%s: details up to %d on a Doo-Sabin surface", meshes[i].name, md);
+    CHECKF(tc, mb <= 2000, "%s: base preview off by %g", meshes[i].name, mb);
+    worstDetail = md > worstDetail ? md : worstDetail;
+    worstBase = fmax(worstBase, mb);
+    free(P), free(x), free(pv);
+    teardown(&s);
+  }
+  printf("Doo-Sabin surfaces (4 levels, scale 2e6): max |detail| %d, base preview error %.1f\n", worstDetail, worstBase);
+}
+
+static void testErrors(t_Counts *tc) {
+  g_Mesh m;
+  g_cube(&m);
+  mesh_Hier h;
+  mesh_Err err = {{0}};
+  CHECK(tc, mesh_buildHier(&h, LIFT_TOPO_QUAD, 1, m.nv, m.nf, m.start, m.idx, 1u << 20, &err) == 0);
+  lift_Scheme sch = LIFT_DOO_SABIN;
+  lift_Plan *p = NULL;
+  CHECK(tc, lift_planCreate(&p, h.lev, 1, &sch) == LIFT_ERR_TOPOLOGY && p == NULL);
+  double sf[64], sc[64];
+  void *st = NULL;
+  for (int i = 0; i < 64; i++) sf[i] = 1;
+  CHECK(tc, lift_opsDooSabin.prepare(&st, &h.lev[0], sf, sc) == LIFT_ERR_TOPOLOGY && st == NULL);
+  mesh_freeHier(&h);
+  /* faces up to degree 64 are supported, larger ones rejected by prepare */
+  g_Mesh *big = calloc(1, sizeof *big);
+  for (int n = 64; n <= 65; n++) {
+    g_prism(big, n, 1);
+    int rh = mesh_buildHier(&h, LIFT_TOPO_DUAL, 1, big->nv, big->nf, big->start, big->idx, 1u << 20, &err);
+    if (rh == 0) {
+      int rp = lift_planCreate(&p, h.lev, 1, &sch);
+      CHECKF(tc, rp == (n <= 64 ? LIFT_OK : LIFT_ERR_TOPOLOGY), "degree %d: planCreate %d", n, rp);
+      lift_planFree(p);
+      mesh_freeHier(&h);
+    } else {
+      CHECKF(tc, n > 64, "degree %d: %s", n, err.msg); /* the hierarchy builder may refuse first */
+    }
+  }
+  free(big);
+  t_Setup s;
+  if (setup(&s, &m, 1) == 0) {
+    int32_t *x = calloc(3 * (size_t)s.nFine, sizeof *x);
+    x[4] = -LIFT_MAX_COORD - 1;
+    CHECK(tc, lift_analyze(s.plan, x) == LIFT_ERR_RANGE);
+    free(x);
+    teardown(&s);
+  } else {
+    CHECK(tc, 0);
+  }
+}
+
+static void testEntropy(t_Counts *tc) {
+  g_Mesh m;
+  g_cube(&m);
+  const int L = 5;
+  t_Setup s;
+  if (setup(&s, &m, L)) {
+    CHECK(tc, 0);
+    return;
+  }
+  double *X = refineAll(&s, &m);
+  size_t n = 3 * (size_t)s.nFine;
+  int32_t *in = malloc(n * sizeof *in);
+  for (int q = 0; q < 2; q++) {
+    double scale = q ? 32000.0 : 2000.0;
+    smoothData(X, s.nFine, scale, in);
+    CHECK(tc, lift_analyze(s.plan, in) == 0);
+    double h = bitsPerVertex(&s, in);
+    printf("entropy (cube dual, L=%d, %u vertices, scale %.0f): doo-sabin %.3f bits/vertex\n", L, s.nFine, scale, h);
+    CHECK(tc, h > 0 && h < 3 * 32);
+  }
+  free(X), free(in);
+  teardown(&s);
+}
+
+static int dump(void) {
+  g_Mesh *meshes = malloc(40 * sizeof *meshes);
+  int nm = g_count(meshes);
+  unsigned long long seed = 99, hash = 1469598103934665603ULL;
+  for (int i = 0; i < nm; i++) {
+    t_Setup s;
+    if (setup(&s, &meshes[i], 3)) return 1;
+    size_t n = 3 * (size_t)s.nFine;
+    int32_t *x = malloc(n * sizeof *x);
+    for (size_t j = 0; j < n; j++) x[j] = (int32_t)(t_rand(&seed) % 200001) - 100000;
+    if (lift_analyze(s.plan, x)) return 1;
+    for (size_t j = 0; j < n; j++) hash = (hash ^ (uint32_t)x[j]) * 1099511628211ULL;
+    double *sc = malloc(s.nFine * sizeof *sc);
+    lift_levelScale(s.plan, 0, sc);
+    for (uint32_t j = 0; j < s.h.nVerts[0]; j++) {
+      uint64_t u;
+      memcpy(&u, &sc[j], sizeof u);
+      hash = (hash ^ u) * 1099511628211ULL;
+    }
+    free(sc);
+    free(x);
+    teardown(&s);
+  }
+  free(meshes);
+  printf("ds %016llx\n", hash);
+  return 0;
+}
+
+int main(int argc, char **argv) {
+  if (argc > 1 && strcmp(argv[1], "--dump") == 0) return dump();
+  t_Counts tc = {0, 0};
+  g_Mesh *meshes = malloc(40 * sizeof *meshes);
+  int nm = g_count(meshes);
+  testRoundTrips(&tc, meshes, nm);
+  testRefineZero(&tc, meshes, nm);
+  testPivots(&tc);
+  testSubdivisionSurface(&tc, meshes, nm);
+  testErrors(&tc);
+  testEntropy(&tc);
+  free(meshes);
+  return t_report("t_lift_ds", &tc);
+}
