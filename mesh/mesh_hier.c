@@ -443,6 +443,7 @@ int mesh_buildHier(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, ui
       if (rc >= 0) rc = predict_counts(h, nv, c.ne, nf, c.nh, maxVertices ? maxVertices : UINT64_MAX, err);
     }
     hier_Rings r;
+    memset(&r, 0, sizeof r);
     if (rc >= 0) rc = build_rings(&c, tmp, &r, err); /* also validates the base when levels == 0 */
     if (rc >= 0 && k < levels) rc = build_level(h, k, &c, &r, s, err);
     store_free(tmp);
