@@ -1,0 +1,570 @@
+/* rm_basemesh.c -- rm_autoBase: an automatic coarse base mesh for any field.
+ *
+ * Manifold surface nets on a uniform grid of spacing h (cubic cells, world units):
+ *  - Grid nodes are classified inside (F > iso) or outside; nodes outside f->bbox are forced outside, so the
+ *    surface is closed. Every grid edge whose ends differ gives one quad (the dual quad around that edge,
+ *    whose corners are the 4 cells sharing it), oriented with its normal from the inside node to the outside
+ *    node.
+ *  - Ambiguous grid squares (corners alternate in/out) are resolved by sampling F at the square centre: the
+ *    inside corners are joined through the square when F(centre) > iso, separated otherwise. Both cells
+ *    sharing a square derive the same decision, so every surface edge gets exactly two faces.
+ *  - Within a cell, the surface-crossing edges form cycles (each crossing edge lies on two of the cell's
+ *    squares); each cycle becomes its own vertex, placed at the mean of its edges' crossing points. So a
+ *    cell with several surface sheets gets several vertices and every vertex has one disc of faces.
+ *  - The remaining failure, two surface edges between the same two vertices (a tunnel one cell thin), is
+ *    detected and the grid is retried with a slightly different spacing.
+ * h is searched so the quad count is near targetFaces (count ~ area / h^2). Then vertices are relaxed
+ * tangentially (better angles) and Newton-projected with rm_project. For LIFT_TOPO_TRI each quad is split
+ * along its shorter diagonal (the other one if that edge already exists). Components and genus are those
+ * of the surface nets at the chosen h. Deterministic: no randomness, all loops in index order. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "remesh.h"
+
+#define BASE_MAX_NODES (12u << 20)   /* grid samples per attempt */
+#define BASE_DEFAULT_FACES 300
+#define BASE_MAX_FACES (1u << 22)
+
+typedef struct {
+  double h, org[3];
+  uint32_t n[3];        /* nodes per axis */
+  double *val;          /* node values (forced-outside nodes keep their value; crossing uses t = 0.5) */
+  uint8_t *in;          /* 1 inside */
+  uint64_t nCross;      /* crossing edges = quads */
+} bm_Grid;
+
+static int bmErr(mesh_Err *err, int code, const char *msg) {
+  if (err) snprintf(err->msg, sizeof err->msg, "%s", msg);
+  return code;
+}
+
+static void gridFree(bm_Grid *g) {
+  free(g->val);
+  free(g->in);
+  memset(g, 0, sizeof *g);
+}
+
+static inline size_t nodeIdx(const bm_Grid *g, long i, long j, long k) {
+  return (size_t)i + (size_t)g->n[0] * ((size_t)j + (size_t)g->n[1] * (size_t)k);
+}
+
+/* Grid size for spacing h: centred on the bbox with at least one node layer outside it on each side. */
+static uint64_t gridNodes(const rm_Field *f, double h, uint32_t n[3], double org[3]) {
+  uint64_t tot = 1;
+  for (int a = 0; a < 3; a++) {
+    double e = f->bbox[3 + a] - f->bbox[a], cells = ceil(e / h) + 2;
+    if (cells > 1e6) cells = 1e6;
+    n[a] = (uint32_t)cells + 1;
+    org[a] = 0.5 * (f->bbox[a] + f->bbox[3 + a]) - 0.5 * cells * h;
+    tot *= n[a];
+  }
+  return tot;
+}
+
+static int gridSample(const rm_Field *f, double iso, double h, bm_Grid *g, mesh_Err *err) {
+  memset(g, 0, sizeof *g);
+  g->h = h;
+  uint64_t tot = gridNodes(f, h, g->n, g->org);
+  if (tot > BASE_MAX_NODES) return bmErr(err, MESH_ERR_LIMIT, "base mesh grid too fine");
+  g->val = malloc((size_t)tot * sizeof *g->val);
+  g->in = malloc((size_t)tot);
+  if (!g->val || !g->in) {
+    gridFree(g);
+    return bmErr(err, MESH_ERR_MEMORY, "out of memory sampling the base mesh grid");
+  }
+  const double eps = 1e-9 * h;
+  for (uint32_t k = 0; k < g->n[2]; k++)
+    for (uint32_t j = 0; j < g->n[1]; j++)
+      for (uint32_t i = 0; i < g->n[0]; i++) {
+        const size_t id = nodeIdx(g, i, j, k);
+        double p[3] = {g->org[0] + i * h, g->org[1] + j * h, g->org[2] + k * h}, v = 0, gr[3];
+        int inside = 0;
+        if (!f->eval(f, p, &v, gr) && isfinite(v)) {
+          inside = v > iso;
+          for (int a = 0; a < 3; a++)
+            if (p[a] < f->bbox[a] - eps || p[a] > f->bbox[3 + a] + eps) inside = 0;
+        } else {
+          v = iso;
+        }
+        g->val[id] = v;
+        g->in[id] = (uint8_t)inside;
+      }
+  uint64_t c = 0;
+  for (uint32_t k = 0; k < g->n[2]; k++)
+    for (uint32_t j = 0; j < g->n[1]; j++)
+      for (uint32_t i = 0; i < g->n[0]; i++) {
+        const size_t id = nodeIdx(g, i, j, k);
+        if (i + 1 < g->n[0]) c += g->in[id] != g->in[id + 1];
+        if (j + 1 < g->n[1]) c += g->in[id] != g->in[id + g->n[0]];
+        if (k + 1 < g->n[2]) c += g->in[id] != g->in[id + (size_t)g->n[0] * g->n[1]];
+      }
+  g->nCross = c;
+  return 0;
+}
+
+/* ---- cell topology ------------------------------------------------------------------------------------ */
+/* Corner c of a cell: offsets (c & 1, c >> 1 & 1, c >> 2 & 1). Local edge 4a + ob + 2 oc runs along axis a
+ * with offsets ob, oc on axes (a+1)%3, (a+2)%3. */
+static int edgeOfCorners(int c1, int c2) {
+  int d = c1 ^ c2, a = d == 1 ? 0 : d == 2 ? 1 : 2;
+  int b = (a + 1) % 3, c = (a + 2) % 3;
+  return 4 * a + ((c1 >> b) & 1) + 2 * ((c1 >> c) & 1);
+}
+static void edgeCorners(int e, int *c0, int *c1) {
+  int a = e / 4, ob = e & 1, oc = (e >> 1) & 1, b = (a + 1) % 3, c = (a + 2) % 3;
+  *c0 = (ob << b) | (oc << c);
+  *c1 = *c0 | (1 << a);
+}
+
+typedef struct {
+  int nCyc;
+  int cyc[12];        /* cycle index of each local edge, -1 if not crossing */
+} bm_CellTopo;
+
+/* Decides pairings for the 6 squares of the cell with min corner node (i,j,k) and labels its cycles. */
+static int cellCycles(const rm_Field *f, double iso, const bm_Grid *g, long i, long j, long k, bm_CellTopo *ct) {
+  int st[8];
+  for (int c = 0; c < 8; c++) st[c] = g->in[nodeIdx(g, i + (c & 1), j + (c >> 1 & 1), k + (c >> 2 & 1))];
+  int link[12][2], nl[12];
+  for (int e = 0; e < 12; e++) nl[e] = 0;
+  for (int a = 0; a < 3; a++)
+    for (int s = 0; s < 2; s++) {
+      const int b = (a + 1) % 3, c = (a + 2) % 3;
+      const int q[4] = {s << a, (s << a) | (1 << b), (s << a) | (1 << b) | (1 << c), (s << a) | (1 << c)};
+      int E[4], cross[4], nc = 0;
+      for (int t = 0; t < 4; t++) {
+        E[t] = edgeOfCorners(q[t], q[(t + 1) & 3]);
+        cross[t] = st[q[t]] != st[q[(t + 1) & 3]];
+        nc += cross[t];
+      }
+      int pairs[2][2], np = 0;
+      if (nc == 2) {
+        int x = -1, y = -1;
+        for (int t = 0; t < 4; t++)
+          if (cross[t]) { if (x < 0) x = E[t]; else y = E[t]; }
+        pairs[0][0] = x;
+        pairs[0][1] = y;
+        np = 1;
+      } else if (nc == 4) {
+        double ctr[3], pc[3] = {0, 0, 0}; /* square centre: mean of its 4 corners */
+        for (int t = 0; t < 4; t++) {
+          pc[0] += (double)(i + (q[t] & 1));
+          pc[1] += (double)(j + (q[t] >> 1 & 1));
+          pc[2] += (double)(k + (q[t] >> 2 & 1));
+        }
+        for (int d = 0; d < 3; d++) ctr[d] = g->org[d] + 0.25 * pc[d] * g->h;
+        double v = iso, gr[3];
+        int joinIn = !f->eval(f, ctr, &v, gr) && isfinite(v) && v > iso;
+        /* Pair the two edges at each corner of the kind that gets separated. */
+        const int sepState = joinIn ? 0 : 1;
+        for (int t = 0; t < 4; t++)
+          if (st[q[t]] == sepState) {
+            pairs[np][0] = E[(t + 3) & 3];
+            pairs[np][1] = E[t];
+            np++;
+          }
+      }
+      for (int pi = 0; pi < np; pi++) {
+        const int x = pairs[pi][0], y = pairs[pi][1];
+        if (nl[x] >= 2 || nl[y] >= 2) return -1; /* cannot happen: each edge lies on two squares */
+        link[x][nl[x]++] = y;
+        link[y][nl[y]++] = x;
+      }
+    }
+  ct->nCyc = 0;
+  for (int e = 0; e < 12; e++) ct->cyc[e] = -1;
+  for (int e = 0; e < 12; e++) {
+    if (nl[e] == 0 || ct->cyc[e] >= 0) continue;
+    if (nl[e] != 2) return -1;
+    int prev = -1, cur = e;
+    while (ct->cyc[cur] < 0) {
+      if (nl[cur] != 2) return -1;
+      ct->cyc[cur] = ct->nCyc;
+      int nxt = link[cur][0] != prev ? link[cur][0] : link[cur][1];
+      if (link[cur][0] == link[cur][1]) nxt = link[cur][0];
+      prev = cur;
+      cur = nxt;
+    }
+    ct->nCyc++;
+  }
+  return 0;
+}
+
+static int cmpU64(const void *a, const void *b) {
+  uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+  return x < y ? -1 : x > y;
+}
+
+/* Sorted (min, max, face) edge records: checks every undirected edge has exactly two faces using it in
+ * opposite directions. */
+typedef struct { uint32_t u, v, dir; } bm_Edge;
+static int cmpEdge(const void *a, const void *b) {
+  const bm_Edge *x = a, *y = b;
+  if (x->u != y->u) return x->u < y->u ? -1 : 1;
+  if (x->v != y->v) return x->v < y->v ? -1 : 1;
+  return x->dir < y->dir ? -1 : x->dir > y->dir;
+}
+
+static int edgesManifold(uint32_t nf, const uint32_t *fs, const uint32_t *fi) {
+  const uint32_t ne = fs[nf];
+  bm_Edge *e = malloc((size_t)(ne ? ne : 1) * sizeof *e);
+  if (!e) return -1;
+  for (uint32_t f = 0; f < nf; f++) {
+    const uint32_t d = fs[f + 1] - fs[f];
+    for (uint32_t c = 0; c < d; c++) {
+      uint32_t a = fi[fs[f] + c], b = fi[fs[f] + (c + 1) % d];
+      bm_Edge *x = &e[fs[f] + c];
+      x->u = a < b ? a : b;
+      x->v = a < b ? b : a;
+      x->dir = a < b;
+    }
+  }
+  qsort(e, ne, sizeof *e, cmpEdge);
+  int ok = ne % 2 == 0;
+  for (uint32_t k = 0; ok && k < ne; k += 2)
+    ok = e[k].u == e[k + 1].u && e[k].v == e[k + 1].v && e[k].dir != e[k + 1].dir &&
+         (k + 2 >= ne || e[k + 2].u != e[k].u || e[k + 2].v != e[k].v) && e[k].u != e[k].v;
+  free(e);
+  return ok ? 0 : 1;
+}
+
+/* Crossing parameter in [0,1] along the grid edge n0 -> n1 (axis a, grid-space start p): bisection on F,
+ * so that the point lies on the surface even where F is far from linear across a coarse cell. */
+static double edgeCrossing(const rm_Field *f, double iso, const bm_Grid *g, size_t n0, size_t n1,
+                           const double p[3], int a) {
+  double v0 = g->val[n0], v1 = g->val[n1];
+  if ((v0 > iso) == (v1 > iso)) return 0.5; /* a node forced outside the bbox: no bracket */
+  double lo = 0, hi = 1, flo = v0 - iso;
+  for (int it = 0; it < 40; it++) {
+    const double mid = 0.5 * (lo + hi);
+    double q[3] = {g->org[0] + p[0] * g->h, g->org[1] + p[1] * g->h, g->org[2] + p[2] * g->h}, v, gr[3];
+    q[a] += mid * g->h;
+    if (f->eval(f, q, &v, gr) || !isfinite(v)) break;
+    if (((v - iso) > 0) == (flo > 0)) { lo = mid; flo = v - iso; }
+    else hi = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+/* Builds the surface-nets quads of g. Returns 0, 1 if the result is not manifold, <0 on error. */
+static int buildNets(const rm_Field *f, double iso, const bm_Grid *g, mesh_Mesh *m, double **anchorOut,
+                     mesh_Err *err) {
+  memset(m, 0, sizeof *m);
+  *anchorOut = NULL;
+  const uint64_t nq = g->nCross;
+  if (nq == 0) return bmErr(err, MESH_ERR_INVALID, "no surface: F = iso does not cross the sampling grid");
+  if (nq > BASE_MAX_FACES) return bmErr(err, MESH_ERR_LIMIT, "base mesh too large");
+  const size_t sy = g->n[0], sz = (size_t)g->n[0] * g->n[1];
+  /* crossing edges (node id * 3 + axis), in index order */
+  uint64_t *edges = malloc((size_t)nq * sizeof *edges), *cells = malloc((size_t)nq * 4 * sizeof *cells);
+  int rc = 0;
+  if (!edges || !cells) { rc = bmErr(err, MESH_ERR_MEMORY, "out of memory building the base mesh"); goto done0; }
+  size_t ne = 0;
+  for (uint32_t k = 0; k < g->n[2]; k++)
+    for (uint32_t j = 0; j < g->n[1]; j++)
+      for (uint32_t i = 0; i < g->n[0]; i++) {
+        const size_t id = nodeIdx(g, i, j, k);
+        if (i + 1 < g->n[0] && g->in[id] != g->in[id + 1]) edges[ne++] = 3 * (uint64_t)id + 0;
+        if (j + 1 < g->n[1] && g->in[id] != g->in[id + sy]) edges[ne++] = 3 * (uint64_t)id + 1;
+        if (k + 1 < g->n[2] && g->in[id] != g->in[id + sz]) edges[ne++] = 3 * (uint64_t)id + 2;
+      }
+  /* the 4 cells around each crossing edge, in counter-clockwise order about its axis */
+  static const int k_ring[4][2] = {{0, 0}, {-1, 0}, {-1, -1}, {0, -1}};
+  for (size_t e = 0; e < ne; e++) {
+    const size_t id = (size_t)(edges[e] / 3);
+    const int a = (int)(edges[e] % 3), b = (a + 1) % 3, c = (a + 2) % 3;
+    long ijk[3] = {(long)(id % sy), (long)((id / sy) % g->n[1]), (long)(id / sz)};
+    for (int r = 0; r < 4; r++) {
+      long q[3] = {ijk[0], ijk[1], ijk[2]};
+      q[b] += k_ring[r][0];
+      q[c] += k_ring[r][1];
+      cells[4 * e + r] = nodeIdx(g, q[0], q[1], q[2]); /* inside nodes never touch the grid border */
+    }
+  }
+  uint64_t *act = malloc(4 * ne * sizeof *act);
+  if (!act) { rc = bmErr(err, MESH_ERR_MEMORY, "out of memory building the base mesh"); goto done0; }
+  memcpy(act, cells, 4 * ne * sizeof *act);
+  qsort(act, 4 * ne, sizeof *act, cmpU64);
+  size_t na = 0;
+  for (size_t t = 0; t < 4 * ne; t++)
+    if (na == 0 || act[na - 1] != act[t]) act[na++] = act[t];
+  int32_t *cellVert = malloc(na * 12 * sizeof *cellVert);
+  double *pos = malloc(na * 4 * 3 * sizeof *pos); /* at most 4 cycles per cell */
+  double *anchor = malloc(na * 4 * 3 * sizeof *anchor);
+  uint32_t nv = 0;
+  if (!cellVert || !pos || !anchor) { rc = bmErr(err, MESH_ERR_MEMORY, "out of memory building the base mesh"); goto done1; }
+  for (size_t t = 0; t < na; t++) {
+    const size_t id = (size_t)act[t];
+    const long i = (long)(id % sy), j = (long)((id / sy) % g->n[1]), k = (long)(id / sz);
+    bm_CellTopo ct;
+    if (cellCycles(f, iso, g, i, j, k, &ct) || ct.nCyc > 4 || ct.nCyc == 0) { rc = 1; goto done1; }
+    double acc[4][4], cross[36];
+    memset(acc, 0, sizeof acc);
+    for (int e = 0; e < 12; e++) {
+      cellVert[12 * t + e] = ct.cyc[e] < 0 ? -1 : (int32_t)(nv + (uint32_t)ct.cyc[e]);
+      if (ct.cyc[e] < 0) continue;
+      int c0, c1;
+      edgeCorners(e, &c0, &c1);
+      const size_t n0 = nodeIdx(g, i + (c0 & 1), j + (c0 >> 1 & 1), k + (c0 >> 2 & 1));
+      const size_t n1 = nodeIdx(g, i + (c1 & 1), j + (c1 >> 1 & 1), k + (c1 >> 2 & 1));
+      double p[3] = {(double)i + (c0 & 1), (double)j + (c0 >> 1 & 1), (double)k + (c0 >> 2 & 1)};
+      p[e / 4] += edgeCrossing(f, iso, g, n0, n1, p, e / 4);
+      double *A = acc[ct.cyc[e]];
+      for (int d = 0; d < 3; d++) A[d] += p[d];
+      A[3] += 1;
+      /* remember, per cycle, the crossing nearest to the cycle's grid-space centre later: keep all */
+      for (int d = 0; d < 3; d++) cross[3 * e + d] = g->org[d] + p[d] * g->h;
+    }
+    for (int cy = 0; cy < ct.nCyc; cy++) {
+      double *P = pos + 3 * (nv + (uint32_t)cy), *Q = anchor + 3 * (nv + (uint32_t)cy), best = HUGE_VAL;
+      for (int d = 0; d < 3; d++) P[d] = g->org[d] + acc[cy][d] / acc[cy][3] * g->h;
+      for (int e = 0; e < 12; e++) { /* the crossing nearest to the mean: a point on the surface */
+        if (ct.cyc[e] != cy) continue;
+        double d2 = 0;
+        for (int d = 0; d < 3; d++) d2 += (cross[3 * e + d] - P[d]) * (cross[3 * e + d] - P[d]);
+        if (d2 < best) {
+          best = d2;
+          for (int d = 0; d < 3; d++) Q[d] = cross[3 * e + d];
+        }
+      }
+    }
+    nv += (uint32_t)ct.nCyc;
+  }
+  m->nv = nv;
+  m->nf = (uint32_t)ne;
+  m->fpos = pos;
+  pos = NULL;
+  m->faceStart = malloc((ne + 1) * sizeof *m->faceStart);
+  m->faceIdx = malloc(4 * ne * sizeof *m->faceIdx);
+  if (!m->faceStart || !m->faceIdx) { rc = bmErr(err, MESH_ERR_MEMORY, "out of memory building the base mesh"); goto done1; }
+  for (size_t e = 0; e < ne; e++) {
+    const size_t id = (size_t)(edges[e] / 3);
+    const int a = (int)(edges[e] % 3), b = (a + 1) % 3, c = (a + 2) % 3;
+    uint32_t vq[4];
+    for (int r = 0; r < 4; r++) {
+      const uint64_t cell = cells[4 * e + r];
+      const uint64_t *hit = bsearch(&cell, act, na, sizeof *act, cmpU64);
+      const size_t t = (size_t)(hit - act);
+      const int local = 4 * a + (-k_ring[r][0]) + 2 * (-k_ring[r][1]);
+      (void)b;
+      (void)c;
+      const int32_t v = cellVert[12 * t + local];
+      if (v < 0) { rc = 1; goto done1; }
+      vq[r] = (uint32_t)v;
+    }
+    const int outward = g->in[id]; /* inside -> outside along +axis: ring order is outward */
+    m->faceStart[e] = (uint32_t)(4 * e);
+    for (int r = 0; r < 4; r++) m->faceIdx[4 * e + r] = outward ? vq[r] : vq[3 - r];
+  }
+  m->faceStart[ne] = (uint32_t)(4 * ne);
+  {
+    int mr = edgesManifold(m->nf, m->faceStart, m->faceIdx);
+    if (mr < 0) rc = bmErr(err, MESH_ERR_MEMORY, "out of memory checking the base mesh");
+    else if (mr) rc = 1;
+  }
+done1:
+  if (rc == 0) *anchorOut = anchor;
+  else free(anchor);
+  free(act);
+  free(cellVert);
+  free(pos);
+done0:
+  free(edges);
+  free(cells);
+  if (rc) mesh_free(m);
+  return rc;
+}
+
+/* ---- smoothing, projection, triangulation ------------------------------------------------------------------ */
+/* Projects every vertex; a vertex whose projection fails or jumps further than 2h (to another sheet, or
+ * stuck where F is flat, as around label volumes) falls back to `fallback` (a point on the surface). Then
+ * `rounds` tangential Laplacian steps, each re-projected with the same fallback to the previous position. */
+static int relaxAndProject(const rm_Field *f, double iso, double h, mesh_Mesh *m, const double *anchor, int rounds) {
+  rm_ProjectOpts po;
+  rm_defaultProjectOpts(&po, f);
+  po.maxStep = h;
+  po.maxIter = 40;
+  double *acc = malloc((size_t)m->nv * 4 * sizeof *acc), *prev = malloc((size_t)m->nv * 3 * sizeof *prev);
+  if (!acc || !prev) {
+    free(acc);
+    free(prev);
+    return -1;
+  }
+  memcpy(prev, anchor, (size_t)m->nv * 3 * sizeof *prev);
+  for (int r = 0; r <= rounds; r++) {
+    if (r > 0) { /* move towards the neighbour mean within the tangent plane */
+      memset(acc, 0, (size_t)m->nv * 4 * sizeof *acc);
+      for (uint32_t fc = 0; fc < m->nf; fc++) {
+        const uint32_t s = m->faceStart[fc], d = m->faceStart[fc + 1] - s;
+        for (uint32_t c = 0; c < d; c++) { /* closed manifold: a's outgoing edges reach each neighbour once */
+          const uint32_t a = m->faceIdx[s + c], b = m->faceIdx[s + (c + 1) % d];
+          for (int k = 0; k < 3; k++) acc[4 * a + k] += prev[3 * b + k];
+          acc[4 * a + 3] += 1;
+        }
+      }
+      for (uint32_t v = 0; v < m->nv; v++) {
+        double *p = m->fpos + 3 * v, val, g[3], d[3];
+        for (int k = 0; k < 3; k++) p[k] = prev[3 * v + k];
+        if (acc[4 * v + 3] == 0 || f->eval(f, p, &val, g)) continue;
+        double gn2 = g[0] * g[0] + g[1] * g[1] + g[2] * g[2], dn = 0;
+        for (int k = 0; k < 3; k++) d[k] = acc[4 * v + k] / acc[4 * v + 3] - p[k];
+        if (gn2 > 0) {
+          for (int k = 0; k < 3; k++) dn += d[k] * g[k];
+          for (int k = 0; k < 3; k++) d[k] -= dn / gn2 * g[k];
+        }
+        for (int k = 0; k < 3; k++) p[k] += 0.5 * d[k];
+      }
+    }
+    for (uint32_t v = 0; v < m->nv; v++) {
+      double *p = m->fpos + 3 * v, q[3] = {p[0], p[1], p[2]}, res;
+      const int ok = rm_project(f, iso, &po, q, &res);
+      double d2 = 0;
+      for (int k = 0; k < 3; k++) d2 += (q[k] - p[k]) * (q[k] - p[k]);
+      const double *src = ok && d2 <= 4 * h * h ? q : prev + 3 * v;
+      for (int k = 0; k < 3; k++) p[k] = src[k];
+    }
+    memcpy(prev, m->fpos, (size_t)m->nv * 3 * sizeof *prev);
+  }
+  free(acc);
+  free(prev);
+  return 0;
+}
+
+static uint64_t edgeKey(uint32_t a, uint32_t b) { return a < b ? (uint64_t)a << 32 | b : (uint64_t)b << 32 | a; }
+
+static int triangulateQuads(mesh_Mesh *m, mesh_Err *err) {
+  const uint32_t nf = m->nf;
+  uint64_t *keys = malloc((size_t)nf * 4 * sizeof *keys);
+  uint32_t *fs = malloc(((size_t)2 * nf + 1) * sizeof *fs), *fi = malloc((size_t)6 * nf * sizeof *fi);
+  if (!keys || !fs || !fi) {
+    free(keys);
+    free(fs);
+    free(fi);
+    return bmErr(err, MESH_ERR_MEMORY, "out of memory triangulating the base mesh");
+  }
+  for (uint32_t f = 0; f < nf; f++)
+    for (int c = 0; c < 4; c++) keys[4 * f + c] = edgeKey(m->faceIdx[4 * f + c], m->faceIdx[4 * f + (c + 1) % 4]);
+  qsort(keys, (size_t)nf * 4, sizeof *keys, cmpU64);
+  /* diagonals chosen so far; tiny meshes, so a linear list sorted at the end would do, but keep it simple: */
+  uint64_t *diag = malloc((size_t)(nf ? nf : 1) * sizeof *diag);
+  if (!diag) {
+    free(keys);
+    free(fs);
+    free(fi);
+    return bmErr(err, MESH_ERR_MEMORY, "out of memory triangulating the base mesh");
+  }
+  int rc = 0;
+  for (uint32_t f = 0; f < nf && !rc; f++) {
+    const uint32_t *q = m->faceIdx + 4 * f;
+    double d02 = 0, d13 = 0;
+    for (int k = 0; k < 3; k++) {
+      double x = m->fpos[3 * q[0] + k] - m->fpos[3 * q[2] + k], y = m->fpos[3 * q[1] + k] - m->fpos[3 * q[3] + k];
+      d02 += x * x;
+      d13 += y * y;
+    }
+    int s = d13 < d02; /* 1: split along 1-3 */
+    for (int tries = 0; tries < 2; tries++) {
+      uint64_t key = s ? edgeKey(q[1], q[3]) : edgeKey(q[0], q[2]);
+      int used = bsearch(&key, keys, (size_t)nf * 4, sizeof *keys, cmpU64) != NULL;
+      for (uint32_t g = 0; g < f && !used; g++) used = diag[g] == key;
+      if (!used) break;
+      if (tries == 1) rc = bmErr(err, MESH_ERR_INVALID, "base mesh cannot be triangulated without a duplicate edge");
+      s = !s;
+    }
+    diag[f] = s ? edgeKey(q[1], q[3]) : edgeKey(q[0], q[2]);
+    uint32_t *t = fi + 6 * f;
+    if (s) { t[0] = q[1]; t[1] = q[2]; t[2] = q[3]; t[3] = q[1]; t[4] = q[3]; t[5] = q[0]; }
+    else { t[0] = q[0]; t[1] = q[1]; t[2] = q[2]; t[3] = q[0]; t[4] = q[2]; t[5] = q[3]; }
+  }
+  free(keys);
+  free(diag);
+  if (rc) {
+    free(fs);
+    free(fi);
+    return rc;
+  }
+  for (uint32_t k = 0; k <= 2 * nf; k++) fs[k] = 3 * k;
+  free(m->faceStart);
+  free(m->faceIdx);
+  m->faceStart = fs;
+  m->faceIdx = fi;
+  m->nf = 2 * nf;
+  return 0;
+}
+
+int rm_autoBase(const rm_Field *f, double iso, int topo, int targetFaces, mesh_Mesh *base, mesh_Err *err) {
+  if (!f || !f->eval || !base) return bmErr(err, MESH_ERR_PARAM, "rm_autoBase: NULL argument");
+  memset(base, 0, sizeof *base);
+  if (topo != LIFT_TOPO_QUAD && topo != LIFT_TOPO_TRI && topo != LIFT_TOPO_DUAL)
+    return bmErr(err, MESH_ERR_PARAM, "rm_autoBase: unknown topology");
+  if (!isfinite(iso)) return bmErr(err, MESH_ERR_PARAM, "rm_autoBase: iso value must be finite");
+  double ext[3], maxExt = 0;
+  for (int a = 0; a < 3; a++) {
+    ext[a] = f->bbox[3 + a] - f->bbox[a];
+    if (!(ext[a] >= 0) || !isfinite(ext[a])) return bmErr(err, MESH_ERR_PARAM, "rm_autoBase: bad field bbox");
+    if (ext[a] > maxExt) maxExt = ext[a];
+  }
+  if (!(maxExt > 0)) return bmErr(err, MESH_ERR_PARAM, "rm_autoBase: empty field bbox");
+  double target = targetFaces > 0 ? targetFaces : BASE_DEFAULT_FACES;
+  if (topo == LIFT_TOPO_TRI) target *= 0.5; /* each quad becomes two triangles */
+  if (target < 6) target = 6;
+  if (target > BASE_MAX_FACES / 4) target = BASE_MAX_FACES / 4;
+
+  /* Search h: quad count ~ area / h^2. Keep the attempt closest to the target in log ratio. */
+  double h = maxExt / 12, bestH = 0, bestScore = HUGE_VAL;
+  int rc = 0;
+  for (int it = 0; it < 14; it++) {
+    uint32_t n[3];
+    double org[3];
+    while (gridNodes(f, h, n, org) > BASE_MAX_NODES) h *= 1.25;
+    bm_Grid g;
+    rc = gridSample(f, iso, h, &g, err);
+    if (rc) return rc;
+    const double cnt = (double)g.nCross;
+    gridFree(&g);
+    if (cnt == 0) {
+      uint32_t n2[3];
+      if (gridNodes(f, h * 0.5, n2, org) > BASE_MAX_NODES) break;
+      h *= 0.5;
+      continue;
+    }
+    const double score = fabs(log(cnt / target));
+    if (score < bestScore) { bestScore = score; bestH = h; }
+    if (score < 0.08) break;
+    double r = sqrt(cnt / target);
+    if (r > 3) r = 3;
+    if (r < 1.0 / 3) r = 1.0 / 3;
+    h *= r;
+  }
+  if (bestH == 0) return bmErr(err, MESH_ERR_INVALID, "no surface: F = iso does not cross the field's domain");
+
+  /* Build; a non-manifold net (tunnels one cell thin) is retried with nearby spacings. */
+  static const double k_jitter[] = {1.0, 1.037, 0.963, 1.081, 0.927, 1.131, 0.889, 1.19};
+  for (size_t t = 0; t < sizeof k_jitter / sizeof k_jitter[0]; t++) {
+    const double hh = bestH * k_jitter[t];
+    bm_Grid g;
+    rc = gridSample(f, iso, hh, &g, err);
+    if (rc == MESH_ERR_LIMIT) continue;
+    if (rc) return rc;
+    if (g.nCross == 0) { gridFree(&g); continue; }
+    double *anchor = NULL;
+    rc = buildNets(f, iso, &g, base, &anchor, err);
+    gridFree(&g);
+    if (rc < 0) return rc;
+    if (rc == 0) {
+      rc = relaxAndProject(f, iso, hh, base, anchor, 3);
+      free(anchor);
+      if (rc) {
+        mesh_free(base);
+        return bmErr(err, MESH_ERR_MEMORY, "out of memory projecting the base mesh");
+      }
+      if (topo == LIFT_TOPO_TRI) {
+        rc = triangulateQuads(base, err);
+        if (rc) { mesh_free(base); return rc; }
+      }
+      return 0;
+    }
+  }
+  return bmErr(err, MESH_ERR_INVALID, "base mesh cannot be made manifold (surface features thinner than the grid)");
+}

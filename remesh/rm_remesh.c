@@ -1,0 +1,352 @@
+/* rm_remesh.c -- the remeshing pipeline (subdivide + project per level, quantize), its quality report and the
+ * atomic PLY writer. */
+#define _POSIX_C_SOURCE 200809L /* clock_gettime */
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include "remesh.h"
+
+static int fail(mesh_Err *err, int code, const char *fmt, ...) {
+  if (err) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err->msg, sizeof err->msg, fmt, ap);
+    va_end(ap);
+  }
+  return code;
+}
+
+static double nowSeconds(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+void rm_defaultOptions(rm_Options *o) {
+  memset(o, 0, sizeof *o);
+  o->topo = LIFT_TOPO_QUAD;
+  o->levels = 5;
+  o->iso = 0.5;
+}
+
+/* Project n vertices; res[i] gets the residual (world units), returns the non-converged count. */
+static uint32_t projectAll(const rm_Field *f, double iso, const rm_ProjectOpts *po, double *pos, size_t n,
+                           double *res) {
+  uint32_t bad = 0;
+  for (size_t i = 0; i < n; i++) {
+    double r;
+    if (!rm_project(f, iso, po, pos + 3 * i, &r)) bad++;
+    if (res) res[i] = r;
+  }
+  return bad;
+}
+
+static uint32_t ufFind(uint32_t *par, uint32_t x) {
+  while (par[x] != x) {
+    par[x] = par[par[x]];
+    x = par[x];
+  }
+  return x;
+}
+
+static int cmpU64(const void *a, const void *b) {
+  uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+  return x < y ? -1 : x > y;
+}
+
+/* Distinct undirected edges of a small mesh (used only for level-0 outputs). */
+static int64_t countEdges(const lift_Csr *faces) {
+  uint32_t nh = faces->start[faces->rows];
+  uint64_t *k = malloc(sizeof *k * ((size_t)nh + 1));
+  if (!k) return -1;
+  for (uint32_t f = 0; f < faces->rows; f++) {
+    uint32_t a = faces->start[f], d = faces->start[f + 1] - a;
+    for (uint32_t j = 0; j < d; j++) {
+      uint64_t u = faces->idx[a + j], v = faces->idx[a + (j + 1) % d];
+      k[a + j] = u < v ? (u << 32 | v) : (v << 32 | u);
+    }
+  }
+  qsort(k, nh, sizeof *k, cmpU64);
+  int64_t e = 0;
+  for (uint32_t i = 0; i < nh; i++) e += i == 0 || k[i] != k[i - 1];
+  free(k);
+  return e;
+}
+
+/* Topology, angles and orientation of the final mesh (float positions). */
+static int quality(const rm_Field *f, const mesh_Hier *h, const double *pos, rm_Report *rep) {
+  const int L = h->levels;
+  const lift_Csr *F = mesh_hierFaces(h, L);
+  const uint32_t nv = h->nVerts[L], nf = F->rows, nh = F->start[nf];
+  int64_t ne;
+  if (L == 0) ne = countEdges(F);
+  else {
+    const lift_Level *lv = &h->lev[L - 1];
+    uint64_t H = lv->faceVerts.start[lv->nf];
+    ne = h->topo == LIFT_TOPO_QUAD ? 2 * (int64_t)lv->ne + (int64_t)H
+       : h->topo == LIFT_TOPO_TRI  ? 2 * (int64_t)lv->ne + 3 * (int64_t)lv->nf
+                                   : 2 * (int64_t)H;
+  }
+  if (ne < 0) return MESH_ERR_MEMORY;
+  uint32_t *par = malloc(sizeof *par * ((size_t)nv + 1));
+  if (!par) return MESH_ERR_MEMORY;
+  for (uint32_t v = 0; v < nv; v++) par[v] = v;
+  double minAng = 180.0;
+  uint32_t flipped = 0;
+  for (uint32_t q = 0; q < nf; q++) {
+    uint32_t a = F->start[q], d = F->start[q + 1] - a;
+    double nrm[3] = {0, 0, 0}, cen[3] = {0, 0, 0};
+    for (uint32_t j = 0; j < d; j++) {
+      uint32_t iv = F->idx[a + j], ip = F->idx[a + (j + d - 1) % d], in = F->idx[a + (j + 1) % d];
+      uint32_t ra = ufFind(par, iv), rb = ufFind(par, in);
+      if (ra != rb) par[ra < rb ? rb : ra] = ra < rb ? ra : rb;
+      const double *p = pos + 3 * (size_t)iv, *pp = pos + 3 * (size_t)ip, *pn = pos + 3 * (size_t)in;
+      double u[3] = {pn[0] - p[0], pn[1] - p[1], pn[2] - p[2]}, w[3] = {pp[0] - p[0], pp[1] - p[1], pp[2] - p[2]};
+      double lu = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]), lw = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+      double cs = lu > 0 && lw > 0 ? (u[0] * w[0] + u[1] * w[1] + u[2] * w[2]) / (lu * lw) : 1.0;
+      double ang = acos(fmax(-1.0, fmin(1.0, cs))) * (180.0 / 3.14159265358979323846);
+      if (ang < minAng) minAng = ang;
+      /* Newell normal */
+      nrm[0] += (p[1] - pn[1]) * (p[2] + pn[2]);
+      nrm[1] += (p[2] - pn[2]) * (p[0] + pn[0]);
+      nrm[2] += (p[0] - pn[0]) * (p[1] + pn[1]);
+      for (int k = 0; k < 3; k++) cen[k] += p[k] / d;
+    }
+    double v, g[3];
+    if (f->eval(f, cen, &v, g) == 0 && nrm[0] * g[0] + nrm[1] * g[1] + nrm[2] * g[2] > 0) flipped++;
+  }
+  uint32_t comps = 0;
+  for (uint32_t v = 0; v < nv; v++) comps += ufFind(par, v) == v;
+  free(par);
+  int64_t chi = (int64_t)nv - ne + (int64_t)nf, boundaryEdges = 2 * ne - (int64_t)nh;
+  rep->nv = nv;
+  rep->nf = nf;
+  rep->ne = (uint32_t)ne;
+  rep->components = (int)comps;
+  rep->genus = boundaryEdges == 0 ? (long)((2 * (int64_t)comps - chi) / 2) : -1;
+  rep->minAngle = minAng;
+  rep->flipped = flipped;
+  return 0;
+}
+
+int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mesh_Mesh *out, rm_Report *repOut,
+              mesh_Err *err) {
+  const double t0 = nowSeconds();
+  memset(out, 0, sizeof *out);
+  rm_Report rep;
+  memset(&rep, 0, sizeof rep);
+  if (!f || !f->eval || !base || !o) return fail(err, MESH_ERR_PARAM, "missing field, base mesh or options");
+  if (o->topo != LIFT_TOPO_QUAD && o->topo != LIFT_TOPO_TRI && o->topo != LIFT_TOPO_DUAL)
+    return fail(err, MESH_ERR_PARAM, "unknown topology %d", (int)o->topo);
+  if (o->levels < 0 || o->levels > MESH_MAX_LEVELS)
+    return fail(err, MESH_ERR_PARAM, "levels must be 0..%d", MESH_MAX_LEVELS);
+  if (o->bits < 0 || o->bits > 24) return fail(err, MESH_ERR_PARAM, "bits must be 1..24");
+  if (!(o->step >= 0) || !isfinite(o->step)) return fail(err, MESH_ERR_PARAM, "step must be positive");
+  if (!isfinite(o->iso)) return fail(err, MESH_ERR_PARAM, "iso value must be finite");
+  if (!base->nv || !base->nf || (!base->fpos && !base->ipos))
+    return fail(err, MESH_ERR_PARAM, "empty base mesh");
+
+  mesh_Mesh tri;
+  memset(&tri, 0, sizeof tri);
+  const mesh_Mesh *b = base;
+  int rc = 0;
+  if (o->topo == LIFT_TOPO_TRI && base->faceStart[base->nf] != 3 * base->nf) {
+    if ((rc = rm_triangulate(base, &tri, err))) return rc;
+    b = &tri;
+  }
+  mesh_Hier h;
+  rc = mesh_buildHier(&h, o->topo, o->levels, b->nv, b->nf, b->faceStart, b->faceIdx,
+                      o->maxVertices ? o->maxVertices : MESH_MAX_VERTICES, err);
+  if (rc) {
+    mesh_free(&tri);
+    return rc;
+  }
+  const int L = o->levels;
+  const uint32_t nFine = h.nVerts[L];
+  double *cur = malloc(sizeof(double) * 3 * ((size_t)nFine + 1));
+  double *nxt = malloc(sizeof(double) * 3 * ((size_t)nFine + 1));
+  double *res = malloc(sizeof(double) * ((size_t)nFine + 1));
+  if (!cur || !nxt || !res) {
+    rc = fail(err, MESH_ERR_MEMORY, "out of memory (%u vertices)", nFine);
+    goto done;
+  }
+  for (uint32_t i = 0; i < b->nv; i++)
+    for (int k = 0; k < 3; k++)
+      cur[3 * i + k] = b->fpos ? b->fpos[3 * i + k]
+                               : (b->hasQuant ? b->origin[k] + b->step * b->ipos[3 * i + k] : b->ipos[3 * i + k]);
+  rm_ProjectOpts po;
+  rm_defaultProjectOpts(&po, f);
+  if (o->proj.maxIter > 0) po.maxIter = o->proj.maxIter;
+  if (o->proj.tol > 0) po.tol = o->proj.tol;
+  if (o->proj.maxStep > 0) po.maxStep = o->proj.maxStep;
+
+  uint32_t bad = projectAll(f, o->iso, &po, cur, b->nv, res);
+  if (bad == b->nv) {
+    rc = fail(err, MESH_ERR_INVALID, "no isosurface F = %g reachable from the base mesh (no vertex converged)", o->iso);
+    goto done;
+  }
+  rep.levels = L;
+  for (int k = 0; k <= L; k++) {
+    rep.nVerts[k] = h.nVerts[k];
+    rep.nFaces[k] = h.nFaces[k];
+  }
+  if (o->progress) o->progress(o->progressUd, 0, L, b->nv);
+  for (int k = 0; k < L; k++) {
+    rm_subdivide(&h.lev[k], cur, nxt);
+    bad = projectAll(f, o->iso, &po, nxt, h.nVerts[k + 1], res);
+    double *t = cur;
+    cur = nxt;
+    nxt = t;
+    if (o->progress) o->progress(o->progressUd, k + 1, L, h.nVerts[k + 1]);
+  }
+  rep.nonConverged = bad;
+  const double unit = f->unit > 0 ? f->unit : 1.0;
+  double sum2 = 0, mx = 0;
+  for (uint32_t i = 0; i < nFine; i++) {
+    double r = res[i] / unit;
+    if (!(r <= mx)) mx = r; /* also propagates HUGE_VAL */
+    sum2 += isfinite(r) ? r * r : 0;
+  }
+  rep.maxRes = mx;
+  rep.rmsRes = sqrt(sum2 / nFine);
+  if ((rc = quality(f, &h, cur, &rep))) {
+    rc = fail(err, rc, "out of memory");
+    goto done;
+  }
+
+  /* output mesh */
+  const lift_Csr *F = mesh_hierFaces(&h, L);
+  out->nv = nFine;
+  out->nf = F->rows;
+  out->faceStart = malloc(sizeof(uint32_t) * ((size_t)F->rows + 1));
+  out->faceIdx = malloc(sizeof(uint32_t) * ((size_t)F->start[F->rows] + 1));
+  if (!out->faceStart || !out->faceIdx) {
+    rc = fail(err, MESH_ERR_MEMORY, "out of memory");
+    goto done;
+  }
+  memcpy(out->faceStart, F->start, sizeof(uint32_t) * ((size_t)F->rows + 1));
+  memcpy(out->faceIdx, F->idx, sizeof(uint32_t) * F->start[F->rows]);
+  if (o->bits > 0 || o->step > 0) {
+    double origin[3] = {0, 0, 0}, step = o->step;
+    if (o->bits > 0) {
+      double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL}, ext = 0;
+      for (uint32_t i = 0; i < nFine; i++)
+        for (int k = 0; k < 3; k++) {
+          lo[k] = fmin(lo[k], cur[3 * i + k]);
+          hi[k] = fmax(hi[k], cur[3 * i + k]);
+        }
+      for (int k = 0; k < 3; k++) {
+        origin[k] = lo[k];
+        ext = fmax(ext, hi[k] - lo[k]);
+      }
+      step = ext > 0 ? ext / (double)((1u << o->bits) - 1) : 1.0;
+    }
+    out->ipos = malloc(sizeof(int32_t) * 3 * ((size_t)nFine + 1));
+    if (!out->ipos) {
+      rc = fail(err, MESH_ERR_MEMORY, "out of memory");
+      goto done;
+    }
+    double mq = 0;
+    for (uint32_t i = 0; i < nFine; i++) {
+      double q[3];
+      for (int k = 0; k < 3; k++) {
+        double t = floor((cur[3 * i + k] - origin[k]) / step + 0.5);
+        if (!(fabs(t) <= (double)LIFT_MAX_COORD)) {
+          rc = fail(err, MESH_ERR_LIMIT, "quantized coordinate %.0f exceeds +-%d: use a larger step", t,
+                    LIFT_MAX_COORD);
+          goto done;
+        }
+        out->ipos[3 * i + k] = (int32_t)t;
+        q[k] = origin[k] + step * t;
+      }
+      double v, g[3];
+      if (f->eval(f, q, &v, g) == 0) {
+        double gn = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+        double r = gn > 0 ? fabs(v - o->iso) / gn / unit : HUGE_VAL;
+        if (!(r <= mq)) mq = r;
+      }
+    }
+    rep.maxResQ = mq;
+    out->hasQuant = 1;
+    memcpy(out->origin, origin, sizeof origin);
+    out->step = step;
+  } else {
+    out->fpos = cur;
+    cur = NULL;
+  }
+  rep.seconds = nowSeconds() - t0;
+  if (repOut) *repOut = rep;
+done:
+  if (rc) mesh_free(out);
+  free(cur);
+  free(nxt);
+  free(res);
+  mesh_freeHier(&h);
+  mesh_free(&tri);
+  return rc;
+}
+
+int rm_presetMesh(const char *name, lift_Topology topo, int levels, mesh_Mesh *out, rm_Report *rep, mesh_Err *err) {
+  rm_Preset p;
+  memset(out, 0, sizeof *out);
+  int rc = rm_preset(&p, name, err);
+  if (rc) return rc;
+  rm_Options o;
+  rm_defaultOptions(&o);
+  o.topo = topo;
+  o.levels = levels;
+  o.iso = p.iso;
+  o.step = p.step;
+  rc = rm_remesh(&p.field, &p.base, &o, out, rep, err);
+  rm_freePreset(&p);
+  return rc;
+}
+
+void rm_printReport(const rm_Report *r, FILE *fp) {
+  fprintf(fp, "levels      %d:", r->levels);
+  for (int k = 0; k <= r->levels; k++) fprintf(fp, " %u", r->nVerts[k]);
+  fprintf(fp, " vertices\n");
+  fprintf(fp, "mesh        %u vertices, %u edges, %u faces, %d component%s, genus %ld%s\n", r->nv, r->ne, r->nf,
+          r->components, r->components == 1 ? "" : "s", r->genus, r->genus < 0 ? " (has boundary)" : "");
+  fprintf(fp, "projection  %u of %u vertices not converged\n", r->nonConverged, r->nv);
+  fprintf(fp, "residual    max %.3g, rms %.3g (|F-iso|/|grad F|, field units)", r->maxRes, r->rmsRes);
+  if (r->maxResQ > 0) fprintf(fp, "; max %.3g after quantization", r->maxResQ);
+  fprintf(fp, "\nquality     min angle %.2f deg, %u face%s flipped against the gradient\n", r->minAngle, r->flipped,
+          r->flipped == 1 ? "" : "s");
+}
+
+/* ---- PLY output --------------------------------------------------------------------------------------- */
+int rm_writePly(const char *path, const mesh_Mesh *m, mesh_Err *err) {
+  mesh_WriteOpts wo = {MESH_FMT_PLY, MESH_PLY_BINARY_LE, 0};
+  void *buf = NULL;
+  size_t n = 0;
+  int rc = mesh_writeMem(m, &wo, &buf, &n, err);
+  if (rc) return rc;
+  size_t plen = strlen(path);
+  char *tmp = malloc(plen + 5);
+  if (!tmp) {
+    free(buf);
+    return fail(err, MESH_ERR_MEMORY, "out of memory");
+  }
+  memcpy(tmp, path, plen);
+  memcpy(tmp + plen, ".tmp", 5);
+  FILE *fp = fopen(tmp, "wb");
+  if (!fp) {
+    rc = fail(err, MESH_ERR_IO, "cannot create '%s': %s", tmp, strerror(errno));
+  } else {
+    int ok = fwrite(buf, 1, n, fp) == n;
+    ok &= fflush(fp) == 0;
+    ok &= fclose(fp) == 0;
+    if (!ok) rc = fail(err, MESH_ERR_IO, "error writing '%s'", tmp);
+    else if (rename(tmp, path))
+      rc = fail(err, MESH_ERR_IO, "cannot rename '%s' to '%s': %s", tmp, path, strerror(errno));
+    if (rc) remove(tmp);
+  }
+  free(tmp);
+  free(buf);
+  return rc;
+}
