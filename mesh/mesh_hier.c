@@ -13,7 +13,9 @@
  *  - dual: the designated corner of v is its ring's first corner and gets slot v; the other corners get
  *    slots nv, nv+1, ... in corner order. Fine faces: F-faces (per face, its corners), then E-faces (per
  *    edge (a,b): (a,k2) (b,k2) (b,k1) (a,k1), k1 = face with a->b, k2 = face with b->a), then V-faces (per
- *    vertex, its corners in ring order). */
+ *    vertex in order of first appearance in the face list, its corners in ring order).
+ * Renumbering the base vertices therefore only permutes slots below the base vertex count, at every
+ * level, for every topology (the encoder relies on this to number the base canonically). */
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -348,7 +350,11 @@ static int build_level(mesh_Hier *h, int k, const hier_Coarse *c, const hier_Rin
       ix[pos++] = slot[next_corner(c, he1)]; /* (b, k1) */
       ix[pos++] = slot[he1];                 /* (a, k1) */
     }
-    for (uint32_t v = 0; v < nv; v++) {
+    /* V-faces in order of their vertex's first corner, so that the face order (and with it every
+     * finer numbering) does not depend on how the coarse vertices are labelled */
+    for (uint32_t kk = 0; kk < nh; kk++) {
+      uint32_t v = c->fi[kk];
+      if (r->corner[r->fstart[v]] != kk) continue;
       st[q++] = pos;
       for (uint32_t i = r->fstart[v]; i < r->fstart[v + 1]; i++) ix[pos++] = slot[r->corner[i]];
     }
