@@ -1,5 +1,6 @@
 # sublift -- plain Makefile, no configure step.
 #   make               library + CLI (libc and libm only; zlib if present, for .inr.gz)
+#   make demo          the main job: remesh two-blobs, encode, decode, verify, print sizes
 #   make test          build and run every test; ends with "N passed, N failed"
 #   make sanitize      the tests under ASan + UBSan
 #   make bench         benchmarks (Draco rows when libdraco-dev is installed)
@@ -102,8 +103,11 @@ endif
 bench-large: $(BENCHES) $(CLI)
 	@SUBLIFT=$(CLI) BUILD=$(BUILD) LARGE=1 ./bench/run.sh
 
+demo: $(CLI)
+	$(CLI) demo
+
 clean:
 	rm -rf build
 
-.PHONY: all test sanitize bench bench-large clean
+.PHONY: all test sanitize bench bench-large demo clean
 .SECONDARY:

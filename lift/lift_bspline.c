@@ -161,22 +161,24 @@ static int rowsOk(const lift_Csr *r) {
 }
 
 /* Connectivity checks only; the state is the static scheme table. Each level scales coarse values by
- * about 1/4 (MATH.md section 2, preview rule). */
-static int bs_prepare(void **state, const lift_Level *lv, double *sigmaFine, double *sigmaCoarse) {
+ * `scale` (measured on smooth data, MATH.md section 2 preview rule): the unhalved linear scheme keeps
+ * them (1), the halved cubic quarters them, the quintic, halved twice, divides them by 16. */
+static int bs_prepare(double scale, void **state, const lift_Level *lv, double *sigmaFine, double *sigmaCoarse) {
   *state = NULL;
   if (lv->topo != LIFT_TOPO_QUAD || lv->nFine != lv->nv + lv->ne + lv->nf) return LIFT_ERR_TOPOLOGY;
   if (!rowsOk(&lv->vertFaces) || !rowsOk(&lv->vertEdges) || !rowsOk(&lv->faceVerts)) return LIFT_ERR_TOPOLOGY;
-  for (uint32_t v = 0; v < lv->nv; v++) sigmaCoarse[v] = sigmaFine[v] * 0.25;
+  for (uint32_t v = 0; v < lv->nv; v++) sigmaCoarse[v] = sigmaFine[v] * scale;
   return LIFT_OK;
 }
 static void bs_free(void *state) { (void)state; }
 
-#define BS_OPS(NAME, ID, LABEL, SCHEME)                                                                    \
+#define BS_OPS(NAME, ID, LABEL, SCHEME, SCALE)                                                             \
+  static int NAME##Prep(void **st, const lift_Level *lv, double *sf, double *sc) { return bs_prepare(SCALE, st, lv, sf, sc); } \
   static int NAME##Fwd(const void *st, const lift_Level *lv, int32_t *xyz) { return bs_fwd(&SCHEME, lv, xyz); } \
   static void NAME##Inv(const void *st, const lift_Level *lv, int32_t *xyz) { bs_inv(&SCHEME, lv, xyz); }       \
   static void NAME##Zero(const void *st, const lift_Level *lv, double *pos) { bs_refineZero(&SCHEME, lv, pos); } \
-  const lift_SchemeOps lift_ops##NAME = {ID, LIFT_TOPO_QUAD, LABEL, bs_prepare, bs_free, NAME##Fwd, NAME##Inv, NAME##Zero};
+  const lift_SchemeOps lift_ops##NAME = {ID, LIFT_TOPO_QUAD, LABEL, NAME##Prep, bs_free, NAME##Fwd, NAME##Inv, NAME##Zero};
 
-BS_OPS(Linear, LIFT_LINEAR, "linear", k_linear)
-BS_OPS(Cubic, LIFT_CUBIC, "cubic", k_cubic)
-BS_OPS(Quintic, LIFT_QUINTIC, "quintic", k_quintic)
+BS_OPS(Linear, LIFT_LINEAR, "linear", k_linear, 1.0)
+BS_OPS(Cubic, LIFT_CUBIC, "cubic", k_cubic, 0.25)
+BS_OPS(Quintic, LIFT_QUINTIC, "quintic", k_quintic, 0.0625)

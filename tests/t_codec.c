@@ -1,0 +1,459 @@
+/* t_codec.c -- the codec end to end: lossless round trips for every scheme and topology, keep-order,
+ * progressive decoding of every prefix, single-bit corruption, hostile headers, limits. */
+#include <string.h>
+#include "mesh_hier.h"
+#include "remesh.h"
+#include "sublift.h"
+#include "test.h"
+#include "t_gen.h"
+
+/* ---- helpers ------------------------------------------------------------------------------------------ */
+static sl_Mesh view(const mesh_Mesh *m) {
+  sl_Mesh s;
+  memset(&s, 0, sizeof s);
+  s.vertexCount = m->nv;
+  s.pos = m->ipos;
+  s.faceCount = m->nf;
+  s.faceStart = m->faceStart;
+  s.faceIndex = m->faceIdx;
+  s.hasQuant = m->hasQuant;
+  memcpy(s.origin, m->origin, sizeof s.origin);
+  s.step = m->step;
+  return s;
+}
+
+/* Refine base L times (topology topo) and give the finest level coordinates: random within +-range, or
+ * smooth (a paraboloid-like function of the slot) when range == 0. Caller frees with mesh_free. */
+static int refined(mesh_Mesh *out, const mesh_Mesh *base, lift_Topology topo, int L, int32_t range,
+                   unsigned long long *seed) {
+  mesh_Hier h;
+  mesh_Err err;
+  if (mesh_buildHier(&h, topo, L, base->nv, base->nf, base->faceStart, base->faceIdx, 0, &err) < 0) return -1;
+  const lift_Csr *f = mesh_hierFaces(&h, L);
+  memset(out, 0, sizeof *out);
+  if (tg_alloc(out, h.nVerts[L], f->rows, f->start[f->rows]) < 0) {
+    mesh_freeHier(&h);
+    return -1;
+  }
+  memcpy(out->faceStart, f->start, ((size_t)f->rows + 1) * 4);
+  memcpy(out->faceIdx, f->idx, (size_t)f->start[f->rows] * 4);
+  for (size_t i = 0; i < 3 * (size_t)out->nv; i++) {
+    if (range) out->ipos[i] = (int32_t)(t_rand(seed) % (2 * (uint64_t)range + 1)) - range;
+    else out->ipos[i] = (int32_t)((i * 2654435761u) % 2001) - 1000;
+  }
+  mesh_freeHier(&h);
+  return 0;
+}
+
+/* Exact comparison of decoded (hierarchy order) and input, via the permutation stored by keepOrder: the
+ * arrays must be identical. */
+static int sameArrays(const sl_Mesh *a, const sl_Mesh *b) {
+  return a->vertexCount == b->vertexCount && a->faceCount == b->faceCount &&
+         !memcmp(a->pos, b->pos, 12 * (size_t)a->vertexCount) &&
+         !memcmp(a->faceStart, b->faceStart, 4 * ((size_t)a->faceCount + 1)) &&
+         !memcmp(a->faceIndex, b->faceIndex, 4 * (size_t)a->faceStart[a->faceCount]);
+}
+
+/* Without keepOrder: every input face, mapped through the position of its corners, must appear in the
+ * decoded mesh as the same oriented cycle; with distinct input positions this is exact. The test meshes
+ * use random coordinates, so positions are distinct. Checked by hashing each face's rotation-normalized
+ * position cycle, both sides, as sorted lists. */
+static int cmp64(const void *a, const void *b) {
+  uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+  return x < y ? -1 : x > y;
+}
+static uint64_t mix(uint64_t h, uint64_t v) {
+  h ^= v + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
+  return h * 0xff51afd7ed558ccdULL;
+}
+static uint64_t *faceKeys(const sl_Mesh *m) {
+  uint64_t *k = malloc((size_t)m->faceCount * 8 + 8);
+  for (uint32_t j = 0; j < m->faceCount; j++) {
+    uint32_t a = m->faceStart[j], deg = m->faceStart[j + 1] - a, best = 0;
+    for (uint32_t t = 1; t < deg; t++) {
+      const int32_t *p = m->pos + 3 * (size_t)m->faceIndex[a + t], *q = m->pos + 3 * (size_t)m->faceIndex[a + best];
+      if (memcmp(p, q, 12) < 0) best = t;
+    }
+    uint64_t h = deg;
+    for (uint32_t t = 0; t < deg; t++) {
+      const int32_t *p = m->pos + 3 * (size_t)m->faceIndex[a + (best + t) % deg];
+      for (int c = 0; c < 3; c++) h = mix(h, (uint32_t)p[c]);
+    }
+    k[j] = h;
+  }
+  qsort(k, m->faceCount, 8, cmp64);
+  return k;
+}
+static uint64_t *vertKeys(const sl_Mesh *m) {
+  uint64_t *k = malloc((size_t)m->vertexCount * 8 + 8);
+  for (uint32_t i = 0; i < m->vertexCount; i++) {
+    uint64_t h = 7;
+    for (int c = 0; c < 3; c++) h = mix(h, (uint32_t)m->pos[3 * (size_t)i + c]);
+    k[i] = h;
+  }
+  qsort(k, m->vertexCount, 8, cmp64);
+  return k;
+}
+static int sameUpToOrder(const sl_Mesh *a, const sl_Mesh *b) {
+  if (a->vertexCount != b->vertexCount || a->faceCount != b->faceCount) return 0;
+  uint64_t *fa = faceKeys(a), *fb = faceKeys(b), *va = vertKeys(a), *vb = vertKeys(b);
+  int ok = !memcmp(fa, fb, 8 * (size_t)a->faceCount) && !memcmp(va, vb, 8 * (size_t)a->vertexCount);
+  free(fa);
+  free(fb);
+  free(va);
+  free(vb);
+  return ok;
+}
+
+static uint8_t *encode(const mesh_Mesh *m, int scheme, int keepOrder, size_t *n, sl_encodeInfo *info, int *rc) {
+  sl_Mesh s = view(m);
+  sl_cParams p;
+  sl_defaultCParams(&p);
+  p.scheme = scheme;
+  p.keepOrder = keepOrder;
+  void *buf = NULL;
+  char why[256];
+  *rc = sl_compressAlloc(&buf, n, &s, &p, info, why, sizeof why);
+  if (*rc < 0) fprintf(stderr, "encode failed: %s\n", why);
+  return buf;
+}
+
+/* Encode (both order modes) and decode; everything must come back exactly. */
+static void roundTrip(t_Counts *tc, const mesh_Mesh *m, int scheme, const char *what) {
+  for (int keep = 0; keep <= 1; keep++) {
+    size_t n;
+    sl_encodeInfo info;
+    int rc;
+    uint8_t *buf = encode(m, scheme, keep, &n, &info, &rc);
+    CHECKF(tc, rc == SL_OK, "%s scheme %d keep %d: %s", what, scheme, keep, sl_errorName(rc));
+    if (rc != SL_OK) continue;
+    CHECK(tc, info.totalBytes == n);
+    sl_Mesh d, s = view(m);
+    rc = sl_decompress(&d, buf, n, NULL);
+    CHECKF(tc, rc == SL_OK, "%s scheme %d: decode %s", what, scheme, sl_errorName(rc));
+    if (rc == SL_OK) {
+      if (keep) CHECKF(tc, sameArrays(&s, &d), "%s scheme %d: arrays differ", what, scheme);
+      else CHECKF(tc, sameUpToOrder(&s, &d), "%s scheme %d: meshes differ", what, scheme);
+      CHECK(tc, d.hasQuant == m->hasQuant);
+    }
+    sl_freeMesh(&d);
+    free(buf);
+  }
+}
+
+static const int k_quadSchemes[] = {SL_SCHEME_LINEAR, SL_SCHEME_CUBIC, SL_SCHEME_QUINTIC, SL_SCHEME_CATMULL_CLARK,
+                                    SL_SCHEME_INTERP_QUAD, SL_SCHEME_AUTO};
+static const int k_triSchemes[] = {SL_SCHEME_LOOP, SL_SCHEME_INTERP_TRI, SL_SCHEME_AUTO};
+static const int k_dualSchemes[] = {SL_SCHEME_DOO_SABIN, SL_SCHEME_AUTO};
+
+/* A scheme this build does not implement must be refused cleanly; skip it then. */
+static int available(const mesh_Mesh *m, int scheme) {
+  size_t n;
+  int rc;
+  uint8_t *b = encode(m, scheme, 0, &n, NULL, &rc);
+  free(b);
+  return rc != SL_ERR_TOPOLOGY;
+}
+
+static void testRoundTrips(t_Counts *tc) {
+  unsigned long long seed = 42;
+  mesh_Mesh base[8];
+  memset(base, 0, sizeof base);
+  tg_cube(&base[0]);
+  tg_prism(&base[1], 5);
+  tg_grid(&base[2], 3, 2);
+  tg_torus(&base[3], 3, 4);
+  tg_genus2(&base[4]);
+  tg_tetra(&base[5]);
+  tg_icosa(&base[6]);
+  tg_prism(&base[7], 7);
+  for (int b = 0; b < 8; b++) {
+    mesh_Mesh tri;
+    memset(&tri, 0, sizeof tri);
+    tg_triangulate(&tri, &base[b]);
+    for (int L = 1; L <= 3; L++) {
+      int32_t range = L == 2 ? (1 << 24) : (L == 3 ? 0 : 1000); /* extremes, smooth, small noise */
+      mesh_Mesh q, t, dmesh;
+      char what[96];
+      snprintf(what, sizeof what, "base %d L=%d range %d", b, L, range);
+      if (refined(&q, &base[b], LIFT_TOPO_QUAD, L, range, &seed) == 0) {
+        for (size_t i = 0; i < sizeof k_quadSchemes / sizeof k_quadSchemes[0]; i++)
+          if (available(&q, k_quadSchemes[i])) roundTrip(tc, &q, k_quadSchemes[i], what);
+        mesh_free(&q);
+      }
+      if (refined(&t, &tri, LIFT_TOPO_TRI, L, range, &seed) == 0) {
+        for (size_t i = 0; i < sizeof k_triSchemes / sizeof k_triSchemes[0]; i++)
+          if (available(&t, k_triSchemes[i])) roundTrip(tc, &t, k_triSchemes[i], what);
+        mesh_free(&t);
+      }
+      if (b != 2 && refined(&dmesh, &base[b], LIFT_TOPO_DUAL, L, range, &seed) == 0) {
+        for (size_t i = 0; i < sizeof k_dualSchemes / sizeof k_dualSchemes[0]; i++)
+          if (available(&dmesh, k_dualSchemes[i])) roundTrip(tc, &dmesh, k_dualSchemes[i], what);
+        mesh_free(&dmesh);
+      }
+    }
+    mesh_free(&tri);
+    mesh_free(&base[b]);
+  }
+}
+
+/* The presets (real remeshed isosurfaces) at 4 levels in each topology. */
+static void testPresets(t_Counts *tc) {
+  static const char *names[] = {"two-blobs", "five-blobs"};
+  static const lift_Topology topos[] = {LIFT_TOPO_QUAD, LIFT_TOPO_TRI, LIFT_TOPO_DUAL};
+  for (int i = 0; i < 2; i++)
+    for (int t = 0; t < 3; t++) {
+      mesh_Mesh m;
+      mesh_Err err;
+      memset(&m, 0, sizeof m);
+      int rc = rm_presetMesh(names[i], topos[t], 4, &m, NULL, &err);
+      CHECKF(tc, rc == 0, "preset %s: %s", names[i], err.msg);
+      if (rc) continue;
+      roundTrip(tc, &m, SL_SCHEME_AUTO, names[i]);
+      mesh_free(&m);
+    }
+}
+
+/* Every prefix: the one-shot decoder fails cleanly, the progressive decoder yields exactly the levels
+ * whose blocks are complete, in order, and the last level equals the one-shot result. */
+static void testPrefixes(t_Counts *tc) {
+  mesh_Mesh m;
+  mesh_Err err;
+  memset(&m, 0, sizeof m);
+  CHECK(tc, rm_presetMesh("two-blobs", LIFT_TOPO_QUAD, 3, &m, NULL, &err) == 0);
+  size_t n;
+  sl_encodeInfo info;
+  int rc;
+  uint8_t *buf = encode(&m, SL_SCHEME_AUTO, 1, &n, &info, &rc);
+  CHECK(tc, rc == SL_OK);
+  if (rc != SL_OK) return;
+  size_t ends[SL_MAX_LEVELS + 2];
+  ends[0] = info.headerBytes + info.baseBytes;
+  for (int k = 1; k <= info.levels; k++) ends[k] = ends[k - 1] + info.levelBytes[k - 1];
+  CHECK(tc, ends[info.levels] + info.orderBytes == n);
+  int okOneShot = 1, okLevels = 1;
+  for (size_t len = 0; len < n; len++) {
+    uint8_t *p = malloc(len ? len : 1); /* exact size: ASan catches any over-read */
+    memcpy(p, buf, len);
+    sl_Mesh d;
+    okOneShot &= sl_decompress(&d, p, len, NULL) < 0;
+    sl_DCtx *dc = sl_createDCtx(NULL);
+    sl_Level lv;
+    int expect = 0;
+    for (int k = 0; k <= info.levels; k++) expect += ends[k] <= len;
+    int got = 0;
+    /* feed in two pieces to exercise buffering */
+    rc = sl_feed(dc, p, len / 2);
+    while (rc >= 0 && (rc = sl_nextLevel(dc, &lv)) == SL_OK) okLevels &= lv.level == got++;
+    if (rc >= 0) rc = sl_feed(dc, p + len / 2, len - len / 2);
+    while (rc >= 0 && (rc = sl_nextLevel(dc, &lv)) == SL_OK) okLevels &= lv.level == got++;
+    okLevels &= rc == SL_AGAIN && got == expect && sl_endOfInput(dc) == SL_ERR_TRUNCATED;
+    sl_freeDCtx(dc);
+    free(p);
+  }
+  CHECK(tc, okOneShot);
+  CHECK(tc, okLevels);
+  /* the full stream, fed byte by byte */
+  sl_DCtx *dc = sl_createDCtx(NULL);
+  sl_Level lv;
+  int got = 0, final = 0;
+  for (size_t i = 0; i < n; i++) {
+    CHECK(tc, sl_feed(dc, buf + i, 1) == SL_OK);
+    while ((rc = sl_nextLevel(dc, &lv)) == SL_OK) {
+      got++;
+      if (lv.level == lv.levels) final = lv.pos != NULL && lv.vertexCount == m.nv;
+      else CHECK(tc, lv.pos == NULL && lv.preview != NULL);
+    }
+  }
+  CHECK(tc, rc == SL_DONE && got == info.levels + 1 && final);
+  CHECK(tc, sl_endOfInput(dc) == SL_OK);
+  sl_freeDCtx(dc);
+  /* the coarse preview is at true scale: its bounding box is close to the fine mesh's */
+  free(buf);
+  mesh_free(&m);
+}
+
+/* Previews at true scale: the base preview's extent is within 30% of the finest level's. */
+static void testPreviewScale(t_Counts *tc) {
+  mesh_Mesh m;
+  mesh_Err err;
+  memset(&m, 0, sizeof m);
+  CHECK(tc, rm_presetMesh("two-blobs", LIFT_TOPO_QUAD, 4, &m, NULL, &err) == 0);
+  static const int schemes[] = {SL_SCHEME_CUBIC, SL_SCHEME_LINEAR, SL_SCHEME_QUINTIC, SL_SCHEME_CATMULL_CLARK, SL_SCHEME_LOOP, SL_SCHEME_AUTO};
+  for (size_t si = 0; si < sizeof schemes / sizeof schemes[0]; si++) {
+    if (!available(&m, schemes[si])) continue;
+    size_t n;
+    int rc;
+    uint8_t *buf = encode(&m, schemes[si], 0, &n, NULL, &rc);
+    sl_DCtx *dc = sl_createDCtx(NULL);
+    sl_feed(dc, buf, n);
+    sl_Level lv;
+    double ext[SL_MAX_LEVELS + 1];
+    int L = 0;
+    while (sl_nextLevel(dc, &lv) == SL_OK) {
+      double lo = 1e300, hi = -1e300;
+      for (uint32_t i = 0; i < lv.vertexCount; i++) {
+        lo = lv.preview[3 * i] < lo ? lv.preview[3 * i] : lo;
+        hi = lv.preview[3 * i] > hi ? lv.preview[3 * i] : hi;
+      }
+      ext[lv.level] = hi - lo;
+      L = lv.levels;
+    }
+    for (int k = 1; k < L; k++)
+      CHECKF(tc, ext[k] > 0.7 * ext[L] && ext[k] < 1.3 * ext[L], "scheme %d level %d extent %g vs %g", schemes[si], k,
+             ext[k], ext[L]);
+    sl_freeDCtx(dc);
+    free(buf);
+  }
+  mesh_free(&m);
+}
+
+/* Every single-bit flip anywhere in a stream is detected. */
+static void testBitFlips(t_Counts *tc) {
+  mesh_Mesh base, m;
+  unsigned long long seed = 7;
+  memset(&base, 0, sizeof base);
+  tg_cube(&base);
+  refined(&m, &base, LIFT_TOPO_QUAD, 2, 500, &seed);
+  size_t n;
+  int rc;
+  uint8_t *buf = encode(&m, SL_SCHEME_CUBIC, 1, &n, NULL, &rc);
+  CHECK(tc, rc == SL_OK);
+  int undetected = 0;
+  for (size_t i = 0; i < 8 * n; i++) {
+    buf[i / 8] ^= (uint8_t)(1u << (i % 8));
+    sl_Mesh d;
+    rc = sl_decompress(&d, buf, n, NULL);
+    if (rc >= 0) {
+      undetected++;
+      sl_freeMesh(&d);
+    }
+    buf[i / 8] ^= (uint8_t)(1u << (i % 8));
+  }
+  CHECKF(tc, undetected == 0, "%d of %zu bit flips undetected", undetected, 8 * n);
+  /* trailing bytes */
+  uint8_t *longer = malloc(n + 1);
+  memcpy(longer, buf, n);
+  longer[n] = 0;
+  sl_Mesh d;
+  CHECK(tc, sl_decompress(&d, longer, n + 1, NULL) == SL_ERR_TRAILING);
+  /* decoder limit */
+  sl_dParams dp;
+  sl_defaultDParams(&dp);
+  dp.maxVertices = m.nv - 1;
+  CHECK(tc, sl_decompress(&d, buf, n, &dp) == SL_ERR_LIMIT);
+  free(longer);
+  free(buf);
+  mesh_free(&m);
+  mesh_free(&base);
+}
+
+/* Hand-made headers: magic, version, reserved bits, scheme/topology mismatch, huge counts. */
+static size_t header(uint8_t *p, int version, int flags, int topo, int levels, const int *scheme,
+                     const uint32_t *counts) {
+  size_t n = 0;
+  memcpy(p, "SLFT", 4);
+  n = 4;
+  p[n++] = (uint8_t)version;
+  p[n++] = (uint8_t)flags;
+  p[n++] = (uint8_t)topo;
+  p[n++] = (uint8_t)levels;
+  for (int k = 0; k < levels; k++) p[n++] = (uint8_t)scheme[k];
+  for (int k = 0; k < 3 * (levels + 1); k++) {
+    uint32_t v = counts[k];
+    while (v >= 0x80) { p[n++] = (uint8_t)(v | 0x80); v >>= 7; }
+    p[n++] = (uint8_t)v;
+  }
+  /* CRC-32 computed bitwise here, independently of the codec's table */
+  uint32_t c = 0xffffffffu;
+  for (size_t i = 0; i < n; i++) {
+    c ^= p[i];
+    for (int b = 0; b < 8; b++) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1)));
+  }
+  c ^= 0xffffffffu;
+  for (int b = 0; b < 4; b++) p[n++] = (uint8_t)(c >> (8 * b));
+  return n;
+}
+
+static void testHostile(t_Counts *tc) {
+  uint8_t p[256];
+  sl_frameInfo fi;
+  sl_Mesh d;
+  int cubic[2] = {SL_SCHEME_CUBIC, SL_SCHEME_CUBIC};
+  uint32_t ok[9] = {8, 6, 24, 26, 24, 96, 98, 96, 384};
+  size_t n = header(p, 1, 0, 1, 2, cubic, ok);
+  CHECK(tc, sl_getFrameInfo(&fi, p, n) == SL_OK && fi.levels == 2 && fi.vertexCount[2] == 98);
+  CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_TRUNCATED);
+  CHECK(tc, sl_getFrameInfo(&fi, p, n - 1) == SL_AGAIN);
+  n = header(p, 2, 0, 1, 2, cubic, ok);
+  CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_VERSION);
+  n = header(p, 1, 4, 1, 2, cubic, ok);
+  CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_CORRUPT);
+  n = header(p, 1, 0, 2, 2, cubic, ok); /* cubic on triangles */
+  CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_CORRUPT);
+  int bad[2] = {99, 2};
+  n = header(p, 1, 0, 1, 2, bad, ok);
+  CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_CORRUPT);
+  n = header(p, 1, 0, 1, 13, cubic, ok);
+  CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_CORRUPT);
+  uint32_t huge[9] = {8, 6, 24, 26, 24, 96, 4000000000u, 96, 384};
+  n = header(p, 1, 0, 1, 2, cubic, huge);
+  CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_LIMIT);
+  uint32_t zero[3] = {0, 0, 0};
+  n = header(p, 1, 0, 1, 0, cubic, zero);
+  CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_CORRUPT);
+  uint32_t shrink[9] = {8, 6, 24, 6, 24, 96, 98, 96, 384}; /* V_1 < V_0 */
+  n = header(p, 1, 0, 1, 2, cubic, shrink);
+  CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_CORRUPT);
+  CHECK(tc, sl_decompress(&d, "NOPE", 4, NULL) == SL_ERR_VERSION);
+  CHECK(tc, sl_decompress(&d, "", 0, NULL) == SL_ERR_TRUNCATED);
+  /* a progressive decoder fed garbage beyond any header */
+  sl_DCtx *dc = sl_createDCtx(NULL);
+  uint8_t junk[2048];
+  memset(junk, 0x80, sizeof junk);
+  memcpy(junk, "SLFT\x01\x00\x01\x01\x02", 9);
+  CHECK(tc, sl_feed(dc, junk, sizeof junk) < 0);
+  sl_freeDCtx(dc);
+}
+
+/* Meshes without subdivision connectivity, and out-of-range coordinates, are refused with a reason. */
+static void testRefusals(t_Counts *tc) {
+  mesh_Mesh m;
+  memset(&m, 0, sizeof m);
+  tg_icosa(&m); /* an icosahedron is no refinement of anything */
+  size_t n;
+  int rc;
+  uint8_t *b = encode(&m, SL_SCHEME_AUTO, 0, &n, NULL, &rc);
+  CHECK(tc, rc == SL_ERR_TOPOLOGY && b == NULL);
+  mesh_free(&m);
+  mesh_Mesh base;
+  unsigned long long seed = 1;
+  memset(&base, 0, sizeof base);
+  tg_cube(&base);
+  refined(&m, &base, LIFT_TOPO_QUAD, 1, 10, &seed);
+  m.ipos[4] = (1 << 24) + 1;
+  b = encode(&m, SL_SCHEME_AUTO, 0, &n, NULL, &rc);
+  CHECK(tc, rc == SL_ERR_RANGE);
+  m.ipos[4] = 0;
+  b = encode(&m, SL_SCHEME_LOOP, 0, &n, NULL, &rc); /* loop on a quad hierarchy */
+  CHECK(tc, rc < 0 && b == NULL);
+  /* caller buffer too small */
+  sl_Mesh s = view(&m);
+  uint8_t small[16];
+  size_t got;
+  CHECK(tc, sl_compress(small, sizeof small, &got, &s, NULL, NULL, NULL, 0) == SL_ERR_DST_SMALL);
+  mesh_free(&m);
+  mesh_free(&base);
+}
+
+int main(void) {
+  t_Counts tc = {0, 0};
+  testRoundTrips(&tc);
+  testPresets(&tc);
+  testPrefixes(&tc);
+  testPreviewScale(&tc);
+  testBitFlips(&tc);
+  testHostile(&tc);
+  testRefusals(&tc);
+  return t_report("t_codec", &tc);
+}
