@@ -631,6 +631,21 @@ static void stopWhy(char *why, int depth, const char *msg) {
   else fmt(why, "after %d level%s: %s", depth, depth > 1 ? "s" : "", msg);
 }
 
+/* Tie-break between chains with equal level counts. A quad split or Doo-Sabin refinement of a closed
+ * mesh equals that of its dual mesh, so the base is ambiguous: prefer more base vertices (the
+ * original for quad-dominant bases), then a smaller largest face; else keep the first found. */
+static uint32_t maxDegree(const dm_Mesh *m) {
+  uint32_t d = 0;
+  for (uint32_t f = 0; f < m->nf; f++) if (m->fs[f + 1] - m->fs[f] > d) d = m->fs[f + 1] - m->fs[f];
+  return d;
+}
+static int preferBase(const dm_Step *a, const dm_Step *b) {
+  while (a->next) a = a->next;
+  while (b->next) b = b->next;
+  if (a->c.nv != b->c.nv) return a->c.nv > b->c.nv;
+  return maxDegree(&a->c) < maxDegree(&b->c);
+}
+
 /* Most levels (<= remaining) below M; *out = the steps; why = why the chain stops. */
 static int detectRec(int topo, const dm_Mesh *M, int depth, int remaining, dm_Step **out, char *why) {
   char msg[MSG], first[MSG], sub[MSG], bestWhy[MSG];
@@ -662,13 +677,12 @@ static int detectRec(int topo, const dm_Mesh *M, int depth, int remaining, dm_St
     if (r < 0) { stepFree(s); goto fail; }
     int lv = detectRec(topo, &s->c, depth + 1, remaining - 1, &s->next, sub);
     if (lv < 0) { r = lv; stepFree(s); goto fail; }
-    if (1 + lv > best) {
+    if (1 + lv > best || (1 + lv == best && preferBase(s, *out))) {
       stepFree(*out);
       *out = s;
       best = 1 + lv;
       memcpy(bestWhy, sub, MSG);
     } else stepFree(s);
-    if (best == remaining) break;
   }
   memcpy(why, best ? bestWhy : first, MSG);
   return best;
@@ -699,6 +713,44 @@ static void chainsFree(dm_Step **ch, uint32_t n) {
   if (!ch) return;
   for (uint32_t i = 0; i < n; i++) stepFree(ch[i]);
   free(ch);
+}
+
+/* Renumbers a connected component in breadth-first face order (vertices by first use), so that the
+ * work on it and on all its coarse levels walks memory mostly in order even for shuffled input. */
+static int reorderBfs(dm_Mesh *m, uint32_t *inFace, char *msg) {
+  uint32_t nv = m->nv, nf = m->nf, nh = m->fs[nf], qn = 1, nvn = 0, pos = 0;
+  uint32_t *q = malloc(((size_t)nf + 1) * sizeof *q), *vmap = malloc(((size_t)nv + 1) * sizeof *vmap);
+  uint32_t *fs = malloc(((size_t)nf + 1) * sizeof *fs), *fi = malloc(((size_t)nh + 1) * sizeof *fi);
+  uint32_t *inId = malloc(((size_t)nv + 1) * sizeof *inId), *inF = malloc(((size_t)nf + 1) * sizeof *inF);
+  uint8_t *seen = calloc((size_t)nf + 1, 1);
+  int r = 0;
+  if (!q || !vmap || !fs || !fi || !inId || !inF || !seen) { r = MESH_ERR_MEMORY; goto done; }
+  for (uint32_t v = 0; v < nv; v++) vmap[v] = NONE;
+  q[0] = 0;
+  seen[0] = 1;
+  fs[0] = 0;
+  for (uint32_t qi = 0; qi < qn; qi++) {
+    uint32_t f = q[qi];
+    for (uint32_t h = m->fs[f]; h < m->fs[f + 1]; h++) {
+      uint32_t v = m->fi[h], t = m->tw[h];
+      if (vmap[v] == NONE) { inId[nvn] = m->inId[v]; vmap[v] = nvn++; }
+      fi[pos++] = vmap[v];
+      if (t != NONE && !seen[m->hf[t]]) { seen[m->hf[t]] = 1; q[qn++] = m->hf[t]; }
+    }
+    fs[qi + 1] = pos;
+    inF[qi] = inFace[f];
+  }
+  if (qn != nf || nvn != nv) { fmt(msg, "the faces around a vertex are not edge-connected"); r = MESH_ERR_INVALID; goto done; }
+  memcpy(inFace, inF, (size_t)nf * sizeof *inF);
+  free(m->hf); free(m->tw); free(m->vh);
+  m->hf = m->tw = m->vh = NULL;
+  free(m->fs); free(m->fi); free(m->inId);
+  m->fs = fs; m->fi = fi; m->inId = inId;
+  fs = fi = inId = NULL;
+  r = meshConn(m, msg);
+done:
+  free(q); free(vmap); free(fs); free(fi); free(inId); free(inF); free(seen);
+  return r;
 }
 
 /* Splits m into connected components (in order of their smallest vertex); validates each. */
@@ -753,6 +805,7 @@ static int splitComps(const mesh_Mesh *m, dm_Comp **out, uint32_t *nOut, char *m
   for (uint32_t i = 0; i < nc; i++) {
     if (c[i].m.nf == 0) { fmt(msg, "vertex %u is not used by any face", c[i].m.inId[0]); r = MESH_ERR_INVALID; goto done; }
     if ((r = meshConn(&c[i].m, msg)) < 0) goto done;
+    if ((r = reorderBfs(&c[i].m, c[i].inFace, msg)) < 0) goto done;
   }
 done:
   free(par); free(vc); free(loc); free(corners);

@@ -81,7 +81,8 @@ static int verifyDetect(const mesh_Mesh *m, const mesh_Detect *d) {
   if (d->levels < 0 || d->levels > MESH_MAX_LEVELS || !d->vertSlot || !d->faceSlot || !d->faceRot) return 0;
   for (uint32_t i = 0; i < d->baseFaceStart[d->baseNf]; i++)
     if (d->baseFaceIdx[i] >= d->baseNv) return 0;
-  if (mesh_buildHier(&h, d->topo, d->levels, d->baseNv, d->baseNf, d->baseFaceStart, d->baseFaceIdx, 0, &e)) {
+  /* a 0-level answer is the input itself, whatever topology was asked for */
+  if (mesh_buildHier(&h, d->levels ? d->topo : LIFT_TOPO_QUAD, d->levels, d->baseNv, d->baseNf, d->baseFaceStart, d->baseFaceIdx, 0, &e)) {
     fprintf(stderr, "verify: rebuild failed: %s\n", e.msg);
     return 0;
   }
@@ -113,15 +114,26 @@ static int sameDetect(const mesh_Detect *a, const mesh_Detect *b, const mesh_Mes
   return memcmp(a->faceRot, b->faceRot, m->nf) == 0;
 }
 
-/* Same counts and face-degree histogram as the original base (the exact match is verifyDetect). */
-static int sameShape(const mesh_Detect *d, const mesh_Mesh *base) {
+/* Same counts and face-degree histogram as the original base (the exact match is verifyDetect), or,
+ * for a closed base under quad split or Doo-Sabin, as its dual: refine(M) and refine(dual M) are the
+ * same mesh, so either is a correct answer. */
+static int sameShape(const mesh_Detect *d, const mesh_Mesh *base, int dualOk) {
   uint32_t ha[MESH_MAX_FACE_DEGREE + 1] = {0}, hb[MESH_MAX_FACE_DEGREE + 1] = {0};
-  if (d->baseNv != base->nv || d->baseNf != base->nf) return 0;
-  for (uint32_t f = 0; f < base->nf; f++) {
-    ha[d->baseFaceStart[f + 1] - d->baseFaceStart[f]]++;
-    hb[base->faceStart[f + 1] - base->faceStart[f]]++;
+  uint32_t *val = calloc((size_t)base->nv + 1, sizeof *val);
+  int same = 1, dual = dualOk && d->baseNv == base->nf && d->baseNf == base->nv && val;
+  if (d->baseNv != base->nv || d->baseNf != base->nf) same = 0;
+  for (uint32_t f = 0; f < d->baseNf; f++) ha[d->baseFaceStart[f + 1] - d->baseFaceStart[f]]++;
+  for (uint32_t f = 0; f < base->nf; f++) hb[base->faceStart[f + 1] - base->faceStart[f]]++;
+  same = same && memcmp(ha, hb, sizeof ha) == 0;
+  if (dual) { /* dual face degrees = vertex valences (face counts of a closed mesh) */
+    memset(hb, 0, sizeof hb);
+    for (uint32_t i = 0; i < base->faceStart[base->nf]; i++) val[base->faceIdx[i]]++;
+    for (uint32_t v = 0; v < base->nv && dual; v++)
+      if (val[v] > MESH_MAX_FACE_DEGREE) dual = 0; else hb[val[v]]++;
+    dual = dual && memcmp(ha, hb, sizeof ha) == 0;
   }
-  return memcmp(ha, hb, sizeof ha) == 0;
+  free(val);
+  return same || dual;
 }
 
 typedef struct {
@@ -182,11 +194,11 @@ static void roundTrips(t_Counts *tc, int topo, const Base *bases, size_t nb, uns
       int r = mesh_detect(&d, &sh, topo, MESH_MAX_LEVELS, &e);
       CHECKF(tc, r == 0, "%s %s L=%d: detect returned %d: %s", topoName(topo), bases[i].name, L, r, e.msg);
       if (r == 0) {
-        CHECKF(tc, d.levels == L && d.topo == topo, "%s %s L=%d: found %d levels (%s)", topoName(topo),
+        CHECKF(tc, d.levels == L && (int)d.topo == topo, "%s %s L=%d: found %d levels (%s)", topoName(topo),
                bases[i].name, L, d.levels, e.msg);
         CHECKF(tc, verifyDetect(&sh, &d), "%s %s L=%d: answer does not reproduce the input", topoName(topo), bases[i].name, L);
-        CHECKF(tc, sameShape(&d, &base), "%s %s L=%d: base differs (%u v %u f)", topoName(topo), bases[i].name, L,
-               d.baseNv, d.baseNf);
+        CHECKF(tc, sameShape(&d, &base, bases[i].closed && topo != LIFT_TOPO_TRI), "%s %s L=%d: base differs (%u v %u f)",
+               topoName(topo), bases[i].name, L, d.baseNv, d.baseNf);
         CHECK(tc, e.msg[0] != 0);
         if (L <= 3) { /* determinism */
           int r2 = mesh_detect(&d2, &sh, topo, MESH_MAX_LEVELS, &e);
@@ -203,7 +215,7 @@ static void roundTrips(t_Counts *tc, int topo, const Base *bases, size_t nb, uns
         CHECKF(tc, r == 0 && d.levels >= L && verifyDetect(&sh, &d), "%s %s: topo 0 gave %d levels", topoName(topo),
                bases[i].name, d.levels);
         if (topo != LIFT_TOPO_DUAL || bases[i].gen != genTorus) /* a DS torus is also a quad-split torus */
-          CHECKF(tc, d.topo == topo && d.levels == L, "%s %s: topo 0 found %s %d", topoName(topo), bases[i].name,
+          CHECKF(tc, (int)d.topo == topo && d.levels == L, "%s %s: topo 0 found %s %d", topoName(topo), bases[i].name,
                  topoName(d.topo), d.levels);
         mesh_freeDetect(&d);
       }
@@ -321,7 +333,6 @@ static void testMerged(t_Counts *tc, unsigned long long *seed) {
         if (sh.faceIdx[i] == b) sh.faceIdx[i] = a;
         if (sh.faceIdx[i] == last) sh.faceIdx[i] = b;
       }
-      if (a == last) a = b;
       sh.nv--;
       mesh_Detect d;
       mesh_Err e;
@@ -432,11 +443,14 @@ static void timeLarge(t_Counts *tc, const char *name, int (*gen)(mesh_Mesh *), i
   CHECK(tc, gen(&base) == 0 && refine(&fine, &base, topo, L) == 0);
   CHECK(tc, shuffle(&sh, &fine, 99) == 0);
   double t0 = now();
+  clock_t c0 = clock();
   int r = mesh_detect(&d, &sh, topo, MESH_MAX_LEVELS, &e);
+  clock_t c1 = clock();
   double t1 = now();
   CHECKF(tc, r == 0 && d.levels == L, "%s: r=%d levels=%d (%s)", name, r, d.levels, e.msg);
   CHECK(tc, verifyDetect(&sh, &d));
-  printf("large: %s %s L=%d: %u vertices, %u faces: detect %.2f s\n", topoName(topo), name, L, sh.nv, sh.nf, t1 - t0);
+  printf("large: %s %s L=%d: %u vertices, %u faces (shuffled): detect %.2f s wall, %.2f s cpu\n", topoName(topo),
+         name, L, sh.nv, sh.nf, t1 - t0, (double)(c1 - c0) / CLOCKS_PER_SEC);
   mesh_freeDetect(&d);
   mesh_free(&sh); mesh_free(&fine); mesh_free(&base);
 }
