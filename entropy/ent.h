@@ -16,20 +16,22 @@
  *    provided it decodes the same symbol sequence: 4 at init plus one per renormalization shift, mirrored by
  *    the encoder. ent_encSize() before ent_encFinish() is already the final size.
  *  - The decoder stays in sync because it computes the same bound from the same model state and applies the
- *    same model update; `code - (low - interval base)` is kept, and code < range holds throughout for any
- *    stream an encoder produced (code >= range at init means corrupt input).
+ *    same model update. It keeps code = V - low (V: the encoder's final value, seen through the same 32-bit
+ *    window), so the bit is code >= bound, and 0 <= code < range holds throughout for any stream an encoder
+ *    produced (code >= range at init is reported as corrupt input; later it cannot arise).
  *  - End of buffer: the decoder never reads past ptr + size. Beyond it, it feeds zero bytes and counts them;
  *    ent_decOverrun() is true as soon as more bytes were consumed than the buffer holds, which for a complete
  *    stream never happens (truncation detection). Garbage input decodes to garbage symbols, never a crash:
- *    every loop is bounded by the binarization (at most 33 decisions + 36 bypass bits per integer).
+ *    every loop is bounded by the binarization (at most 20 adaptive decisions and 35 bypass bits per integer).
  *  - Encoder output goes into a caller buffer with capacity cap; bytes past cap are counted, not written, and
  *    ent_encFinish() returns ENT_ERR_OVERFLOW with the size that would have been needed.
  *  - Determinism: integer arithmetic only, no global state; the same symbols and models give the same bytes on
  *    every platform.
  *  - Model adaptation (ent_Bit): count-based. The n-th update (n = 0, 1, ...) moves p towards the coded bit by
  *    1/(n+2) (the Krichevsky-Trofimov estimator while the model is young), until the rate reaches
- *    2^-rate (rate = ENT_RATE by default, per model in [4, 7]), then stays there (exponential forgetting). Updates are floor-rounded on unsigned values and
- *    provably keep p in [1, 65535] (tests check every p and every rate).
+ *    2^-rate (rate = ENT_RATE by default, per model in [4, 7]), then stays there (exponential forgetting).
+ *    Updates are floor-rounded on unsigned values and provably keep p in [1, 65535] (tests check every p and
+ *    every rate). Saturated models cost -log2(1 - (2^rate - 1)/65536) bits per likely bit (0.0014 at rate 6).
  *  - Bypass bits are coded as range >>= k, k <= 16 at a time, and cost k bits (within 2^-8 relative).
  */
 #ifndef ENT_H
@@ -61,7 +63,12 @@ enum {
 #define ENT_P_MAX 65535u
 #define ENT_RATE_MIN 4
 #define ENT_RATE_MAX 7
-#define ENT_RATE     6 /* default final adaptation shift, chosen by the study in bench/b_entropy.c */
+/* Default final adaptation shift. bench/b_entropy.c's study: rate 6 beats rate 5 on stationary, drifting and
+ * 512-symbol sources, rate 7 loses on switching sources and at extremes, and a two-rate (4+7) mix loses to it
+ * almost everywhere at twice the state. Contexts may pick their own rate (ent_bitInitRate). */
+#ifndef ENT_RATE
+#define ENT_RATE     6 /* -DENT_RATE=r overrides, for experiments only: it changes the stream */
+#endif
 
 #define ENT_DEFLIM   ((1 << ENT_RATE) - 2)
 

@@ -2,7 +2,11 @@
 #include "ent.h"
 
 void ent_decInit(ent_Dec *d, const uint8_t *buf, size_t size) {
-  if (!buf) size = 0;
+  static const uint8_t k_empty[1] = {0};
+  if (!buf) { /* no pointer arithmetic on NULL */
+    buf = k_empty;
+    size = 0;
+  }
   d->ptr = buf;
   d->end = buf + size;
   d->size = size;
@@ -20,6 +24,7 @@ void ent_decInit(ent_Dec *d, const uint8_t *buf, size_t size) {
 }
 
 uint32_t ent_decBypass(ent_Dec *d, int nbits) {
+  if (nbits > 32) nbits = 32; /* caller error; keeps the shifts defined */
   uint32_t v = 0;
   while (nbits > 0) {
     int k = nbits > 16 ? 16 : nbits;
@@ -37,11 +42,15 @@ uint32_t ent_decBypass(ent_Dec *d, int nbits) {
   return v;
 }
 
-static uint32_t decMag(ent_Dec *d, ent_IntModel *md) {
+ENT_INLINE uint32_t decMag(ent_Dec *d, ent_IntModel *md) {
   int k = 0;
   while (k < ENT_INT_NCLASS && ent_decBit(d, &md->cls[k])) k++;
   if (k == ENT_INT_NCLASS) {
-    k += (int)ent_decBypass(d, ENT_INT_ESCBITS); /* <= 31 */
+    k += (int)ent_decBypass(d, ENT_INT_ESCBITS);
+    if (k > 31) { /* no encoder writes this */
+      d->corrupt = 1;
+      k = 31;
+    }
     return (uint32_t)(((uint64_t)1 << k) | ent_decBypass(d, k));
   }
   if (k == 0) return 1;

@@ -34,6 +34,7 @@ void ent_encShiftLow(ent_Enc *e) {
 
 /* k <= 16 bits per step keeps range >= 2^8 before renormalization. */
 void ent_encBypass(ent_Enc *e, uint32_t value, int nbits) {
+  if (nbits > 32) nbits = 32; /* caller error; keeps the shifts defined */
   while (nbits > 0) {
     int k = nbits > 16 ? 16 : nbits;
     nbits -= k;
@@ -54,7 +55,7 @@ static int bitLength(uint32_t m) { /* m >= 1 */
 }
 
 /* Magnitude m >= 1: unary class with escape, then mantissa. */
-static void encMag(ent_Enc *e, ent_IntModel *md, uint32_t m) {
+ENT_INLINE void encMag(ent_Enc *e, ent_IntModel *md, uint32_t m) {
   int k = bitLength(m) - 1;
   int i;
   for (i = 0; i < k && i < ENT_INT_NCLASS; i++) ent_encBit(e, &md->cls[i], 1);

@@ -1,6 +1,10 @@
 /* ent_model.c -- model initialization, shared by encoder and decoder (a decoder-only build drops ent_enc.c). */
 #include "ent.h"
 
+/* The escape payload must cover every class above the unary part; the decoder relies on it. */
+_Static_assert(32 - ENT_INT_NCLASS <= (1 << ENT_INT_ESCBITS), "ENT_INT_ESCBITS too small");
+_Static_assert(ENT_RATE >= ENT_RATE_MIN && ENT_RATE <= ENT_RATE_MAX, "ENT_RATE out of range");
+
 void ent_bitInitRate(ent_Bit *b, int rate) {
   if (rate < ENT_RATE_MIN) rate = ENT_RATE_MIN;
   if (rate > ENT_RATE_MAX) rate = ENT_RATE_MAX;

@@ -99,7 +99,8 @@ int lift_schemeTopology(lift_Scheme s);          /* LIFT_TOPO_* the scheme runs 
 typedef struct lift_Plan lift_Plan;
 /* lev[0..levels) is copied shallowly: the arrays it points to (the mesh_Hier) must outlive the plan.
  * Fails with LIFT_ERR_PARAM (unknown/unimplemented scheme), LIFT_ERR_TOPOLOGY (scheme/topology mismatch,
- * a row longer than 1024 entries), LIFT_ERR_RANGE (a fixed-point weight out of range), LIFT_ERR_MEMORY. */
+ * a neighbour row over 1024 entries, Loop valence over 512), LIFT_ERR_RANGE (a fixed-point weight out of
+ * range), LIFT_ERR_MEMORY. */
 int  lift_planCreate(lift_Plan **plan, const lift_Level *lev, int levels, const lift_Scheme *schemes);
 void lift_planFree(lift_Plan *plan); /* accepts NULL */
 
@@ -108,8 +109,13 @@ void lift_planFree(lift_Plan *plan); /* accepts NULL */
  * synthesis is its exact inverse. */
 int  lift_analyzeStep(const lift_Plan *plan, int k, int32_t *xyz); /* LIFT_ERR_RANGE if a value left int32 */
 void lift_synthesizeStep(const lift_Plan *plan, int k, int32_t *xyz);
-/* All steps: analysis from L down to 0; synthesis from 0 up to level `upto` (0..L). */
-int  lift_analyze(const lift_Plan *plan, int32_t *xyz);   /* checks the range first: LIFT_ERR_RANGE */
+/* All steps: analysis from L down to 0; synthesis from 0 up to level `upto` (0..L).
+ * lift_analyze returns LIFT_ERR_RANGE if the input exceeds LIFT_MAX_COORD or a coefficient would leave
+ * int32 (then xyz is garbage: keep a copy to retry with another scheme). Worst-case gains from full-range
+ * input (tests/t_lift.c): linear 8, cubic 17, Loop 17 at any depth; quintic 64, 95, 103, 123, 130-181,
+ * ~240 for L = 1..6, so quintic with L >= 5 can reject adversarial input near 2^24 (smooth data has
+ * tiny details and never comes close). */
+int  lift_analyze(const lift_Plan *plan, int32_t *xyz);
 void lift_synthesize(const lift_Plan *plan, int32_t *xyz, int upto);
 
 /* True-scale preview of level k (0..L) from its stored scaling values (after synthesis to level k):

@@ -11,10 +11,13 @@
  * c = 1/2. The scaling by c is not applied (scale tracking, MATH.md R3): the coarse slot's scale is
  * c*sigma_v, and every lift is done in stored units with fixed-point weights w*(sigma_t/sigma_u).
  * Update step U (synthesis starts with v += sum w*d over nearby face and edge details, analysis ends
- * by subtracting it), regular-case weights at every valence: it turns the analysis low-pass from
- * "un-subdivision" (large gain: coarse values of random input grew to 2^31 from 2^24 in 5 levels)
- * into a smoothing one (2^29.4), halves the coarse levels' preview error, and costs ~0.03
- * bits/vertex on noise-free smooth data (python reference: it gains 0.2 with input noise). */
+ * by subtracting it) with the regular-case weights of MATH.md, damped by (4/n)^2 at valence n > 4.
+ * It turns the analysis low-pass from "un-subdivision" into a smoothing one. Measured worst-case
+ * gain from input to any coefficient (row L1 norm of the map): without U 67..89, with U undamped
+ * 9.7 at valences 3/4 but 546 at valence 12, damped <= 42 for valences 3..12 (so |x| <= 2^24 stays
+ * under 2^30). It halves the base's deviation on quantized CC surfaces and costs ~0.03 bits/vertex
+ * on noise-free smooth data (python reference: -0.2 bits/vertex with input noise). Analysis still
+ * reports int32 overflow (fwd returns nonzero), it cannot wrap silently. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -37,9 +40,9 @@ typedef struct {
   int64_t *uW;
 } cc_State;
 
-/* Update weights (MATH.md §4, regular-case discrete inner products, used at every valence): a face
- * detail against its corners, an edge detail against its endpoints and against the other corners
- * ("wings") of its faces. */
+/* Update weights (MATH.md §4, regular-case discrete inner products; damped at valence > 4, see top):
+ * a face detail against its corners, an edge detail against its endpoints and against the other
+ * corners ("wings") of its faces. */
 #define CC_U_FACE (-529.0 / 2401.0)
 #define CC_U_END (-34040.0 / 83349.0)
 #define CC_U_WING (184.0 / 1701.0)
@@ -95,6 +98,60 @@ static int cc_check(const lift_Level *lv) {
     }
   }
   return LIFT_OK;
+}
+
+/* Update step rows: per coarse vertex, its edges' details (endpoint weight), its faces' details and
+ * the details of the edges of its faces that do not touch it (wing weight). sc: coarse scales. */
+static int cc_buildUpdate(cc_State *s, const lift_Level *lv, const double *sf, const double *sc) {
+  const uint32_t nv = lv->nv, ne = lv->ne, nf = lv->nf;
+  int ok = 1;
+  s->uStart = calloc((size_t)nv + 1, sizeof *s->uStart);
+  if (!s->uStart) return LIFT_ERR_MEMORY;
+  for (uint32_t v = 0; v < nv; v++) s->uStart[v + 1] = lv->vertEdges.start[v + 1] - lv->vertEdges.start[v];
+  for (uint32_t f = 0; f < nf; f++) {
+    uint32_t j0 = lv->faceVerts.start[f], m = lv->faceVerts.start[f + 1] - j0;
+    for (uint32_t i = 0; i < m; i++) s->uStart[lv->faceVerts.idx[j0 + i] + 1] += m - 1;
+  }
+  uint64_t total = 0;
+  for (uint32_t v = 0; v < nv; v++) total += s->uStart[v + 1];
+  if (total > UINT32_MAX - 1) return LIFT_ERR_RANGE; /* only for absurd base meshes */
+  for (uint32_t v = 0; v < nv; v++) s->uStart[v + 1] += s->uStart[v];
+  size_t nu = s->uStart[nv];
+  s->uIdx = malloc((nu + 1) * sizeof *s->uIdx);
+  s->uW = malloc((nu + 1) * sizeof *s->uW);
+  uint32_t *fill = malloc(((size_t)nv + 1) * sizeof *fill);
+  double *gain = malloc(((size_t)nv + 1) * sizeof *gain);
+  if (!s->uIdx || !s->uW || !fill || !gain) {
+    free(fill);
+    free(gain);
+    return LIFT_ERR_MEMORY;
+  }
+  memcpy(fill, s->uStart, (size_t)nv * sizeof *fill);
+  for (uint32_t v = 0; v < nv; v++) { /* gain[v]: sc[v] times the damping at valence > 4 */
+    double n = (double)(lv->vertEdges.start[v + 1] - lv->vertEdges.start[v]);
+    gain[v] = n > 4 ? sc[v] * 16.0 / (n * n) : sc[v];
+  }
+  for (uint32_t v = 0; v < nv; v++)
+    for (uint32_t j = lv->vertEdges.start[v]; j < lv->vertEdges.start[v + 1]; j++) {
+      uint32_t d = lv->vertEdges.idx[j];
+      s->uIdx[fill[v]] = d, s->uW[fill[v]++] = cc_fix(CC_U_END * gain[v] / sf[d]);
+    }
+  for (uint32_t f = 0; f < nf; f++) {
+    uint32_t j0 = lv->faceVerts.start[f], m = lv->faceVerts.start[f + 1] - j0, fs = nv + ne + f;
+    for (uint32_t i = 0; i < m; i++) {
+      uint32_t v = lv->faceVerts.idx[j0 + i];
+      s->uIdx[fill[v]] = fs, s->uW[fill[v]++] = cc_fix(CC_U_FACE * gain[v] / sf[fs]);
+      for (uint32_t j = 0; j < m; j++) {
+        if (j == i || (j + 1) % m == i) continue; /* edge j = (corner j, corner j+1) */
+        uint32_t d = lv->faceEdges.idx[j0 + j];
+        s->uIdx[fill[v]] = d, s->uW[fill[v]++] = cc_fix(CC_U_WING * gain[v] / sf[d]);
+      }
+    }
+  }
+  for (uint32_t v = 0; v < nv; v++) ok &= cc_rowOk(s->uW + s->uStart[v], s->uStart[v + 1] - s->uStart[v]);
+  free(fill);
+  free(gain);
+  return ok ? LIFT_OK : LIFT_ERR_RANGE;
 }
 
 static int cc_prepare(void **state, const lift_Level *lv, double *sigmaFine, double *sigmaCoarse) {
@@ -156,44 +213,13 @@ static int cc_prepare(void **state, const lift_Level *lv, double *sigmaFine, dou
     uint32_t j0 = lv->faceVerts.start[f], j1 = lv->faceVerts.start[f + 1], fs = nv + ne + f;
     for (uint32_t j = j0; j < j1; j++) s->wF[j] = cc_fix(sf[fs] / (double)(j1 - j0) / sc[lv->faceVerts.idx[j]]);
   }
-  int ok = 1;
-  {
-    s->uStart = calloc((size_t)nv + 1, sizeof *s->uStart);
-    if (!s->uStart) ok = 0;
-    for (uint32_t v = 0; ok && v < nv; v++) s->uStart[v + 1] = lv->vertEdges.start[v + 1] - lv->vertEdges.start[v];
-    for (uint32_t f = 0; ok && f < nf; f++) {
-      uint32_t j0 = lv->faceVerts.start[f], m = lv->faceVerts.start[f + 1] - j0;
-      for (uint32_t i = 0; i < m; i++) s->uStart[lv->faceVerts.idx[j0 + i] + 1] += m - 1;
-    }
-    for (uint32_t v = 0; ok && v < nv; v++) s->uStart[v + 1] += s->uStart[v];
-    size_t nu = ok ? s->uStart[nv] : 0;
-    s->uIdx = malloc((nu + 1) * sizeof *s->uIdx);
-    s->uW = malloc((nu + 1) * sizeof *s->uW);
-    uint32_t *fill = malloc(((size_t)nv + 1) * sizeof *fill);
-    if (!s->uIdx || !s->uW || !fill) ok = 0;
-    if (ok) {
-      memcpy(fill, s->uStart, (size_t)nv * sizeof *fill);
-      for (uint32_t v = 0; v < nv; v++)
-        for (uint32_t j = lv->vertEdges.start[v]; j < lv->vertEdges.start[v + 1]; j++) {
-          uint32_t d = lv->vertEdges.idx[j];
-          s->uIdx[fill[v]] = d, s->uW[fill[v]++] = cc_fix(CC_U_END * sc[v] / sf[d]);
-        }
-      for (uint32_t f = 0; f < nf; f++) {
-        uint32_t j0 = lv->faceVerts.start[f], m = lv->faceVerts.start[f + 1] - j0, fs = nv + ne + f;
-        for (uint32_t i = 0; i < m; i++) {
-          uint32_t v = lv->faceVerts.idx[j0 + i];
-          s->uIdx[fill[v]] = fs, s->uW[fill[v]++] = cc_fix(CC_U_FACE * sc[v] / sf[fs]);
-          for (uint32_t j = 0; j < m; j++) {
-            if (j == i || (j + 1) % m == i) continue; /* edge j = (corner j, corner j+1) */
-            uint32_t d = lv->faceEdges.idx[j0 + j];
-            s->uIdx[fill[v]] = d, s->uW[fill[v]++] = cc_fix(CC_U_WING * sc[v] / sf[d]);
-          }
-        }
-      }
-      for (uint32_t v = 0; v < nv; v++) ok &= cc_rowOk(s->uW + s->uStart[v], s->uStart[v + 1] - s->uStart[v]);
-    }
-    free(fill);
+  int ok = 1, ru = cc_buildUpdate(s, lv, sf, sc);
+  if (ru == LIFT_ERR_MEMORY) {
+    free(sc);
+    cc_free(s);
+    return ru;
   }
+  ok = ru == LIFT_OK;
   for (uint32_t v = 0; v < nv; v++) {
     uint32_t e0 = lv->vertEdges.start[v], e1 = lv->vertEdges.start[v + 1];
     uint32_t f0 = lv->vertFaces.start[v], f1 = lv->vertFaces.start[v + 1];

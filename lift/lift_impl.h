@@ -57,5 +57,6 @@ int lift_loopUpdateWeights(const lift_Level *lv, uint32_t e, uint32_t *verts, do
 /* The scheme tables (lift_plan.c indexes them by lift_Scheme). */
 extern const lift_SchemeOps lift_opsLinear, lift_opsCubic, lift_opsQuintic, lift_opsLoop;
 extern const lift_SchemeOps lift_opsCatmullClark, lift_opsDooSabin; /* lift_cc.c, lift_ds.c */
+extern const lift_SchemeOps lift_opsInterpQuad, lift_opsInterpTri;  /* lift_interp.c */
 
 #endif

@@ -292,12 +292,40 @@ static int lp_prepare(void **state, const lift_Level *lv, double *sigF, double *
   if (rc == LIFT_OK) {
     lp_Ip ip = {lv, alpha, st->delta, dense, list, vals, 0, 0};
     size_t total = 0;
-    for (uint32_t e = 0; e < ne; e++) {
-      const int m = lp_omega(&ip, e, &upV[4 * (size_t)e], &upW[4 * (size_t)e]);
+    /* Fast path (most edges of fine levels): when both endpoints and wings are interior vertices of
+     * valence 6 whose neighbours are all interior of valence 6, the system is the regular one, whose
+     * exact solution MATH.md gives; it is used as is (any weights keep the transform lossless). */
+    uint8_t *reg = malloc((size_t)nv + 1), *regEdge = malloc((size_t)ne + 1);
+    if (!reg || !regEdge) rc = LIFT_ERR_MEMORY;
+    for (uint32_t v = 0; v < nv && reg; v++) {
+      const uint32_t a = lv->vertVerts.start[v], b = lv->vertVerts.start[v + 1];
+      int ok = !lv->vertBoundary[v] && b - a == 6;
+      for (uint32_t j = a; j < b && ok; j++) {
+        const uint32_t x = lv->vertVerts.idx[j];
+        ok = !lv->vertBoundary[x] && lv->vertVerts.start[x + 1] - lv->vertVerts.start[x] == 6;
+      }
+      reg[v] = (uint8_t)ok;
+    }
+    static const double k_regular[4] = {-10164.0 / 35675, -10164.0 / 35675, 2554.0 / 35675, 2554.0 / 35675};
+    for (uint32_t e = 0; e < ne && rc == LIFT_OK; e++) {
+      const uint32_t *v = &lv->edgeVerts[2 * e], *w = &lv->edgeWings[2 * e];
+      regEdge[e] = (uint8_t)(w[0] != LIFT_NONE && w[1] != LIFT_NONE && reg[v[0]] && reg[v[1]] && reg[w[0]] && reg[w[1]]);
+    }
+    for (uint32_t e = 0; e < ne && rc == LIFT_OK; e++) {
+      int m;
+      if (regEdge[e]) {
+        const uint32_t nb[4] = {lv->edgeVerts[2 * e], lv->edgeVerts[2 * e + 1], lv->edgeWings[2 * e], lv->edgeWings[2 * e + 1]};
+        for (int i = 0; i < 4; i++) { upV[4 * (size_t)e + i] = nb[i]; upW[4 * (size_t)e + i] = k_regular[i]; }
+        m = 4;
+      } else {
+        m = lp_omega(&ip, e, &upV[4 * (size_t)e], &upW[4 * (size_t)e]);
+      }
       for (int i = m; i < 4; i++) upV[4 * (size_t)e + i] = LIFT_NONE;
       total += (size_t)m;
     }
-    rc = lp_rowsAlloc(&st->a3, nv, total);
+    free(reg);
+    free(regEdge);
+    if (rc == LIFT_OK) rc = lp_rowsAlloc(&st->a3, nv, total);
     if (rc == LIFT_OK) {
       uint32_t *cnt = st->a3.start + 1; /* counting sort by vertex, edges ascending within a row */
       for (size_t i = 0; i < 4 * (size_t)ne; i++)

@@ -12,6 +12,8 @@ static const lift_SchemeOps *const k_ops[LIFT_SCHEME_COUNT] = {
   [LIFT_LOOP] = &lift_opsLoop,
   [LIFT_CATMULL_CLARK] = &lift_opsCatmullClark,
   [LIFT_DOO_SABIN] = &lift_opsDooSabin,
+  [LIFT_INTERP_QUAD] = &lift_opsInterpQuad,
+  [LIFT_INTERP_TRI] = &lift_opsInterpTri,
 };
 
 static const char *const k_names[LIFT_SCHEME_COUNT] = {

@@ -62,8 +62,8 @@ typedef enum { MESH_FMT_AUTO = 0, MESH_FMT_OBJ = 1, MESH_FMT_PLY = 2, MESH_FMT_O
 mesh_Format mesh_formatFromPath(const char *path);
 /* Format from content: "ply" or [ST][C][N]OFF magic; otherwise OBJ. */
 mesh_Format mesh_sniffFormat(const void *buf, size_t n);
-/* Read a whole file; fmt MESH_FMT_AUTO: by extension, else by sniffing. *m must be zeroed or freed;
- * on failure *m is left zeroed. */
+/* Read a whole file. fmt MESH_FMT_AUTO: PLY/OFF magic if present, else the extension, else OBJ.
+ * *m must be zeroed or freed; on failure *m is left zeroed. */
 int mesh_read(mesh_Mesh *m, const char *path, mesh_Format fmt, mesh_Err *err);
 /* Same from memory (fmt MESH_FMT_AUTO: sniff). buf need not be NUL-terminated. */
 int mesh_readMem(mesh_Mesh *m, const void *buf, size_t n, mesh_Format fmt, mesh_Err *err);

@@ -632,18 +632,23 @@ static void stopWhy(char *why, int depth, const char *msg) {
 }
 
 /* Tie-break between chains with equal level counts. A quad split or Doo-Sabin refinement of a closed
- * mesh equals that of its dual mesh, so the base is ambiguous: prefer more base vertices (the
- * original for quad-dominant bases), then a smaller largest face; else keep the first found. */
-static uint32_t maxDegree(const dm_Mesh *m) {
-  uint32_t d = 0;
-  for (uint32_t f = 0; f < m->nf; f++) if (m->fs[f + 1] - m->fs[f] > d) d = m->fs[f + 1] - m->fs[f];
-  return d;
+ * mesh equals that of its dual mesh (and regular tori have several cosets), so the base can be
+ * ambiguous. Prefer the base closest to all-quad (smallest sum of |degree - 4|: the original for
+ * quad-dominant bases of any genus), then more vertices; else keep the first found. */
+static uint64_t quadDefect(const dm_Mesh *m) {
+  uint64_t s = 0;
+  for (uint32_t f = 0; f < m->nf; f++) {
+    uint32_t d = m->fs[f + 1] - m->fs[f];
+    s += d > 4 ? d - 4 : 4 - d;
+  }
+  return s;
 }
 static int preferBase(const dm_Step *a, const dm_Step *b) {
   while (a->next) a = a->next;
   while (b->next) b = b->next;
-  if (a->c.nv != b->c.nv) return a->c.nv > b->c.nv;
-  return maxDegree(&a->c) < maxDegree(&b->c);
+  uint64_t qa = quadDefect(&a->c), qb = quadDefect(&b->c);
+  if (qa != qb) return qa < qb;
+  return a->c.nv > b->c.nv;
 }
 
 /* Most levels (<= remaining) below M; *out = the steps; why = why the chain stops. */

@@ -229,10 +229,13 @@ static int parseQuant(Span s, Build *b) {
 /* ---- OBJ ------------------------------------------------------------------------------------------- */
 static int readObj(Build *b, Span buf) {
   Span line, t;
-  uint64_t ln = 0;
+  uint64_t ln = 0, records = 0;
+  if (memchr(buf.p, 0, (size_t)(buf.end - buf.p)))
+    return fail(b->err, MESH_ERR_FORMAT, "OBJ: binary data in a text file");
   while (nextLine(&buf, &line)) {
     ln++;
     if (!nextTok(&line, &t)) continue;
+    if (*t.p != '#') records++;
     if (*t.p == '#') {
       Span rest = {t.p + 1, line.end};
       if (parseQuant(rest, b) < 0) return fail(b->err, MESH_ERR_FORMAT, "line %llu: bad sublift quant comment", (unsigned long long)ln);
@@ -273,6 +276,7 @@ static int readObj(Build *b, Span buf) {
     }
     /* other records (vt, vn, g, o, s, usemtl, l, ...) carry nothing we keep */
   }
+  if (records && !b->nv && !b->nf) return fail(b->err, MESH_ERR_FORMAT, "OBJ: no vertex or face records (not a mesh file?)");
   return 0;
 }
 
@@ -662,7 +666,11 @@ int mesh_read(mesh_Mesh *m, const char *path, mesh_Format fmt, mesh_Err *err) {
   }
   fclose(f);
   if (!r) {
-    if (fmt == MESH_FMT_AUTO) fmt = mesh_formatFromPath(path);
+    if (fmt == MESH_FMT_AUTO) {
+      /* PLY and OFF magic is definitive; the extension decides otherwise */
+      mesh_Format sniff = mesh_sniffFormat(data, n), ext = mesh_formatFromPath(path);
+      fmt = sniff != MESH_FMT_OBJ || ext == MESH_FMT_AUTO ? sniff : ext;
+    }
     r = mesh_readMem(m, data, n, fmt, err);
   }
   free(data);
@@ -857,6 +865,7 @@ int mesh_quantize(mesh_Mesh *m, int bits, double step, mesh_Err *err) {
       origin[c] = lo[c];
       if (hi[c] - lo[c] > ext) ext = hi[c] - lo[c];
     }
+    if (!isfinite(ext)) return fail(err, MESH_ERR_LIMIT, "bounding box extent overflows a double");
     maxI = (double)((1u << bits) - 1);
     step = ext > 0 ? ext / maxI : 1.0;
   }

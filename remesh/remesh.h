@@ -98,6 +98,11 @@ void rm_defaultProjectOpts(rm_ProjectOpts *o, const rm_Field *f);
 /* Moves p onto F = iso. Returns 1 if converged, 0 if not (p is then the best point found). *res gets the
  * final |F - iso| / |grad F| (world units; HUGE_VAL if the gradient vanished). */
 int rm_project(const rm_Field *f, double iso, const rm_ProjectOpts *o, double p[3], double *res);
+/* The same with a local bound: Newton steps are capped at reach (> 0), and when Newton fails the nearest
+ * iso crossing within +-reach is searched on the gradient line, then on the line along dir (e.g. the mesh
+ * normal; may be NULL). Used by the pipeline, where reach comes from the local edge length. */
+int rm_projectNear(const rm_Field *f, double iso, const rm_ProjectOpts *o, double p[3], const double dir[3],
+                   double reach, double *res);
 
 /* ---- smooth subdivision on hierarchy tables (float) ----------------------------------------------- */
 /* One step of lev's topology rule: Catmull-Clark (quad, with boundary rules), Loop (tri, with boundary

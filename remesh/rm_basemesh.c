@@ -90,16 +90,21 @@ static int gridSample(const rm_Field *f, double iso, double h, bm_Grid *g, mesh_
         g->val[id] = v;
         g->in[id] = (uint8_t)inside;
       }
-  uint64_t c = 0;
+  uint64_t c = 0, genuine = 0;
   for (uint32_t k = 0; k < g->n[2]; k++)
     for (uint32_t j = 0; j < g->n[1]; j++)
       for (uint32_t i = 0; i < g->n[0]; i++) {
         const size_t id = nodeIdx(g, i, j, k);
-        if (i + 1 < g->n[0]) c += g->in[id] != g->in[id + 1];
-        if (j + 1 < g->n[1]) c += g->in[id] != g->in[id + g->n[0]];
-        if (k + 1 < g->n[2]) c += g->in[id] != g->in[id + (size_t)g->n[0] * g->n[1]];
+        const size_t nb[3] = {1, g->n[0], (size_t)g->n[0] * g->n[1]};
+        const uint32_t ijk[3] = {i, j, k};
+        for (int a = 0; a < 3; a++) {
+          if (ijk[a] + 1 >= g->n[a] || g->in[id] == g->in[id + nb[a]]) continue;
+          c++;
+          genuine += (g->val[id] > iso) != (g->val[id + nb[a]] > iso);
+        }
       }
-  g->nCross = c;
+  /* crossings made only by the forced outside layer mean F > iso all over the domain: no surface */
+  g->nCross = genuine ? c : 0;
   return 0;
 }
 

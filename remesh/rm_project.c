@@ -1,8 +1,10 @@
 /* rm_project.c -- safeguarded Newton projection onto F = iso.
  * Phase 1: Newton along the current gradient, p <- p - (F - iso) grad / |grad|^2, each step capped at maxStep
- * and accepted only while |F - iso| decreases. Phase 2 (when Newton stalls, diverges or leaves the domain):
- * 1D root finding on the line through the best point along its gradient: expand a bracket of the iso value,
- * then Newton on the directional derivative with bisection whenever Newton leaves the bracket. */
+ * (and at the caller's reach) and accepted only while |F - iso| decreases. Phase 2 (when Newton stalls,
+ * diverges, meets a vanishing gradient, leaves the domain or converges farther away than reach): from the
+ * starting point, find the nearest crossing of the iso value within reach, 4 reach, 16 reach, ... on the
+ * gradient line, else on the hint line (the mesh normal), and solve on that bracket by Newton on the
+ * directional derivative with bisection whenever Newton leaves the bracket. */
 #include <math.h>
 #include "remesh.h"
 
@@ -30,40 +32,14 @@ static int lineEval(const rm_Field *f, double iso, const double p0[3], const dou
   return 0;
 }
 
-static int bracketSolve(const rm_Field *f, double iso, double tolAbs, double maxStep, double p[3], double *res) {
-  double v, g[3];
-  if (f->eval(f, p, &v, g)) return 0;
-  double gn = sqrt(dot3(g, g)), r0 = v - iso;
-  if (!(gn > 0) || !isfinite(gn)) return 0;
-  double d[3] = {g[0] / gn, g[1] / gn, g[2] / gn};
-  double p0[3] = {p[0], p[1], p[2]};
-  /* f'(0) = gn > 0, so the root lies at t < 0 when r0 > 0 and at t > 0 when r0 < 0. */
-  double sgn = r0 > 0 ? -1.0 : 1.0;
-  double t = fmin(fabs(r0) / gn, maxStep);
-  if (!(t > 0)) t = tolAbs;
-  double a = 0, fa = r0, b = 0, fb = 0, dfb, gb;
-  int found = 0;
-  for (int i = 0; i < 60 && t <= 64 * maxStep; i++, t *= 1.6) {
-    double tt = sgn * t;
-    if (lineEval(f, iso, p0, d, tt, &fb, &dfb, &gb)) break;
-    if ((fb > 0) != (fa > 0) || fb == 0) {
-      b = tt;
-      found = 1;
-      break;
-    }
-    a = tt; /* still on the same side: move the near end of the bracket */
-    fa = fb;
-  }
-  if (!found) return 0;
-  /* Safeguarded Newton on [a, b] (unordered), f(a) and f(b) of opposite signs. */
+/* Root of f(t) = F(p0 + t d) - iso on the bracket [a, b] (f(a), f(b) of opposite signs): Newton on the
+ * directional derivative, bisection whenever Newton leaves the bracket. */
+static int lineSolve(const rm_Field *f, double iso, double tolAbs, const double p0[3], const double d[3], double a,
+                     double fa, double b, double fb, double p[3], double *res) {
   double x = fabs(fa) < fabs(fb) ? a : b, fx, dfx, gx;
   for (int it = 0; it < 200; it++) {
     if (lineEval(f, iso, p0, d, x, &fx, &dfx, &gx)) return 0;
-    if (gx > 0 && fabs(fx) / gx <= tolAbs) {
-      for (int k = 0; k < 3; k++) p[k] = p0[k] + x * d[k];
-      *res = fabs(fx) / gx;
-      return 1;
-    }
+    if (gx > 0 && fabs(fx) / gx <= tolAbs) break;
     if ((fx > 0) == (fa > 0)) {
       a = x;
       fa = fx;
@@ -75,17 +51,40 @@ static int bracketSolve(const rm_Field *f, double iso, double tolAbs, double max
     if (!(nx > lo && nx < hi)) nx = 0.5 * (a + b);
     if (hi - lo <= tolAbs * 1e-6 || nx == x) {
       x = nx;
+      if (lineEval(f, iso, p0, d, x, &fx, &dfx, &gx)) return 0;
       break;
     }
     x = nx;
   }
-  if (lineEval(f, iso, p0, d, x, &fx, &dfx, &gx)) return 0;
   for (int k = 0; k < 3; k++) p[k] = p0[k] + x * d[k];
   *res = gx > 0 ? fabs(fx) / gx : HUGE_VAL;
   return *res <= tolAbs;
 }
 
-int rm_project(const rm_Field *f, double iso, const rm_ProjectOpts *opts, double p[3], double *res) {
+/* Nearest crossing of the iso value on the line p + t dir, |t| <= reach (both directions, 32 samples),
+ * then lineSolve on that bracket. */
+static int bracketSolve(const rm_Field *f, double iso, double tolAbs, const double dir[3], double reach, double p[3],
+                        double *res) {
+  double dn = sqrt(dot3(dir, dir)), v, g[3];
+  if (!(dn > 0) || !isfinite(dn) || !(reach > 0)) return 0;
+  double d[3] = {dir[0] / dn, dir[1] / dn, dir[2] / dn}, p0[3] = {p[0], p[1], p[2]};
+  if (f->eval(f, p0, &v, g) || !isfinite(v)) return 0;
+  double r0 = v - iso, fl[2] = {r0, r0}, tl[2] = {0, 0}, ft, dft, gt;
+  const int steps = 16;
+  for (int i = 1; i <= steps; i++)
+    for (int side = 0; side < 2; side++) {
+      double t = (side ? -reach : reach) * i / steps;
+      if (lineEval(f, iso, p0, d, t, &ft, &dft, &gt)) continue;
+      if ((ft > 0) != (fl[side] > 0) || ft == 0)
+        return lineSolve(f, iso, tolAbs, p0, d, tl[side], fl[side], t, ft, p, res);
+      tl[side] = t;
+      fl[side] = ft;
+    }
+  return 0;
+}
+
+int rm_projectNear(const rm_Field *f, double iso, const rm_ProjectOpts *opts, double p[3], const double dir[3],
+                   double reach, double *res) {
   rm_ProjectOpts o;
   rm_defaultProjectOpts(&o, f);
   if (opts) {
@@ -93,16 +92,24 @@ int rm_project(const rm_Field *f, double iso, const rm_ProjectOpts *opts, double
     if (opts->tol > 0) o.tol = opts->tol;
     if (opts->maxStep > 0) o.maxStep = opts->maxStep;
   }
+  const double farthest = 8 * o.maxStep; /* the bbox diagonal by default */
+  if (reach > 0 && isfinite(reach)) o.maxStep = fmin(o.maxStep, reach);
+  else reach = o.maxStep;
   const double tolAbs = o.tol * (f->unit > 0 ? f->unit : 1.0);
   double v, g[3];
   *res = HUGE_VAL;
   if (f->eval(f, p, &v, g) || !isfinite(v)) return 0;
-  double r = v - iso, gg = dot3(g, g);
+  double r = v - iso, gg = dot3(g, g), start[3] = {p[0], p[1], p[2]}, travel = HUGE_VAL;
   for (int it = 0;; it++) {
     double gn = sqrt(gg);
     if (gn > 0 && isfinite(gn)) {
       *res = fabs(r) / gn;
-      if (*res <= tolAbs) return 1;
+      if (*res <= tolAbs) {
+        double dx = p[0] - start[0], dy = p[1] - start[1], dz = p[2] - start[2];
+        travel = sqrt(dx * dx + dy * dy + dz * dz);
+        if (travel <= reach) return 1;
+        break; /* converged, but far away: prefer a nearer crossing if there is one */
+      }
     }
     if (it >= o.maxIter || !(gn > 0) || !isfinite(gn)) break;
     double s = -r / gg, len = fabs(r) / gn;
@@ -120,19 +127,29 @@ int rm_project(const rm_Field *f, double iso, const rm_ProjectOpts *opts, double
     g[2] = gq[2];
     gg = dot3(g, g);
   }
-  double q[3] = {p[0], p[1], p[2]}, rb = HUGE_VAL;
-  if (bracketSolve(f, iso, tolAbs, o.maxStep, q, &rb)) {
-    p[0] = q[0];
-    p[1] = q[1];
-    p[2] = q[2];
-    *res = rb;
-    return 1;
+  /* Fallbacks from the starting point, at growing distances (reach x 1, 4, 16, ...): the nearest crossing
+   * on the gradient line, then on the hint line; Newton's far result wins once the distance covers it. */
+  double gs[3], vs;
+  const double *dirs[2] = {NULL, dir};
+  if (f->eval(f, start, &vs, gs) == 0) dirs[0] = gs;
+  for (double R = reach;; R *= 4) {
+    if (travel <= R) return 1; /* p holds Newton's converged point */
+    for (int k = 0; k < 2; k++) {
+      if (!dirs[k]) continue;
+      double q[3] = {start[0], start[1], start[2]}, rb = HUGE_VAL;
+      if (bracketSolve(f, iso, tolAbs, dirs[k], R, q, &rb)) {
+        p[0] = q[0];
+        p[1] = q[1];
+        p[2] = q[2];
+        *res = rb;
+        return 1;
+      }
+    }
+    if (R >= farthest) break;
   }
-  if (rb < *res && isfinite(rb)) { /* keep the better of the two non-converged points */
-    p[0] = q[0];
-    p[1] = q[1];
-    p[2] = q[2];
-    *res = rb;
-  }
-  return 0;
+  return travel < HUGE_VAL;
+}
+
+int rm_project(const rm_Field *f, double iso, const rm_ProjectOpts *opts, double p[3], double *res) {
+  return rm_projectNear(f, iso, opts, p, NULL, 0, res);
 }

@@ -33,14 +33,38 @@ void rm_defaultOptions(rm_Options *o) {
   o->iso = 0.5;
 }
 
+/* Per-vertex hints for the projection: area-weighted normal (sum of Newell normals) and reach = twice the
+ * longest incident edge (subdivision moves a vertex by a fraction of its edges). */
+static void projectHints(const lift_Csr *F, const double *pos, uint32_t nv, float *nrm, float *reach) {
+  memset(nrm, 0, sizeof(float) * 3 * (size_t)nv);
+  memset(reach, 0, sizeof(float) * (size_t)nv);
+  for (uint32_t q = 0; q < F->rows; q++) {
+    uint32_t a = F->start[q], d = F->start[q + 1] - a;
+    double n[3] = {0, 0, 0};
+    for (uint32_t j = 0; j < d; j++) {
+      uint32_t iv = F->idx[a + j], in = F->idx[a + (j + 1) % d];
+      const double *p = pos + 3 * (size_t)iv, *pn = pos + 3 * (size_t)in;
+      n[0] += (p[1] - pn[1]) * (p[2] + pn[2]);
+      n[1] += (p[2] - pn[2]) * (p[0] + pn[0]);
+      n[2] += (p[0] - pn[0]) * (p[1] + pn[1]);
+      double dx = pn[0] - p[0], dy = pn[1] - p[1], dz = pn[2] - p[2];
+      float l = (float)(2.0 * sqrt(dx * dx + dy * dy + dz * dz));
+      if (l > reach[iv]) reach[iv] = l;
+      if (l > reach[in]) reach[in] = l;
+    }
+    for (uint32_t j = 0; j < d; j++)
+      for (int k = 0; k < 3; k++) nrm[3 * (size_t)F->idx[a + j] + k] += (float)n[k];
+  }
+}
+
 /* Project n vertices; res[i] gets the residual (world units), returns the non-converged count. */
 static uint32_t projectAll(const rm_Field *f, double iso, const rm_ProjectOpts *po, double *pos, size_t n,
-                           double *res) {
+                           const float *nrm, const float *reach, double *res) {
   uint32_t bad = 0;
   for (size_t i = 0; i < n; i++) {
-    double r;
-    if (!rm_project(f, iso, po, pos + 3 * i, &r)) bad++;
-    if (res) res[i] = r;
+    double r, d[3] = {nrm[3 * i], nrm[3 * i + 1], nrm[3 * i + 2]};
+    if (!rm_projectNear(f, iso, po, pos + 3 * i, d, reach[i], &r)) bad++;
+    res[i] = r;
   }
   return bad;
 }
@@ -170,7 +194,8 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
   double *cur = malloc(sizeof(double) * 3 * ((size_t)nFine + 1));
   double *nxt = malloc(sizeof(double) * 3 * ((size_t)nFine + 1));
   double *res = malloc(sizeof(double) * ((size_t)nFine + 1));
-  if (!cur || !nxt || !res) {
+  float *nrm = malloc(sizeof(float) * 3 * ((size_t)nFine + 1)), *reach = malloc(sizeof(float) * ((size_t)nFine + 1));
+  if (!cur || !nxt || !res || !nrm || !reach) {
     rc = fail(err, MESH_ERR_MEMORY, "out of memory (%u vertices)", nFine);
     goto done;
   }
@@ -184,7 +209,8 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
   if (o->proj.tol > 0) po.tol = o->proj.tol;
   if (o->proj.maxStep > 0) po.maxStep = o->proj.maxStep;
 
-  uint32_t bad = projectAll(f, o->iso, &po, cur, b->nv, res);
+  projectHints(mesh_hierFaces(&h, 0), cur, b->nv, nrm, reach);
+  uint32_t bad = projectAll(f, o->iso, &po, cur, b->nv, nrm, reach, res);
   if (bad == b->nv) {
     rc = fail(err, MESH_ERR_INVALID, "no isosurface F = %g reachable from the base mesh (no vertex converged)", o->iso);
     goto done;
@@ -197,7 +223,8 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
   if (o->progress) o->progress(o->progressUd, 0, L, b->nv);
   for (int k = 0; k < L; k++) {
     rm_subdivide(&h.lev[k], cur, nxt);
-    bad = projectAll(f, o->iso, &po, nxt, h.nVerts[k + 1], res);
+    projectHints(&h.lev[k].fineFaces, nxt, h.nVerts[k + 1], nrm, reach);
+    bad = projectAll(f, o->iso, &po, nxt, h.nVerts[k + 1], nrm, reach, res);
     double *t = cur;
     cur = nxt;
     nxt = t;
@@ -285,6 +312,8 @@ done:
   free(cur);
   free(nxt);
   free(res);
+  free(nrm);
+  free(reach);
   mesh_freeHier(&h);
   mesh_free(&tri);
   return rc;

@@ -50,8 +50,9 @@ static void permute(uint32_t *p, uint32_t n, unsigned long long *s) {
   }
 }
 
-/* Random vertex and face order, each face's corner list rotated. */
-static int shuffle(mesh_Mesh *out, const mesh_Mesh *in, unsigned long long seed) {
+/* Random vertex and face order, each face's corner list rotated; *vpOut (if given) receives the new
+ * index of every old vertex (caller frees). */
+static int shuffleMap(mesh_Mesh *out, const mesh_Mesh *in, unsigned long long seed, uint32_t **vpOut) {
   uint32_t *vp = malloc(((size_t)in->nv + 1) * sizeof *vp), *fp = malloc(((size_t)in->nf + 1) * sizeof *fp);
   memset(out, 0, sizeof *out);
   out->nv = in->nv;
@@ -68,8 +69,35 @@ static int shuffle(mesh_Mesh *out, const mesh_Mesh *in, unsigned long long seed)
     for (uint32_t i = 0; i < n; i++) out->faceIdx[pos++] = vp[in->faceIdx[b + (i + r) % n]];
     out->faceStart[j + 1] = pos;
   }
-  free(vp); free(fp);
+  if (vpOut) *vpOut = vp;
+  else free(vp);
+  free(fp);
   return 0;
+}
+static int shuffle(mesh_Mesh *out, const mesh_Mesh *in, unsigned long long seed) { return shuffleMap(out, in, seed, NULL); }
+
+/* Exact isomorphism of the detected base with the original (quad, tri): base vertex v of the original
+ * is fine vertex v (prefix property), input vertex vp[v]; its slot must be a detected base vertex and
+ * every original face must map onto a detected base face, rotation allowed. */
+static int isoBase(const mesh_Detect *d, const mesh_Mesh *base, const uint32_t *vp) {
+  if (d->baseNv != base->nv || d->baseNf != base->nf) return 0;
+  uint8_t *used = calloc((size_t)d->baseNf + 1, 1);
+  int ok = used != NULL;
+  for (uint32_t f = 0; ok && f < base->nf; f++) {
+    uint32_t b = base->faceStart[f], n = base->faceStart[f + 1] - b, found = 0;
+    for (uint32_t g = 0; g < d->baseNf && !found; g++) {
+      uint32_t gb = d->baseFaceStart[g];
+      if (used[g] || d->baseFaceStart[g + 1] - gb != n) continue;
+      for (uint32_t r = 0; r < n && !found; r++) {
+        uint32_t i = 0;
+        while (i < n && d->baseFaceIdx[gb + (r + i) % n] == d->vertSlot[vp[base->faceIdx[b + i]]]) i++;
+        if (i == n) { found = 1; used[g] = 1; }
+      }
+    }
+    ok = found;
+  }
+  free(used);
+  return ok;
 }
 
 /* The answer must reproduce the input exactly: rebuild from the detected base, then every input face
@@ -142,6 +170,7 @@ typedef struct {
   int tri;     /* triangulate before use */
   int closed;
   int maxL;    /* levels to test: 1..maxL */
+  int regular; /* all-regular torus: several cosets give equally valid (same-shape) bases */
 } Base;
 
 static int genPrism5(mesh_Mesh *m) { return tg_prism(m, 5); }
@@ -156,19 +185,19 @@ static int genPentagon(mesh_Mesh *m) {
 
 /* Bases whose refinements have exactly the tested number of levels (none is itself a refinement). */
 static const Base k_quadBases[] = {
-  {"cube", tg_cube, 0, 1, 6},         {"tetrahedron", tg_tetra, 0, 1, 6},  {"prism5", genPrism5, 0, 1, 5},
-  {"prism7", genPrism7, 0, 1, 4},     {"grid3x5", genGrid, 0, 0, 5},       {"torus3x5", genTorus, 0, 1, 4},
-  {"voxel ring", tg_voxelRing, 0, 1, 4}, {"genus2", tg_genus2, 0, 1, 4},  {"pentagon", genPentagon, 0, 0, 6},
+  {"cube", tg_cube, 0, 1, 6, 0},         {"tetrahedron", tg_tetra, 0, 1, 6, 0},  {"prism5", genPrism5, 0, 1, 5, 0},
+  {"prism7", genPrism7, 0, 1, 4, 0},     {"grid3x5", genGrid, 0, 0, 5, 0},       {"torus3x5", genTorus, 0, 1, 4, 1},
+  {"voxel ring", tg_voxelRing, 0, 1, 4, 0}, {"genus2", tg_genus2, 0, 1, 4, 0},  {"pentagon", genPentagon, 0, 0, 6, 0},
 };
 static const Base k_triBases[] = {
-  {"tetrahedron", tg_tetra, 0, 1, 6}, {"octahedron", tg_octa, 0, 1, 6},   {"icosahedron", tg_icosa, 0, 1, 5},
-  {"cube/tri", tg_cube, 1, 1, 5},     {"grid3x5/tri", genGrid, 1, 0, 4},   {"torus3x5/tri", genTorus, 1, 1, 4},
-  {"genus2/tri", tg_genus2, 1, 1, 3}, {"pentagon/tri", genPentagon, 1, 0, 6},
+  {"tetrahedron", tg_tetra, 0, 1, 6, 0}, {"octahedron", tg_octa, 0, 1, 6, 0},   {"icosahedron", tg_icosa, 0, 1, 5, 0},
+  {"cube/tri", tg_cube, 1, 1, 5, 0},     {"grid3x5/tri", genGrid, 1, 0, 4, 0},   {"torus3x5/tri", genTorus, 1, 1, 4, 1},
+  {"genus2/tri", tg_genus2, 1, 1, 3, 0}, {"pentagon/tri", genPentagon, 1, 0, 6, 0},
 };
 static const Base k_dualBases[] = {
-  {"cube", tg_cube, 0, 1, 6},        {"tetrahedron", tg_tetra, 0, 1, 6},  {"prism5", genPrism5, 0, 1, 5},
-  {"torus3x5", genTorus, 0, 1, 4},   {"voxel ring", tg_voxelRing, 0, 1, 4}, {"genus2", tg_genus2, 0, 1, 4},
-  {"icosahedron", tg_icosa, 0, 1, 4},
+  {"cube", tg_cube, 0, 1, 6, 0},        {"tetrahedron", tg_tetra, 0, 1, 6, 0},  {"prism5", genPrism5, 0, 1, 5, 0},
+  {"torus3x5", genTorus, 0, 1, 4, 1},   {"voxel ring", tg_voxelRing, 0, 1, 4, 0}, {"genus2", tg_genus2, 0, 1, 4, 0},
+  {"icosahedron", tg_icosa, 0, 1, 4, 0},
 };
 
 static int makeBase(mesh_Mesh *out, const Base *b) {
@@ -190,15 +219,21 @@ static void roundTrips(t_Counts *tc, int topo, const Base *bases, size_t nb, uns
       mesh_Detect d, d2;
       mesh_Err e;
       if (refine(&fine, &base, topo, L)) { CHECKF(tc, 0, "%s %s L=%d: refine failed", topoName(topo), bases[i].name, L); continue; }
-      CHECK(tc, shuffle(&sh, &fine, t_rand(seed)) == 0);
+      uint32_t *vp = NULL;
+      CHECK(tc, shuffleMap(&sh, &fine, t_rand(seed), &vp) == 0);
       int r = mesh_detect(&d, &sh, topo, MESH_MAX_LEVELS, &e);
       CHECKF(tc, r == 0, "%s %s L=%d: detect returned %d: %s", topoName(topo), bases[i].name, L, r, e.msg);
       if (r == 0) {
         CHECKF(tc, d.levels == L && (int)d.topo == topo, "%s %s L=%d: found %d levels (%s)", topoName(topo),
                bases[i].name, L, d.levels, e.msg);
         CHECKF(tc, verifyDetect(&sh, &d), "%s %s L=%d: answer does not reproduce the input", topoName(topo), bases[i].name, L);
-        CHECKF(tc, sameShape(&d, &base, bases[i].closed && topo != LIFT_TOPO_TRI), "%s %s L=%d: base differs (%u v %u f)",
+        /* dual: the designated corners depend on the base numbering, so compare shapes only */
+        int iso = topo == LIFT_TOPO_DUAL || bases[i].regular ? sameShape(&d, &base, 0) : isoBase(&d, &base, vp);
+        int dualOk = bases[i].closed && topo != LIFT_TOPO_TRI;
+        CHECKF(tc, iso || (dualOk && sameShape(&d, &base, 1)), "%s %s L=%d: base differs (%u v %u f)",
                topoName(topo), bases[i].name, L, d.baseNv, d.baseNf);
+        if (!iso) printf("note: %s %s L=%d: detected the dual base (%u v, %u f): same refinement\n", topoName(topo),
+                         bases[i].name, L, d.baseNv, d.baseNf);
         CHECK(tc, e.msg[0] != 0);
         if (L <= 3) { /* determinism */
           int r2 = mesh_detect(&d2, &sh, topo, MESH_MAX_LEVELS, &e);
@@ -206,10 +241,13 @@ static void roundTrips(t_Counts *tc, int topo, const Base *bases, size_t nb, uns
           mesh_freeDetect(&d2);
         }
       }
+      uint32_t bnv = d.baseNv, bnf = d.baseNf;
       mesh_freeDetect(&d);
-      if (L == 2) { /* unshuffled input and automatic topology */
+      if (L == 2) { /* unshuffled input (the same base whatever the order), automatic topology */
         r = mesh_detect(&d, &fine, topo, MESH_MAX_LEVELS, &e);
         CHECK(tc, r == 0 && d.levels == L && verifyDetect(&fine, &d));
+        CHECKF(tc, d.baseNv == bnv && d.baseNf == bnf, "%s %s: base depends on the input order", topoName(topo),
+               bases[i].name);
         mesh_freeDetect(&d);
         r = mesh_detect(&d, &sh, 0, MESH_MAX_LEVELS, &e);
         CHECKF(tc, r == 0 && d.levels >= L && verifyDetect(&sh, &d), "%s %s: topo 0 gave %d levels", topoName(topo),
@@ -219,6 +257,7 @@ static void roundTrips(t_Counts *tc, int topo, const Base *bases, size_t nb, uns
                  topoName(d.topo), d.levels);
         mesh_freeDetect(&d);
       }
+      free(vp);
       mesh_free(&fine);
       mesh_free(&sh);
     }

@@ -106,6 +106,12 @@ static void twoBlobs(Base *b) {
   for (int i = 0; i < 5; i++) add4(b, A[i][3] + 8, A[i][2] + 8, A[i][1] + 8, A[i][0] + 8);
   for (int i = 0; i < 4; i++) add4(b, T[i][0], T[i][1], T[i][2], T[i][3]);
 }
+/* two quads glued along their boundary: the smallest closed quad base (4 vertices of valence 2) */
+static void pillow(Base *b) {
+  init(b, "pillow", 4);
+  add4(b, 0, 1, 2, 3);
+  add4(b, 3, 2, 1, 0);
+}
 static void icosahedron(Base *b) {
   init(b, "icosahedron", 12);
   static const uint32_t f[20][3] = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
@@ -288,15 +294,20 @@ static void roundTrips(t_Counts *tc, unsigned long long *seed) {
 }
 
 /* ---- zero-detail refinement references ------------------------------------------------------------ */
-/* One 1D tensor refinement step of a periodic m x n grid along axis `ax`; cubic: even (1,6,1)/8, odd
- * (4,4)/8; linear: even copy, odd (1,1)/2. */
-static void refine1d(const double *in, int m, int n, int ax, int cubic, double *out) {
+/* One 1D tensor refinement step of a periodic m x n grid along axis `ax` (B-spline masks binomial/2^d):
+ * linear: even copy, odd (1,1)/2; cubic: even (1,6,1)/8, odd (4,4)/8; quintic: even (6,20,6)/32, odd
+ * (1,15,15,1)/32. */
+static void refine1d(const double *in, int m, int n, int ax, lift_Scheme s, double *out) {
   int M = ax == 0 ? 2 * m : m, N = ax == 0 ? n : 2 * n;
   for (int i = 0; i < M; i++)
     for (int j = 0; j < N; j++) {
       int t = ax == 0 ? i : j, len = ax == 0 ? m : n, h = t / 2;
 #define AT(q) (ax == 0 ? in[(((q) % len + len) % len) * n + j] : in[i * n + (((q) % len + len) % len)])
-      double v = (t & 1) ? 0.5 * (AT(h) + AT(h + 1)) : (cubic ? (AT(h - 1) + 6 * AT(h) + AT(h + 1)) / 8 : AT(h));
+      double v;
+      if (s == LIFT_LINEAR) v = (t & 1) ? 0.5 * (AT(h) + AT(h + 1)) : AT(h);
+      else if (s == LIFT_CUBIC) v = (t & 1) ? 0.5 * (AT(h) + AT(h + 1)) : (AT(h - 1) + 6 * AT(h) + AT(h + 1)) / 8;
+      else v = (t & 1) ? (AT(h - 1) + 15 * AT(h) + 15 * AT(h + 1) + AT(h + 2)) / 32
+                       : (6 * AT(h - 1) + 20 * AT(h) + 6 * AT(h + 1)) / 32;
 #undef AT
       out[i * N + j] = v;
     }
@@ -317,8 +328,8 @@ static void tensorTest(t_Counts *tc, lift_Scheme s, unsigned long long *seed) {
     for (int c = 0; c < 3; c++) grid[c][i] = pos[3 * i + c] = (double)(t_rand(seed) % 2001) - 1000.0;
   lift_refineZero(plan, 0, pos);
   for (int c = 0; c < 3; c++) {
-    refine1d(grid[c], m, n, 0, s == LIFT_CUBIC, tmp);
-    refine1d(tmp, 2 * m, n, 1, s == LIFT_CUBIC, ref[c]);
+    refine1d(grid[c], m, n, 0, s, tmp);
+    refine1d(tmp, 2 * m, n, 1, s, ref[c]);
   }
   /* fine grid position of every slot: v (2i, 2j), e midpoint, f centre (periodic) */
   double maxErr = 0;
@@ -535,6 +546,58 @@ static void errorTest(t_Counts *tc) {
   mesh_freeHier(&h);
 }
 
+
+/* Worst case for int32 storage: estimate the analysis operator's largest row sum (the gain from
+ * +-2^24 inputs to one coefficient) by impulse responses, then feed that row's sign pattern at full
+ * range. The transform must either reproduce it exactly or report LIFT_ERR_RANGE -- never wrap. */
+static void adversarialTest(t_Counts *tc, const Base *b, lift_Topology topo, int L, lift_Scheme s) {
+  mesh_Hier h;
+  if (!build(tc, &h, b, topo, L)) return;
+  lift_Scheme sch[MESH_MAX_LEVELS];
+  for (int k = 0; k < L; k++) sch[k] = s;
+  lift_Plan *plan = NULL;
+  CHECK(tc, lift_planCreate(&plan, h.lev, L, sch) == LIFT_OK);
+  const uint32_t n = h.nVerts[L];
+  const double A = 1 << 22;
+  int32_t *x = malloc(3 * (size_t)n * sizeof *x), *y = malloc(3 * (size_t)n * sizeof *y);
+  double *acc = calloc(n, sizeof *acc);
+  signed char *sign = calloc(n, 1);
+  for (uint32_t j = 0; j < n; j++) {
+    memset(x, 0, 3 * (size_t)n * sizeof *x);
+    x[3 * (size_t)j] = (int32_t)A;
+    lift_analyze(plan, x);
+    for (uint32_t i = 0; i < n; i++) acc[i] += fabs((double)x[3 * (size_t)i]) / A;
+  }
+  uint32_t best = 0;
+  for (uint32_t i = 1; i < n; i++) best = acc[i] > acc[best] ? i : best;
+  for (uint32_t j = 0; j < n; j++) { /* row `best`: signs of its entries */
+    memset(x, 0, 3 * (size_t)n * sizeof *x);
+    x[3 * (size_t)j] = (int32_t)A;
+    lift_analyze(plan, x);
+    sign[j] = x[3 * (size_t)best] < 0 ? -1 : 1;
+  }
+  for (uint32_t j = 0; j < n; j++)
+    for (int c = 0; c < 3; c++) x[3 * (size_t)j + c] = sign[j] * LIFT_MAX_COORD;
+  memcpy(y, x, 3 * (size_t)n * sizeof *x);
+  const double predicted = acc[best] * LIFT_MAX_COORD;
+  int rc = lift_analyze(plan, y);
+  if (rc == LIFT_OK) {
+    const double got = fabs((double)y[3 * (size_t)best]);
+    CHECKF(tc, fabs(got - predicted) <= 1e-3 * predicted + 64, "%s: coefficient %g, predicted %g",
+           lift_schemeName(s), got, predicted);
+    lift_synthesize(plan, y, L);
+    CHECK(tc, memcmp(x, y, 3 * (size_t)n * sizeof *x) == 0);
+  } else {
+    CHECKF(tc, rc == LIFT_ERR_RANGE && predicted > 0.99 * INT32_MAX, "%s: rc %d with predicted peak %g",
+           lift_schemeName(s), rc, predicted);
+  }
+  printf("t_lift: %-8s %s L=%d worst-case gain %.2f: peak %.3g from +-2^24 -> %s\n", lift_schemeName(s), b->name, L,
+         acc[best], predicted, rc == LIFT_OK ? "exact" : "LIFT_ERR_RANGE (detected)");
+  free(x); free(y); free(acc); free(sign);
+  lift_planFree(plan);
+  mesh_freeHier(&h);
+}
+
 static void cosTest(t_Counts *tc) {
   double worst = 0;
   for (uint32_t n = 1; n <= 200; n++)
@@ -551,6 +614,7 @@ int main(void) {
   scaleTest(&tc);
   tensorTest(&tc, LIFT_CUBIC, &seed);
   tensorTest(&tc, LIFT_LINEAR, &seed);
+  tensorTest(&tc, LIFT_QUINTIC, &seed);
   {
     Base b;
     icosahedron(&b);
@@ -561,9 +625,21 @@ int main(void) {
     loopZeroTest(&tc, &b, 2, &seed);
   }
   roundTrips(&tc, &seed);
+  {
+    Base b;
+    cube(&b);
+    adversarialTest(&tc, &b, LIFT_TOPO_QUAD, 4, LIFT_LINEAR);
+    adversarialTest(&tc, &b, LIFT_TOPO_QUAD, 4, LIFT_CUBIC);
+    adversarialTest(&tc, &b, LIFT_TOPO_QUAD, 4, LIFT_QUINTIC);
+    pillow(&b); /* five quintic levels: the gain passes 128, so full-range input must be rejected */
+    adversarialTest(&tc, &b, LIFT_TOPO_QUAD, 5, LIFT_QUINTIC);
+    adversarialTest(&tc, &b, LIFT_TOPO_QUAD, 5, LIFT_CUBIC);
+    bipyramid(&b, 3);
+    adversarialTest(&tc, &b, LIFT_TOPO_TRI, 4, LIFT_LOOP);
+  }
   for (int s = 1; s < LIFT_SCHEME_COUNT; s++)
     if (g_maxAbs[s])
       printf("lift: %-8s largest |coefficient| from +-2^24 inputs: %lld (%.2f x input limit; int32 limit %d)\n",
              lift_schemeName((lift_Scheme)s), g_maxAbs[s], (double)g_maxAbs[s] / LIFT_MAX_COORD, INT32_MAX);
-  return t_report("lift", &tc);
+  return t_report("t_lift", &tc);
 }

@@ -11,6 +11,9 @@
 
 #include "lift_impl.h"
 #include "mesh_hier.h"
+#ifndef T_NO_REMESH /* the bit-exactness build compiles lift/ and mesh_hier.c only */
+#include "remesh.h"
+#endif
 #include "test.h"
 
 #ifndef M_PI
@@ -295,6 +298,107 @@ static double bitsPerVertex(const t_Setup *s, const int32_t *coef) {
   return bits / s->nFine;
 }
 
+/* Worst-case input: the analysis is linear up to rounding, so the input that maximizes coefficient i
+ * is sign(M_ij) * 2^24, M from impulse responses. Its result must fit (and invert exactly). */
+static void testWorstCase(t_Counts *tc, const g_Mesh *m, int L) {
+  t_Setup s;
+  if (setup(&s, m, L, LIFT_CATMULL_CLARK)) {
+    CHECK(tc, 0);
+    return;
+  }
+  uint32_t n = s.nFine;
+  double *row = calloc(n, sizeof *row);
+  int32_t *x = calloc(3 * (size_t)n, sizeof *x), *in = calloc(3 * (size_t)n, sizeof *in);
+  const double A = 1 << 20;
+  for (uint32_t j = 0; j < n; j++) { /* row L1 norms, x axis */
+    memset(x, 0, 3 * (size_t)n * sizeof *x);
+    x[3 * j] = (int32_t)A;
+    lift_analyze(s.plan, x);
+    for (uint32_t i = 0; i < n; i++) row[i] += fabs(x[3 * i] / A);
+  }
+  uint32_t at = 0;
+  for (uint32_t i = 0; i < n; i++) at = row[i] > row[at] ? i : at;
+  for (uint32_t j = 0; j < n; j++) { /* sign of M[at][j] */
+    memset(x, 0, 3 * (size_t)n * sizeof *x);
+    x[3 * j] = (int32_t)A;
+    lift_analyze(s.plan, x);
+    int32_t v = x[3 * at] >= 0 ? LIFT_MAX_COORD : -LIFT_MAX_COORD;
+    in[3 * j] = v, in[3 * j + 1] = -v, in[3 * j + 2] = v;
+  }
+  memcpy(x, in, 3 * (size_t)n * sizeof *x);
+  int rc = lift_analyze(s.plan, x);
+  double got = fabs((double)x[3 * at]);
+  CHECKF(tc, rc == 0, "%s L=%d: worst-case input overflows", m->name, L);
+  CHECKF(tc, got > 0.9 * row[at] * LIFT_MAX_COORD, "%s: worst case not reached (%g of %g)", m->name, got,
+         row[at] * LIFT_MAX_COORD);
+  if (rc == 0) {
+    lift_synthesize(s.plan, x, L);
+    CHECK(tc, memcmp(x, in, 3 * (size_t)n * sizeof *x) == 0);
+  }
+  printf("worst case %s L=%d: gain %.1f, coefficient 2^%.2f\n", m->name, L, row[at], log2(got));
+  free(row), free(x), free(in);
+  teardown(&s);
+}
+
+#ifndef T_NO_REMESH
+static const lift_Scheme k_presetSchemes[] = {LIFT_CATMULL_CLARK, LIFT_CUBIC};
+/* The two-blobs preset (remesh/, CORPUS.md) at 5 levels: exact round trip and the order-0 entropy of
+ * all coefficients in one histogram (t_lift_entropy's measure), Catmull-Clark and cubic. */
+static double entropyKB(const int32_t *x, size_t n) {
+  int32_t lo = x[0], hi = x[0];
+  for (size_t i = 0; i < n; i++) lo = x[i] < lo ? x[i] : lo, hi = x[i] > hi ? x[i] : hi;
+  size_t range = (size_t)((int64_t)hi - lo + 1);
+  if (range > (1u << 26)) return -1;
+  uint32_t *cnt = calloc(range, sizeof *cnt);
+  for (size_t i = 0; i < n; i++) cnt[x[i] - lo]++;
+  double bits = 0;
+  for (size_t i = 0; i < range; i++)
+    if (cnt[i]) bits -= cnt[i] * log2((double)cnt[i] / (double)n);
+  free(cnt);
+  return bits / 8 / 1024;
+}
+static void testPreset(t_Counts *tc) {
+  const int L = 5;
+  mesh_Err err = {{0}};
+  rm_Preset pre;
+  mesh_Mesh m;
+  memset(&m, 0, sizeof m);
+  if (rm_preset(&pre, "two-blobs", &err)) {
+    CHECKF(tc, 0, "preset: %s", err.msg);
+    return;
+  }
+  int rc = rm_presetMesh("two-blobs", LIFT_TOPO_QUAD, L, &m, NULL, &err);
+  CHECKF(tc, rc == 0 && m.ipos, "preset mesh: %s", err.msg);
+  mesh_Hier h;
+  int hrc = mesh_buildHier(&h, LIFT_TOPO_QUAD, L, pre.base.nv, pre.base.nf, pre.base.faceStart, pre.base.faceIdx, 0, &err);
+  CHECKF(tc, hrc == 0, "hierarchy: %s", err.msg);
+  if (rc == 0 && hrc == 0 && m.ipos && m.nv == h.nVerts[L]) {
+    int32_t *x = malloc(3 * (size_t)m.nv * sizeof *x);
+    for (int si = 0; si < (int)(sizeof k_presetSchemes / sizeof *k_presetSchemes); si++) {
+      lift_Scheme sch[MESH_MAX_LEVELS];
+      for (int k = 0; k < L; k++) sch[k] = k_presetSchemes[si];
+      lift_Plan *plan = NULL;
+      CHECK(tc, lift_planCreate(&plan, h.lev, L, sch) == LIFT_OK);
+      memcpy(x, m.ipos, 3 * (size_t)m.nv * sizeof *x);
+      CHECK(tc, lift_analyze(plan, x) == LIFT_OK);
+      double kb = entropyKB(x, 3 * (size_t)m.nv);
+      lift_synthesize(plan, x, L);
+      CHECK(tc, memcmp(x, m.ipos, 3 * (size_t)m.nv * sizeof *x) == 0);
+      printf("two-blobs %s, L=%d, %u vertices: %s order-0 %.2f KB (%.3f bits/vertex)\n", "quad", L, m.nv,
+             lift_schemeName(k_presetSchemes[si]), kb, kb * 8192 / m.nv);
+      lift_planFree(plan);
+    }
+    free(x);
+  } else {
+    CHECK(tc, 0);
+  }
+  if (hrc == 0) mesh_freeHier(&h);
+  mesh_free(&m);
+  rm_freePreset(&pre);
+}
+
+#endif
+
 /* ---- tests --------------------------------------------------------------------------------------- */
 static int g_count(g_Mesh *list) {
   int n = 0;
@@ -386,7 +490,7 @@ static void testRefineZero(t_Counts *tc, g_Mesh *meshes, int nm) {
     free(P), free(Y), free(Y3), free(val);
     teardown(&s);
   }
-  printf("refineZero vs Catmull-Clark oracle: %d steps, max error %.2e\n", compared, worst);
+  printf("refineZero vs Catmull-Clark oracle: %d steps, max deviation %.2e\n", compared, worst);
 }
 
 /* scales: coarse slot of valence n gets c(n) = (n-3)/n (1/4 at n <= 3, 1/2 on the boundary) */
@@ -451,7 +555,7 @@ static void testSubdivisionSurface(t_Counts *tc, g_Mesh *meshes, int nm) {
     free(P), free(x), free(pv);
     teardown(&s);
   }
-  printf("subdivision surfaces (4 levels, scale 2e6): max |detail| %d, base preview error %.1f\n", worstDetail, worstBase);
+  printf("subdivision surfaces (4 levels, scale 2e6): max |detail| %d, base preview deviation %.1f\n", worstDetail, worstBase);
 }
 
 static void testErrors(t_Counts *tc) {
@@ -532,6 +636,15 @@ static int dump(void) {
       memcpy(&u, &sc[j], sizeof u);
       hash = (hash ^ u) * 1099511628211ULL;
     }
+    double *P = calloc(3 * (size_t)s.nFine, sizeof *P); /* zero-detail refinement too */
+    memcpy(P, meshes[i].pos, 3 * (size_t)meshes[i].nv * sizeof *P);
+    for (int k = 0; k < s.h.levels; k++) lift_refineZero(s.plan, k, P);
+    for (size_t j = 0; j < 3 * (size_t)s.nFine; j++) {
+      uint64_t u;
+      memcpy(&u, &P[j], sizeof u);
+      hash = (hash ^ u) * 1099511628211ULL;
+    }
+    free(P);
     free(sc);
     free(x);
     teardown(&s);
@@ -550,8 +663,17 @@ int main(int argc, char **argv) {
   testRefineZero(&tc, meshes, nm);
   testScales(&tc);
   testSubdivisionSurface(&tc, meshes, nm);
+  g_Mesh *w = malloc(sizeof *w);
+  g_bipyramid(w, 12, 0);
+  testWorstCase(&tc, w, 3);
+  g_cube(w);
+  testWorstCase(&tc, w, 4);
+  free(w);
   testErrors(&tc);
   testEntropy(&tc);
+#ifndef T_NO_REMESH
+  testPreset(&tc);
+#endif
   free(meshes);
   return t_report("t_lift_cc", &tc);
 }

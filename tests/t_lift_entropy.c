@@ -31,7 +31,7 @@ int main(void) {
   memset(&m, 0, sizeof m);
   int rc = rm_preset(&pre, "two-blobs", &err);
   CHECKF(&tc, rc == 0, "preset: %s", err.msg);
-  if (rc) return t_report("lift_entropy", &tc);
+  if (rc) return t_report("t_lift_entropy", &tc);
   rc = rm_presetMesh("two-blobs", LIFT_TOPO_QUAD, L, &m, NULL, &err);
   CHECKF(&tc, rc == 0 && m.ipos, "preset mesh: %s", err.msg);
   mesh_Hier h;
@@ -70,5 +70,5 @@ int main(void) {
   mesh_freeHier(&h);
   mesh_free(&m);
   rm_freePreset(&pre);
-  return t_report("lift_entropy", &tc);
+  return t_report("t_lift_entropy", &tc);
 }

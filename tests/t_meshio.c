@@ -1,10 +1,12 @@
 /* t_meshio.c -- OBJ/PLY/OFF readers and writers, float-integer detection, quantization, hostile and
  * truncated input. */
+#define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <string.h>
 #include "mesh.h"
+#include <unistd.h>
 #include "test.h"
 
 static t_Counts tc;
@@ -244,7 +246,10 @@ static void testWriters(void) {
   uint32_t deg[] = {4, 4, 4, 4, 4, 4};
   uint32_t idx[] = {0, 3, 2, 1, 4, 5, 6, 7, 0, 1, 5, 4, 1, 2, 6, 5, 2, 3, 7, 6, 3, 0, 4, 7};
   mesh_Mesh m = makeMesh(8, cube, 6, deg, idx, 1);
-  static const char *const k_paths[] = {"build/t_meshio_tmp.ply", "build/t_meshio_tmp.OBJ", "build/t_meshio_tmp.off"};
+  static const char *const k_ext[] = {"ply", "OBJ", "off"};
+  const char *tmp = getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp";
+  char k_paths[3][512];
+  for (int i = 0; i < 3; i++) snprintf(k_paths[i], sizeof k_paths[i], "%s/t_meshio_%ld.%s", tmp, (long)getpid(), k_ext[i]);
   for (int i = 0; i < 3; i++) {
     mesh_Err e = {{0}};
     CHECK(&tc, mesh_formatFromPath(k_paths[i]) == (mesh_Format)(i == 0 ? MESH_FMT_PLY : i == 1 ? MESH_FMT_OBJ : MESH_FMT_OFF));
@@ -258,8 +263,8 @@ static void testWriters(void) {
   }
   mesh_Err e = {{0}};
   mesh_Mesh back;
-  CHECK(&tc, mesh_read(&back, "build/no/such/file.ply", MESH_FMT_AUTO, &e) == MESH_ERR_IO && strstr(e.msg, "cannot open"));
-  CHECK(&tc, mesh_write(&m, "build/no/such/dir/x.ply", NULL, &e) == MESH_ERR_IO);
+  CHECK(&tc, mesh_read(&back, "/nonexistent/dir/file.ply", MESH_FMT_AUTO, &e) == MESH_ERR_IO && strstr(e.msg, "cannot open"));
+  CHECK(&tc, mesh_write(&m, "/nonexistent/dir/x.ply", NULL, &e) == MESH_ERR_IO);
   mesh_Mesh cp;
   CHECK(&tc, mesh_copy(&cp, &m, &e) == 0 && sameMesh(&cp, &m) && cp.faceIdx != m.faceIdx);
   mesh_free(&cp);
@@ -302,12 +307,16 @@ static void testObjOff(void) {
   mesh_free(&m);
   const char *bad[] = {"v 1 2\n", "v 1 2 x\n", "v 0 0 0\nf 1 0 1\n", "v 0 0 0\nf 1 -2 1\n", "v 0 0 0\nf 1 a 1\n",
                        "v 0 0 nan\n", "v 0 0 inf\n", "v 0 0 0\nf /1 1 1\n", "v 0 0 0\nf 99999999999 1 1\n",
-                       "# sublift quant origin 1 2\nv 0 0 0\n", "# sublift quant origin 0 0 0 step 1\nv 0.5 0 0\n"};
+                       "# sublift quant origin 1 2\nv 0 0 0\n", "# sublift quant origin 0 0 0 step 1\nv 0.5 0 0\n",
+                       "hello world\nthis is no mesh\n"};
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
     r = readStr(&m, bad[i], MESH_FMT_OBJ, &e);
     CHECKF(&tc, r < 0 && e.msg[0], "OBJ case %zu accepted", i);
     CHECK(&tc, m.faceStart == NULL && m.ipos == NULL && m.fpos == NULL);
   }
+  CHECK(&tc, mesh_readMem(&m, "v 0 0 0\n\0\n", 10, MESH_FMT_OBJ, &e) == MESH_ERR_FORMAT && strstr(e.msg, "binary"));
+  CHECK(&tc, readStr(&m, "# only a comment\n", MESH_FMT_OBJ, &e) == 0 && m.nv == 0 && m.nf == 0);
+  mesh_free(&m);
   /* big polygon beyond the degree limit */
   Buf b = {0};
   bprintf(&b, "v 0 0 0\nf");
@@ -401,6 +410,8 @@ static void testPlyErrors(void) {
     "ply\nformat utf8 1.0\nend_header\n",
     "ply\nend_header\n",
     "plyx\nformat ascii 1.0\nend_header\n",
+    "ply\nformat ascii 1.0\ncomment sublift quant origin 0 0 0 step 1 junk\nend_header\n",
+    "ply\nformat ascii 1.0\ncomment sublift quant origin 0 0 step 1\nend_header\n",
     "ply\nformat ascii 1.0\nelement vertex 1000000\nproperty int x\nproperty int y\nproperty int z\nend_header\n1 2 3\n",
   };
   for (size_t i = 0; i < sizeof asc / sizeof asc[0]; i++)
@@ -484,6 +495,10 @@ static void testQuantize(void) {
   CHECK(&tc, mesh_quantize(&m, 0, 1, &e) == MESH_ERR_LIMIT && m.fpos); /* 1e9 > LIFT_MAX_COORD, mesh untouched */
   CHECK(&tc, mesh_quantize(&m, 24, 0, &e) == 0 && m.ipos[3] == (1 << 24) - 1 && m.ipos[5] == 0);
   mesh_free(&m);
+  double wide[] = {-1e308, 0, 0, 1e308, 0, 0};
+  m = makeMesh(2, wide, 0, NULL, NULL, 0);
+  CHECK(&tc, mesh_quantize(&m, 8, 0, &e) == MESH_ERR_LIMIT && m.fpos);
+  mesh_free(&m);
   double flat[] = {2.5, 2.5, 2.5, 2.5, 2.5, 2.5};
   m = makeMesh(2, flat, 0, NULL, NULL, 0);
   CHECK(&tc, mesh_quantize(&m, 10, 0, &e) == 0 && m.step == 1 && m.ipos[0] == 0 && m.ipos[5] == 0);
@@ -558,6 +573,22 @@ static void testFixtures(void) {
   r = mesh_read(&m, "tests/data/io_tet.noext", MESH_FMT_AUTO, &e); /* no extension: sniffed as OFF */
   CHECKF(&tc, r == 0 && m.nv == 4 && m.nf == 4 && m.fpos, "io_tet.noext: %s", e.msg);
   mesh_free(&m);
+  r = mesh_read(&m, "tests/data/io_tet.noext", MESH_FMT_OBJ, &e); /* an explicit format is obeyed */
+  CHECK(&tc, r == MESH_ERR_FORMAT);
+  /* a PLY file named .obj: the magic wins */
+  const char *tmp = getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp";
+  char path[512];
+  snprintf(path, sizeof path, "%s/t_meshio_%ld_ply.obj", tmp, (long)getpid());
+  FILE *f = fopen(path, "wb");
+  CHECK(&tc, f != NULL);
+  if (f) {
+    fputs("ply\nformat ascii 1.0\nelement vertex 1\nproperty int x\nproperty int y\nproperty int z\nend_header\n4 5 6\n", f);
+    fclose(f);
+    r = mesh_read(&m, path, MESH_FMT_AUTO, &e);
+    CHECKF(&tc, r == 0 && m.nv == 1 && m.ipos[2] == 6, "%s", e.msg);
+    mesh_free(&m);
+    remove(path);
+  }
 }
 
 int main(void) {

@@ -1,17 +1,17 @@
 /* t_remesh.c -- remesher core: fields, projection, subdivision rules, preset counts per level for every
- * topology, residual bounds, quantized output read back, determinism. */
+ * topology, residual bounds, quantized output read back and detected, determinism. */
+#define _POSIX_C_SOURCE 200809L /* mkdtemp */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 #include "mesh_hier.h"
 #include "remesh.h"
 #include "test.h"
 
-#ifndef T_HAVE_DETECT
-#define T_HAVE_DETECT 0 /* set to 1 once mesh/mesh_detect.c is in the library */
-#endif
+static char g_dir[256]; /* scratch directory for files, removed at the end */
 
 static int near3(const double *p, double x, double y, double z, double tol) {
   return fabs(p[0] - x) <= tol && fabs(p[1] - y) <= tol && fabs(p[2] - z) <= tol;
@@ -65,9 +65,16 @@ static void testGaussField(t_Counts *tc) {
   /* no surface: iso above the maximum value */
   double p[3] = {1.5, -2.0, 0.5}, res;
   CHECK(tc, rm_project(&f, 3.0, NULL, p, &res) == 0);
-  /* at the centre the gradient vanishes */
-  double c[3] = {1.0, -2.0, 0.5};
+  /* at the centre the gradient vanishes: plain Newton fails, the hint line (here +z) finds the sphere at
+   * distance r, beyond the first search radius (reach 0.3, then 1.2) */
+  double c[3] = {1.0, -2.0, 0.5}, c2[3] = {1.0, -2.0, 0.5}, dir[3] = {0, 0, 2};
   CHECK(tc, rm_project(&f, iso, NULL, c, &res) == 0);
+  CHECK(tc, rm_projectNear(&f, iso, NULL, c2, dir, 0.3, &res) == 1 && res <= 1e-9);
+  CHECK(tc, c2[0] == 1.0 && c2[1] == -2.0 && fabs(fabs(c2[2] - 0.5) - r) < 1e-8);
+  /* from just inside the sphere, Newton's result stays within the reach */
+  double c3[3] = {1.0 + 0.9 * r, -2.0, 0.5}, far[3] = {0, 1, 0};
+  CHECK(tc, rm_projectNear(&f, iso, NULL, c3, far, 0.2, &res) == 1 && fabs(c3[0] - 1.0 - r) < 1e-8 &&
+                fabs(c3[1] + 2.0) < 1e-12);
   rm_freeField(&f);
   CHECK(tc, f.eval == NULL && f.ctx == NULL);
   /* invalid Gaussians */
@@ -79,7 +86,8 @@ static void testGaussField(t_Counts *tc) {
 }
 
 static void testGaussFile(t_Counts *tc) {
-  char path[] = "t_remesh_gauss.txt";
+  char path[300];
+  snprintf(path, sizeof path, "%s/gauss.txt", g_dir);
   FILE *fp = fopen(path, "w");
   CHECK(tc, fp != NULL);
   if (!fp) return;
@@ -295,8 +303,8 @@ static void testPreset(t_Counts *tc, const char *name, lift_Topology topo, int L
   CHECK(tc, mesh_validate(&m, 0, &err) == 0);
 
   /* written file read back: identical coordinates, faces and quantization */
-  char path[64];
-  snprintf(path, sizeof path, "t_remesh_%s_%d.ply", name, (int)topo);
+  char path[300];
+  snprintf(path, sizeof path, "%s/%s_%d.ply", g_dir, name, (int)topo);
   CHECK(tc, rm_writePly(path, &m, &err) == 0);
   mesh_Mesh back;
   memset(&back, 0, sizeof back);
@@ -308,15 +316,17 @@ static void testPreset(t_Counts *tc, const char *name, lift_Topology topo, int L
     CHECK(tc, back.ipos && !memcmp(back.ipos, m.ipos, sizeof(int32_t) * 3 * m.nv));
     CHECK(tc, !memcmp(back.faceStart, m.faceStart, sizeof(uint32_t) * (m.nf + 1)) &&
                   !memcmp(back.faceIdx, m.faceIdx, sizeof(uint32_t) * m.faceStart[m.nf]));
-#if T_HAVE_DETECT
     mesh_Detect d;
     memset(&d, 0, sizeof d);
     rc = mesh_detect(&d, &back, (int)topo, MESH_MAX_LEVELS, &err);
-    CHECKF(tc, rc == 0 && d.levels == L && d.baseNv == expV[0] && d.baseNf == expF[0],
+    /* Quad splits and Doo-Sabin steps are symmetric under duality (v <-> f points, V- <-> F-faces), so the
+     * detector may legitimately find the dual base (F0 vertices, V0 faces) for those topologies. */
+    int sameBase = d.baseNv == expV[0] && d.baseNf == expF[0];
+    int dualBase = topo != LIFT_TOPO_TRI && d.baseNv == expF[0] && d.baseNf == expV[0];
+    CHECKF(tc, rc == 0 && d.levels == L && (sameBase || dualBase),
            "%s topo %d: detected %d levels, base %u V %u F (%s)", name, (int)topo, d.levels, d.baseNv, d.baseNf,
            err.msg);
     mesh_freeDetect(&d);
-#endif
   }
   mesh_free(&back);
   remove(path);
@@ -382,6 +392,12 @@ static void testPipelineErrors(t_Counts *tc) {
 
 int main(void) {
   t_Counts tc = {0, 0};
+  const char *tmp = getenv("TMPDIR");
+  snprintf(g_dir, sizeof g_dir, "%s/t_remesh.XXXXXX", tmp && *tmp ? tmp : "/tmp");
+  if (!mkdtemp(g_dir)) {
+    perror("t_remesh: mkdtemp");
+    return 1;
+  }
   testGaussField(&tc);
   testGaussFile(&tc);
   testSubdivRules(&tc);
@@ -397,5 +413,6 @@ int main(void) {
   CHECK(&tc, rm_presetMesh("five-blobs", LIFT_TOPO_QUAD, 5, &m, NULL, &err) == 0 && m.nv == 14338);
   mesh_free(&m);
   testPipelineErrors(&tc);
+  rmdir(g_dir);
   return t_report("t_remesh", &tc);
 }

@@ -14,7 +14,8 @@
 
 static void usage(FILE *f) {
   fprintf(f, "usage: sublift info [--bits Q | --step S] [--topo quad|tri|dual] [--no-detect] FILE\n\n"
-             "Describe a mesh file (OBJ, PLY, OFF): counts, polygon degrees, edges, boundary loops,\n"
+             "Describe a .slift stream (header, levels, schemes, a test decode) or a mesh file\n"
+             "(OBJ, PLY, OFF): counts, polygon degrees, edges, boundary loops,\n"
              "components, Euler characteristic and genus, valence histogram, bounding box, integer or\n"
              "float coordinates and their quantization, and the detected subdivision structure.\n"
              "  --bits Q     quantize float coordinates to Q bits (1..24) over the largest bbox extent\n"
@@ -56,6 +57,16 @@ static void printHist(const char *label, const uint32_t *h, unsigned n, unsigned
   printf("\n");
 }
 
+/* A .slift stream starts with the magic "SLFT". */
+static int isStream(const char *path) {
+  char magic[4] = {0};
+  FILE *f = fopen(path, "rb");
+  if (!f) return 0;
+  size_t n = fread(magic, 1, 4, f);
+  fclose(f);
+  return n == 4 && !memcmp(magic, "SLFT", 4);
+}
+
 int cmd_info(int argc, char **argv) {
   const char *path = NULL;
   int bits = 0, topo = 0, detect = 1;
@@ -90,6 +101,7 @@ int cmd_info(int argc, char **argv) {
   }
   if (!path) { usage(stderr); return 2; }
   if (bits && step > 0) return cli_fail("info", "give --bits or --step, not both"), 2;
+  if (isStream(path)) return cmd_infoStream(path);
 
   mesh_Mesh m;
   mesh_Err e = {{0}};

@@ -10,6 +10,7 @@
 #include "remesh.h"
 
 static const char *k_name = "remesh";
+#define RM_CLI_MAX_VERTICES (1u << 25) /* ~5 GB of working memory; refused before allocating */
 
 static void usage(FILE *f) {
   fprintf(f,
@@ -29,8 +30,9 @@ static void usage(FILE *f) {
           "  --trilinear            trilinear instead of tricubic volume sampling\n"
           "  --smooth S             Gaussian pre-smoothing of volumes, in voxels (default 0)\n"
           "  -o FILE                output: binary PLY, int32 coordinates, quantization in a comment\n"
-          "The quality report goes to stdout, progress (runs over a second) to stderr.\n",
-          rm_presetNames(), MESH_MAX_LEVELS);
+          "The quality report goes to stdout, progress (runs over a second) to stderr. Outputs over %u vertices\n"
+          "are refused. Nothing is written when more than 1%% of the vertices fail to project.\n",
+          rm_presetNames(), MESH_MAX_LEVELS, RM_CLI_MAX_VERTICES);
 }
 
 typedef struct {
@@ -171,6 +173,7 @@ int cmd_remesh(int argc, char **argv) {
   rm_Options o;
   rm_defaultOptions(&o);
   o.topo = topo;
+  o.maxVertices = RM_CLI_MAX_VERTICES;
   o.progress = onLevel;
   o.progressUd = &prog;
 
