@@ -13,7 +13,7 @@ CXX     ?= c++
 
 WARN    := -Wall -Wextra -Wshadow -Wcast-qual -Wstrict-prototypes -Wvla -Wno-unused-parameter
 INC     := -Icodec -Ientropy -Ilift -Imesh -Iremesh
-CFLAGS  := -std=c11 -g $(WARN) -ffp-contract=off $(INC) $(EXTRA_CFLAGS)
+CFLAGS  := $(XDEF) -std=c11 -g $(WARN) -ffp-contract=off $(INC) $(EXTRA_CFLAGS)
 CXXFLAGS:= -std=c++17 -g -Wall -Wextra -ffp-contract=off $(INC) $(EXTRA_CFLAGS)
 LDLIBS  := -lm
 
@@ -83,7 +83,7 @@ $(BUILD)/%.o: %.cpp
 	@mkdir -p $(dir $@)
 	$(CXX) $(CXXFLAGS) -MMD -MP -c $< -o $@
 
--include $(shell find build/$(config) -name '*.d' 2>/dev/null)
+-include $(shell find $(BUILD) -name "*.d" 2>/dev/null)
 
 test: $(TESTS) $(CLI)
 ifneq ($(HAVE_OPENMESH),1)
@@ -103,11 +103,40 @@ endif
 bench-large: $(BENCHES) $(CLI)
 	@SUBLIFT=$(CLI) BUILD=$(BUILD) LARGE=1 ./bench/run.sh
 
+# Fuzzing (tests/fuzz/): libFuzzer targets built with clang into build/fuzz; fuzz-run runs each for
+# FUZZ_SECONDS over a scratch corpus seeded from tests/fuzz/corpus/<target>. fuzz-replay builds plain
+# replay drivers (no libFuzzer) with $(CC). golden-update rewrites tests/golden* (format changes only).
+FUZZ_SECONDS ?= 60
+FUZZ_CC      ?= clang
+FUZZ_SAN     := -fsanitize=address,undefined -fno-sanitize-recover=all
+FUZZ_NAMES   := $(patsubst tests/fuzz/fuzz_%.c,%,$(wildcard tests/fuzz/fuzz_*.c))
+$(BUILD)/fuzzers/fuzz_%: tests/fuzz/fuzz_%.c tests/fuzz/fuzz_util.h $(REMESH_LIB) $(LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) -fsanitize=fuzzer $(FUZZ_SAN) $< $(REMESH_LIB) $(LIB) $(LDLIBS) -o $@
+$(BUILD)/fuzzers/replay_%: tests/fuzz/driver.c tests/fuzz/fuzz_%.c tests/fuzz/fuzz_util.h $(REMESH_LIB) $(LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) $(LDFLAGS) tests/fuzz/driver.c tests/fuzz/fuzz_$*.c $(REMESH_LIB) $(LIB) $(LDLIBS) -o $@
+fuzz:
+	$(MAKE) BUILD=build/fuzz CC=$(FUZZ_CC) EXTRA_CFLAGS="-O1 -fsanitize=fuzzer-no-link $(FUZZ_SAN)" \
+	  $(FUZZ_NAMES:%=build/fuzz/fuzzers/fuzz_%)
+fuzz-run: fuzz
+	@for t in $(FUZZ_NAMES); do mkdir -p build/fuzz/corpus/$$t build/fuzz/artifacts; \
+	  echo "== fuzz_$$t ($(FUZZ_SECONDS) s, log build/fuzz/$$t.log)"; \
+	  build/fuzz/fuzzers/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=2048 -malloc_limit_mb=512 \
+	    -timeout=20 -print_final_stats=1 -artifact_prefix=build/fuzz/artifacts/$$t- \
+	    build/fuzz/corpus/$$t tests/fuzz/corpus/$$t >build/fuzz/$$t.log 2>&1; rc=$$?; \
+	  grep -E '^#[0-9]+.*DONE|^stat::(number_of_executed_units|peak_rss)|ERROR|SUMMARY' build/fuzz/$$t.log; \
+	  [ $$rc -eq 0 ] || exit 1; done
+fuzz-replay: $(FUZZ_NAMES:%=$(BUILD)/fuzzers/replay_%)
+	@for t in $(FUZZ_NAMES); do $(BUILD)/fuzzers/replay_$$t tests/fuzz/corpus/$$t || exit 1; done
+golden-update: $(BUILD)/tests/t_golden
+	$(BUILD)/tests/t_golden --update
+
 demo: $(CLI)
 	$(CLI) demo
 
 clean:
 	rm -rf build
 
-.PHONY: all test sanitize bench bench-large demo clean
+.PHONY: all test sanitize bench bench-large demo clean fuzz fuzz-run fuzz-replay golden-update
 .SECONDARY:

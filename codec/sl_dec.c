@@ -292,17 +292,24 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
       if (dst[i] > DEC_MAX_COEF || dst[i] < -DEC_MAX_COEF) return SL_ERR_CORRUPT;
     }
   } else {
+    if (n < 1 || (p[0] & 15) > SL_PRED_MAX || (p[0] >> 4) > SL_PRED_MAX) return SL_ERR_CORRUPT;
+    int pred = p[0];
+    p++;
+    n--;
     sl_LevelCtx c;
     if (sl_buildLevelCtx(&c, lv, d->h.nVerts[0]) != SL_OK) return SL_ERR_MEMORY;
     ent_Dec e;
     ent_decInit(&e, p, n);
     int lc = sl_levelClass(j, d->h.levels), rc = SL_OK;
-    for (uint32_t s = first; s < end && rc == SL_OK; s++)
+    for (uint32_t s = first; s < end && rc == SL_OK; s++) {
+      int alpha = sl_predAlpha(pred, s, &c);
       for (int a = 0; a < 3; a++) {
         int32_t v = ent_decSInt(&e, &d->cm->m[sl_coefContext(&c, lc, s, a, d->coef)]);
+        v += sl_coefPredict(&c, s, a, d->coef, alpha);
         if (v > DEC_MAX_COEF || v < -DEC_MAX_COEF) { rc = SL_ERR_CORRUPT; break; }
         d->coef[3 * (size_t)s + a] = v;
       }
+    }
     sl_freeLevelCtx(&c);
     if (rc == SL_OK) rc = dec_finish(&e, n);
     if (rc != SL_OK) return rc;

@@ -54,16 +54,44 @@ size_t sl_compressBound(const sl_Mesh *m) {
 }
 
 /* ---- payloads --------------------------------------------------------------------------------------- */
-/* Coded payload of the details of one level into buf; returns its size, or 0 if it did not fit. */
+/* Coded payload of the details of one level into buf: the predictor byte, then the range-coded
+ * residuals. Returns its size, or 0 if it did not fit. */
 static size_t code_level(const sl_LevelCtx *c, int levelClass, const int32_t *coef, sl_CoefModels *cm,
-                         uint8_t *buf, size_t cap) {
+                         int pred, uint8_t *buf, size_t cap) {
+  if (cap < 1) return 0;
+  buf[0] = (uint8_t)pred;
   ent_Enc e;
-  ent_encInit(&e, buf, cap);
-  for (uint32_t s = c->first; s < c->end; s++)
+  ent_encInit(&e, buf + 1, cap - 1);
+  for (uint32_t s = c->first; s < c->end; s++) {
+    int alpha = sl_predAlpha(pred, s, c);
     for (int a = 0; a < 3; a++)
-      ent_encSInt(&e, &cm->m[sl_coefContext(c, levelClass, s, a, coef)], coef[3 * (size_t)s + a]);
+      ent_encSInt(&e, &cm->m[sl_coefContext(c, levelClass, s, a, coef)],
+                  coef[3 * (size_t)s + a] - sl_coefPredict(c, s, a, coef, alpha));
+  }
   size_t n;
-  return ent_encFinish(&e, &n) == ENT_OK ? n : 0;
+  return ent_encFinish(&e, &n) == ENT_OK ? n + 1 : 0;
+}
+
+/* Choose the predictor byte by trial coding: the weight of type 0 first, then of type 1. cm is left as
+ * it was. */
+static int choose_pred(const sl_LevelCtx *c, int levelClass, const int32_t *coef, const sl_CoefModels *cm,
+                       sl_CoefModels *trial, uint8_t *buf, size_t cap) {
+  int best = 0;
+  size_t bestN = SIZE_MAX;
+  int types = c->typeSplit < c->end ? 2 : 1;
+  for (int t = 0; t < types; t++) {
+    int base = best;
+    for (int q = 0; q <= SL_PRED_MAX; q++) {
+      int pred = (base & ~(15 << (4 * t))) | (q << (4 * t));
+      memcpy(trial, cm, sizeof *trial);
+      size_t n = code_level(c, levelClass, coef, trial, pred, buf, cap);
+      if (n && n < bestN) {
+        bestN = n;
+        best = pred;
+      }
+    }
+  }
+  return best;
 }
 
 static size_t code_base(const mesh_Hier *h, const int32_t *coef, uint8_t *buf, size_t cap) {
@@ -201,7 +229,7 @@ static int analyze(enc_State *st, const sl_cParams *p, char *why, size_t whyCap)
         if (sl_buildLevelCtx(&c, &h->lev[k], h->nVerts[0]) != SL_OK) { rc = SL_ERR_MEMORY; goto done; }
         sl_initCoefModels(cm);
         /* coarser coefficients are not final yet: the context sees this level's values only */
-        size = code_level(&c, sl_levelClass(k + 1, L), trial, cm, scratch, scratchCap);
+        size = code_level(&c, sl_levelClass(k + 1, L), trial, cm, 0, scratch, scratchCap);
         sl_freeLevelCtx(&c);
         if (size == 0) size = SIZE_MAX - 1;
       }
@@ -375,8 +403,10 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
     sl_LevelCtx c;
     if (sl_buildLevelCtx(&c, &h->lev[j - 1], h->nVerts[0]) != SL_OK) { rc = SL_ERR_MEMORY; goto done; }
     size_t raw = 12 * (size_t)(c.end - c.first);
+    size_t lcap = raw < cap ? raw : cap;
+    int pred = choose_pred(&c, sl_levelClass(j, L), st->coef, cm, saved, buf, lcap);
     memcpy(saved, cm, sizeof *cm);
-    size_t n = code_level(&c, sl_levelClass(j, L), st->coef, cm, buf, raw < cap ? raw : cap);
+    size_t n = code_level(&c, sl_levelClass(j, L), st->coef, cm, pred, buf, lcap);
     if (n && n < raw) {
       write_block(o, SL_BLOCK_CODED, buf, n);
     } else { /* stored: the decoder's models do not see this level, so neither may ours */

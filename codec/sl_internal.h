@@ -17,6 +17,7 @@
 #define SL_FLAGS_KNOWN (SL_FLAG_QUANT | SL_FLAG_ORDER)
 #define SL_BLOCK_CODED 0                /* FORMAT.md#blocks: payload is range-coded */
 #define SL_BLOCK_RAW 1                  /* payload is stored little-endian          */
+#define SL_PRED_MAX 8                   /* FORMAT.md#level_blockj: predictor nibbles are 0..8 */
 #define SL_DEFAULT_MAX_VERTICES (1u << 26)
 #define SL_HEADER_MAX 1024              /* no valid header is longer                */
 
@@ -89,6 +90,21 @@ static inline int sl_coefContext(const sl_LevelCtx *c, int levelClass, uint32_t 
   }
   uint32_t type = s >= c->typeSplit;
   return (int)(((levelClass * SL_CTX_TYPES + type) * SL_CTX_SAME + b1) * SL_CTX_COARSE + b2);
+}
+/* Signed prediction of a coefficient from its same-level neighbours: floor(alpha * mean + 1/2) with
+ * alpha = alphaQ / 8, alphaQ in 0..8 chosen per level and type by the encoder (FORMAT.md#coefficients). */
+static inline int32_t sl_coefPredict(const sl_LevelCtx *c, uint32_t s, int axis, const int32_t *xyz, int alphaQ) {
+  uint32_t i = s - c->first, n0 = c->sameStart[i], n1 = c->sameStart[i + 1];
+  if (n1 == n0 || alphaQ == 0) return 0;
+  int64_t sum = 0;
+  for (uint32_t k = n0; k < n1; k++) sum += xyz[3 * (size_t)c->same[k] + axis];
+  int64_t d = 8 * (int64_t)(n1 - n0), a = sum * alphaQ + d / 2;
+  int64_t q = a / d;
+  return (int32_t)(q - ((a % d != 0) & (a < 0)));
+}
+/* The predictor byte that opens a coded level payload: a nibble alphaQ (0..8) per type. */
+static inline int sl_predAlpha(int predByte, uint32_t s, const sl_LevelCtx *c) {
+  return (predByte >> (s >= c->typeSplit ? 4 : 0)) & 15;
 }
 static inline int sl_levelClass(int level, int levels) {
   return level == levels ? 0 : level == levels - 1 ? 1 : 2;
