@@ -400,6 +400,7 @@ static int cmpD(const void *a, const void *b) {
 static void testPivots(t_Counts *tc) {
   static const double P3[] = {.6667, .6250, .6000}, P4[] = {.5625, .5, .5, .4444},
                       P5[] = {.5, .4346, .4345, .4303, .3846};
+  int swaps = 0;
   for (int n = 3; n <= 5; n++) {
     g_Mesh m;
     g_prism(&m, n, 1); /* 2 n-gons + n quads */
@@ -435,11 +436,22 @@ static void testPivots(t_Counts *tc) {
         ok &= (x < lv->nv ? sc[x] : sf[x]) <= sc[v] * (1 + 1e-9) || x == v;
       }
     CHECK(tc, ok);
+    /* the designated slot differs from slot v somewhere (the swap path is exercised): slot v's own
+     * pivot, from its position in its face, is below the vertex's largest one */
+    double Dn[3][5];
+    for (int d = 3; d <= 5; d++)
+      for (int j = 0; j < d; j++) Dn[d - 3][j] = (d == 3 ? P3 : d == 4 ? P4 : P5)[j];
+    for (uint32_t f = 0; f < lv->nf; f++) {
+      uint32_t o = lv->faceCorners.start[f], deg = lv->faceCorners.start[f + 1] - o;
+      for (uint32_t j = 0; j < deg; j++)
+        if (lv->faceCorners.idx[o + j] < lv->nv && Dn[deg - 3][j] < sc[lv->faceCorners.idx[o + j]] - 1e-3) swaps++;
+    }
     lift_opsDooSabin.freeState(st);
     free(sf), free(sc), free(want), free(got);
     mesh_freeHier(&h);
   }
-  printf("pivots n=3,4,5 match MATH.md 5 to 4 decimals\n");
+  CHECKF(tc, swaps > 0, "no designated corner away from slot v");
+  printf("pivots n=3,4,5 match MATH.md 5 to 4 decimals; %d designated corners swapped into slot v\n", swaps);
 }
 
 static void testSubdivisionSurface(t_Counts *tc, g_Mesh *meshes, int nm) {
