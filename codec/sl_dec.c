@@ -33,7 +33,7 @@ struct sl_DCtx_s {
 /* ---- header ---------------------------------------------------------------------------------------- */
 static int parse_header(sl_frameInfo *fi, const uint8_t *p, size_t n, uint64_t maxVertices) {
   memset(fi, 0, sizeof *fi);
-  if (n < 4) return memcmp(p, SL_MAGIC, n) ? SL_ERR_VERSION : SL_AGAIN;
+  if (n < 4) return n && memcmp(p, SL_MAGIC, n) ? SL_ERR_VERSION : SL_AGAIN;
   if (memcmp(p, SL_MAGIC, 4)) return SL_ERR_VERSION;
   if (n < 8) return SL_AGAIN;
   fi->formatVersion = p[4];
@@ -302,10 +302,11 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
     ent_decInit(&e, p, n);
     int lc = sl_levelClass(j, d->h.levels), rc = SL_OK;
     for (uint32_t s = first; s < end && rc == SL_OK; s++) {
-      int alpha = sl_predAlpha(pred, s, &c);
+      int ctx[3];
+      int32_t pr[3];
+      sl_slotModel(&c, lc, s, d->coef, sl_predAlpha(pred, s, &c), ctx, pr);
       for (int a = 0; a < 3; a++) {
-        int32_t v = ent_decSInt(&e, &d->cm->m[sl_coefContext(&c, lc, s, a, d->coef)]);
-        v += sl_coefPredict(&c, s, a, d->coef, alpha);
+        int32_t v = ent_decSInt(&e, &d->cm->m[ctx[a]]) + pr[a]; /* |pr| <= 2^30: no overflow */
         if (v > DEC_MAX_COEF || v < -DEC_MAX_COEF) { rc = SL_ERR_CORRUPT; break; }
         d->coef[3 * (size_t)s + a] = v;
       }

@@ -63,10 +63,10 @@ static size_t code_level(const sl_LevelCtx *c, int levelClass, const int32_t *co
   ent_Enc e;
   ent_encInit(&e, buf + 1, cap - 1);
   for (uint32_t s = c->first; s < c->end; s++) {
-    int alpha = sl_predAlpha(pred, s, c);
-    for (int a = 0; a < 3; a++)
-      ent_encSInt(&e, &cm->m[sl_coefContext(c, levelClass, s, a, coef)],
-                  coef[3 * (size_t)s + a] - sl_coefPredict(c, s, a, coef, alpha));
+    int ctx[3];
+    int32_t p[3];
+    sl_slotModel(c, levelClass, s, coef, sl_predAlpha(pred, s, c), ctx, p);
+    for (int a = 0; a < 3; a++) ent_encSInt(&e, &cm->m[ctx[a]], coef[3 * (size_t)s + a] - p[a]);
   }
   size_t n;
   return ent_encFinish(&e, &n) == ENT_OK ? n + 1 : 0;

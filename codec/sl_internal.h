@@ -58,49 +58,52 @@ typedef struct {
 } sl_CoefModels;
 void sl_initCoefModels(sl_CoefModels *cm);
 
-/* Context index of slot s (a detail slot of c), axis `axis`, given the coefficients known so far. */
 static inline uint32_t sl_bitlen(uint32_t x) { return x ? 32u - (uint32_t)__builtin_clz(x) : 0u; }
-static inline int sl_coefContext(const sl_LevelCtx *c, int levelClass, uint32_t s, int axis,
-                                 const int32_t *xyz) {
-  uint32_t i = s - c->first;
-  uint64_t sum = 0;
-  uint32_t n0 = c->sameStart[i], n1 = c->sameStart[i + 1];
-  for (uint32_t k = n0; k < n1; k++) {
-    int64_t v = xyz[3 * (size_t)c->same[k] + axis];
-    sum += (uint64_t)(v < 0 ? -v : v);
-  }
-  uint32_t b1 = 0;
-  if (n1 > n0) {
-    uint64_t a = 2 * sum / (n1 - n0);
-    b1 = sl_bitlen(a > 0xffffffu ? 0xffffffu : (uint32_t)a);
-    if (b1 > SL_CTX_SAME - 1) b1 = SL_CTX_SAME - 1;
-  }
-  sum = 0;
-  n0 = c->coarseStart[i];
-  n1 = c->coarseStart[i + 1];
-  for (uint32_t k = n0; k < n1; k++) {
-    int64_t v = xyz[3 * (size_t)c->coarse[k] + axis];
-    sum += (uint64_t)(v < 0 ? -v : v);
-  }
-  uint32_t b2 = 0;
-  if (n1 > n0) {
-    uint64_t a = 2 * sum / (n1 - n0);
-    b2 = sl_bitlen(a > 0xffffffu ? 0xffffffu : (uint32_t)a);
-    if (b2 > SL_CTX_COARSE - 1) b2 = SL_CTX_COARSE - 1;
-  }
-  uint32_t type = s >= c->typeSplit;
-  return (int)(((levelClass * SL_CTX_TYPES + type) * SL_CTX_SAME + b1) * SL_CTX_COARSE + b2);
+
+/* min(bitlength(min(floor(2 sum / n), 2^24 - 1)), maxBucket), 0 for an empty list. */
+static inline uint32_t sl_bucket(uint64_t sum, uint32_t n, uint32_t maxBucket) {
+  if (n == 0) return 0;
+  uint64_t a = 2 * sum / n;
+  uint32_t b = sl_bitlen(a > 0xffffffu ? 0xffffffu : (uint32_t)a);
+  return b > maxBucket ? maxBucket : b;
 }
-/* Signed prediction of a coefficient from its same-level neighbours: floor(alpha * mean + 1/2) with
- * alpha = alphaQ / 8, alphaQ in 0..8 chosen per level and type by the encoder (FORMAT.md#coefficients). */
-static inline int32_t sl_coefPredict(const sl_LevelCtx *c, uint32_t s, int axis, const int32_t *xyz, int alphaQ) {
-  uint32_t i = s - c->first, n0 = c->sameStart[i], n1 = c->sameStart[i + 1];
-  if (n1 == n0 || alphaQ == 0) return 0;
-  int64_t sum = 0;
-  for (uint32_t k = n0; k < n1; k++) sum += xyz[3 * (size_t)c->same[k] + axis];
-  int64_t d = 8 * (int64_t)(n1 - n0), a = sum * alphaQ + d / 2;
-  int64_t q = a / d;
-  return (int32_t)(q - ((a % d != 0) & (a < 0)));
+
+/* Model index (FORMAT.md#coefficients) and prediction of the three axes of detail slot s, from the
+ * coefficients known so far, with prediction weight alphaQ / 8. One pass over the neighbour lists. */
+static inline void sl_slotModel(const sl_LevelCtx *c, int levelClass, uint32_t s, const int32_t *coef, int alphaQ,
+                                int ctx[3], int32_t pred[3]) {
+  uint32_t i = s - c->first;
+  uint64_t mag[3] = {0, 0, 0};
+  int64_t sum[3] = {0, 0, 0};
+  uint32_t n0 = c->sameStart[i], n1 = c->sameStart[i + 1], ns = n1 - n0;
+  for (uint32_t k = n0; k < n1; k++) {
+    const int32_t *x = coef + 3 * (size_t)c->same[k];
+    for (int a = 0; a < 3; a++) {
+      int64_t v = x[a];
+      sum[a] += v;
+      mag[a] += (uint64_t)(v < 0 ? -v : v);
+    }
+  }
+  uint64_t cmag[3] = {0, 0, 0};
+  uint32_t m0 = c->coarseStart[i], m1 = c->coarseStart[i + 1];
+  for (uint32_t k = m0; k < m1; k++) {
+    const int32_t *x = coef + 3 * (size_t)c->coarse[k];
+    for (int a = 0; a < 3; a++) {
+      int64_t v = x[a];
+      cmag[a] += (uint64_t)(v < 0 ? -v : v);
+    }
+  }
+  int base = (levelClass * SL_CTX_TYPES + (s >= c->typeSplit)) * SL_CTX_SAME;
+  for (int a = 0; a < 3; a++) {
+    ctx[a] = (int)((base + sl_bucket(mag[a], ns, SL_CTX_SAME - 1)) * SL_CTX_COARSE +
+                   sl_bucket(cmag[a], m1 - m0, SL_CTX_COARSE - 1));
+    if (ns == 0 || alphaQ == 0) {
+      pred[a] = 0;
+    } else { /* floor((alphaQ * sum + 4 ns) / (8 ns)) */
+      int64_t d = 8 * (int64_t)ns, t = sum[a] * alphaQ + d / 2, q = t / d;
+      pred[a] = (int32_t)(q - ((t % d != 0) & (t < 0)));
+    }
+  }
 }
 /* The predictor byte that opens a coded level payload: a nibble alphaQ (0..8) per type. */
 static inline int sl_predAlpha(int predByte, uint32_t s, const sl_LevelCtx *c) {

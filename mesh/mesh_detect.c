@@ -703,11 +703,6 @@ typedef struct {
   uint32_t *inFace; /* local face -> input face                                */
 } dm_Comp;
 
-static uint32_t ufFind(uint32_t *p, uint32_t x) {
-  while (p[x] != x) { p[x] = p[p[x]]; x = p[x]; }
-  return x;
-}
-
 static void compsFree(dm_Comp *c, uint32_t n) {
   if (!c) return;
   for (uint32_t i = 0; i < n; i++) { meshFree(&c[i].m); free(c[i].inFace); }
@@ -720,101 +715,74 @@ static void chainsFree(dm_Step **ch, uint32_t n) {
   free(ch);
 }
 
-/* Renumbers a connected component in breadth-first face order (vertices by first use), so that the
- * work on it and on all its coarse levels walks memory mostly in order even for shuffled input. */
-static int reorderBfs(dm_Mesh *m, uint32_t *inFace, char *msg) {
-  uint32_t nv = m->nv, nf = m->nf, nh = m->fs[nf], qn = 1, nvn = 0, pos = 0;
-  uint32_t *q = malloc(((size_t)nf + 1) * sizeof *q), *vmap = malloc(((size_t)nv + 1) * sizeof *vmap);
-  uint32_t *fs = malloc(((size_t)nf + 1) * sizeof *fs), *fi = malloc(((size_t)nh + 1) * sizeof *fi);
-  uint32_t *inId = malloc(((size_t)nv + 1) * sizeof *inId), *inF = malloc(((size_t)nf + 1) * sizeof *inF);
-  uint8_t *seen = calloc((size_t)nf + 1, 1);
-  int r = 0;
-  if (!q || !vmap || !fs || !fi || !inId || !inF || !seen) { r = MESH_ERR_MEMORY; goto done; }
-  for (uint32_t v = 0; v < nv; v++) vmap[v] = NONE;
-  q[0] = 0;
-  seen[0] = 1;
-  fs[0] = 0;
-  for (uint32_t qi = 0; qi < qn; qi++) {
-    uint32_t f = q[qi];
-    for (uint32_t h = m->fs[f]; h < m->fs[f + 1]; h++) {
-      uint32_t v = m->fi[h], t = m->tw[h];
-      if (vmap[v] == NONE) { inId[nvn] = m->inId[v]; vmap[v] = nvn++; }
-      fi[pos++] = vmap[v];
-      if (t != NONE && !seen[m->hf[t]]) { seen[m->hf[t]] = 1; q[qn++] = m->hf[t]; }
-    }
-    fs[qi + 1] = pos;
-    inF[qi] = inFace[f];
-  }
-  if (qn != nf || nvn != nv) { fmt(msg, "the faces around a vertex are not edge-connected"); r = MESH_ERR_INVALID; goto done; }
-  memcpy(inFace, inF, (size_t)nf * sizeof *inF);
-  free(m->hf); free(m->tw); free(m->vh);
-  m->hf = m->tw = m->vh = NULL;
-  free(m->fs); free(m->fi); free(m->inId);
-  m->fs = fs; m->fi = fi; m->inId = inId;
-  fs = fi = inId = NULL;
-  r = meshConn(m, msg);
-done:
-  free(q); free(vmap); free(fs); free(fi); free(inId); free(inF); free(seen);
-  return r;
-}
-
-/* Splits m into connected components (in order of their smallest vertex); validates each. */
+/* Validates m, then splits it into connected components, each renumbered in breadth-first face order
+ * (vertices by first use) so that all later passes walk memory mostly in order even for shuffled
+ * input. Components come in the order of their first input face. */
 static int splitComps(const mesh_Mesh *m, dm_Comp **out, uint32_t *nOut, char *msg) {
-  uint32_t nv = m->nv, nf = m->nf, nc = 0, made = 0;
+  uint32_t nv = m->nv, nf = m->nf, nc = 0, made = 0, qn = 0;
   int r = 0;
   dm_Comp *c = NULL;
-  uint32_t *par = malloc(((size_t)nv + 1) * sizeof *par), *vc = malloc(((size_t)nv + 1) * sizeof *vc);
-  uint32_t *loc = malloc(((size_t)nv + 1) * sizeof *loc), *corners = NULL;
+  dm_Mesh g;
+  memset(&g, 0, sizeof g);
+  g.nv = nv;
+  g.nf = nf;
+  g.fs = m->faceStart; /* borrowed: detached again before meshFree */
+  g.fi = m->faceIdx;
+  g.inId = malloc(((size_t)nv + 1) * sizeof *g.inId);
+  uint32_t *order = malloc(((size_t)nf + 1) * sizeof *order), *cstart = malloc(((size_t)nf + 2) * sizeof *cstart);
+  uint32_t *vmap = malloc(((size_t)nv + 1) * sizeof *vmap);
+  uint8_t *seen = calloc((size_t)nf + 1, 1);
   *out = NULL;
   *nOut = 0;
-  if (!par || !vc || !loc) { r = MESH_ERR_MEMORY; goto done; }
-  for (uint32_t v = 0; v < nv; v++) par[v] = v;
-  for (uint32_t f = 0; f < nf; f++) {
-    uint32_t a = ufFind(par, m->faceIdx[m->faceStart[f]]);
-    for (uint32_t h = m->faceStart[f] + 1; h < m->faceStart[f + 1]; h++) {
-      uint32_t b = ufFind(par, m->faceIdx[h]);
-      if (a != b) { if (a < b) par[b] = a; else { par[a] = b; a = b; } }
-    }
+  if (!g.inId || !order || !cstart || !vmap || !seen) { r = MESH_ERR_MEMORY; goto done; }
+  for (uint32_t v = 0; v < nv; v++) { g.inId[v] = v; vmap[v] = NONE; }
+  if ((r = meshConn(&g, msg)) < 0) goto done;
+  for (uint32_t f0 = 0; f0 < nf; f0++) { /* breadth-first over faces, across edges */
+    if (seen[f0]) continue;
+    cstart[nc++] = qn;
+    seen[f0] = 1;
+    order[qn++] = f0;
+    for (uint32_t qi = cstart[nc - 1]; qi < qn; qi++)
+      for (uint32_t h = g.fs[order[qi]]; h < g.fs[order[qi] + 1]; h++) {
+        uint32_t t = g.tw[h];
+        if (t != NONE && !seen[g.hf[t]]) { seen[g.hf[t]] = 1; order[qn++] = g.hf[t]; }
+      }
   }
-  for (uint32_t v = 0; v < nv; v++) {
-    uint32_t root = ufFind(par, v);
-    vc[v] = root == v ? nc++ : vc[root]; /* roots are the smallest vertex of their set */
-  }
+  cstart[nc] = qn;
   c = calloc((size_t)nc + 1, sizeof *c);
-  corners = calloc((size_t)nc + 1, sizeof *corners);
-  if (!c || !corners) { r = MESH_ERR_MEMORY; goto done; }
-  for (uint32_t v = 0; v < nv; v++) loc[v] = c[vc[v]].m.nv++;
-  for (uint32_t f = 0; f < nf; f++) {
-    uint32_t k = vc[m->faceIdx[m->faceStart[f]]];
-    c[k].m.nf++;
-    corners[k] += m->faceStart[f + 1] - m->faceStart[f];
-  }
+  if (!c) { r = MESH_ERR_MEMORY; goto done; }
   for (made = 0; made < nc; made++) {
     dm_Comp *k = &c[made];
+    uint32_t f0 = cstart[made], f1 = cstart[made + 1], corners = 0, lv = 0;
+    for (uint32_t i = f0; i < f1; i++) corners += g.fs[order[i] + 1] - g.fs[order[i]];
+    k->m.nf = f1 - f0;
     k->m.fs = malloc(((size_t)k->m.nf + 1) * sizeof *k->m.fs);
-    k->m.fi = malloc(((size_t)corners[made] + 1) * sizeof *k->m.fi);
-    k->m.inId = malloc(((size_t)k->m.nv + 1) * sizeof *k->m.inId);
+    k->m.fi = malloc(((size_t)corners + 1) * sizeof *k->m.fi);
+    k->m.inId = malloc(((size_t)corners + 1) * sizeof *k->m.inId); /* trimmed below */
     k->inFace = malloc(((size_t)k->m.nf + 1) * sizeof *k->inFace);
     if (!k->m.fs || !k->m.fi || !k->m.inId || !k->inFace) { r = MESH_ERR_MEMORY; made++; goto done; }
+    uint32_t pos = 0;
     k->m.fs[0] = 0;
-    k->m.nf = k->m.nv = 0;
-  }
-  for (uint32_t v = 0; v < nv; v++) c[vc[v]].m.inId[c[vc[v]].m.nv++] = v;
-  for (uint32_t f = 0; f < nf; f++) {
-    dm_Comp *k = &c[vc[m->faceIdx[m->faceStart[f]]]];
-    uint32_t p = k->m.fs[k->m.nf];
-    for (uint32_t h = m->faceStart[f]; h < m->faceStart[f + 1]; h++) k->m.fi[p++] = loc[m->faceIdx[h]];
-    k->inFace[k->m.nf++] = f;
-    k->m.fs[k->m.nf] = p;
-  }
-  for (uint32_t i = 0; i < nc; i++) {
-    if (c[i].m.nf == 0) { fmt(msg, "vertex %u is not used by any face", c[i].m.inId[0]); r = MESH_ERR_INVALID; goto done; }
-    if ((r = meshConn(&c[i].m, msg)) < 0) goto done;
-    if ((r = reorderBfs(&c[i].m, c[i].inFace, msg)) < 0) goto done;
+    for (uint32_t i = f0; i < f1; i++) {
+      uint32_t f = order[i];
+      for (uint32_t h = g.fs[f]; h < g.fs[f + 1]; h++) {
+        uint32_t v = g.fi[h];
+        if (vmap[v] == NONE) { k->m.inId[lv] = v; vmap[v] = lv++; }
+        k->m.fi[pos++] = vmap[v];
+      }
+      k->m.fs[i - f0 + 1] = pos;
+      k->inFace[i - f0] = f;
+    }
+    k->m.nv = lv;
+    uint32_t *shrunk = realloc(k->m.inId, ((size_t)lv + 1) * sizeof *shrunk);
+    if (shrunk) k->m.inId = shrunk;
+    if ((r = meshConn(&k->m, msg)) < 0) { made++; goto done; }
   }
 done:
-  free(par); free(vc); free(loc); free(corners);
-  if (r < 0) { compsFree(c, r == MESH_ERR_MEMORY ? made : nc); return r; }
+  g.fs = g.fi = NULL;
+  meshFree(&g);
+  free(order); free(cstart); free(vmap); free(seen);
+  if (r < 0) { compsFree(c, made); return r; }
   *out = c;
   *nOut = nc;
   return 0;

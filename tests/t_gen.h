@@ -1,8 +1,9 @@
-/* t_gen.h -- base-mesh generators for tests (static functions only; include after mesh.h).
+/* t_gen.h -- base-mesh generators for tests (static inline functions only; include after mesh.h).
  * Every generator fills a zeroed mesh_Mesh with integer positions (ipos) and consistently oriented
  * faces (outward normals for closed surfaces) and returns 0, or -1 when out of memory. Free with
  * mesh_free(). Generators: tetrahedron, cube, octahedron, icosahedron, prism with n-gon caps, open
- * quad grid, quad torus, voxel surfaces (genus 1 ring, genus 2 "figure eight"), fan triangulation. */
+ * quad grid, quad torus, voxel surfaces (genus 1 ring, genus 2 "figure eight"), fan triangulation.
+ * Allocations are cast so that C++ oracle tests (tests/tx_*.cpp) can include it too. */
 #ifndef T_GEN_H
 #define T_GEN_H
 
@@ -12,20 +13,20 @@
 #include <string.h>
 #include "mesh.h"
 
-static int tg_alloc(mesh_Mesh *m, uint32_t nv, uint32_t nf, uint32_t corners) {
+static inline int tg_alloc(mesh_Mesh *m, uint32_t nv, uint32_t nf, uint32_t corners) {
   memset(m, 0, sizeof *m);
   m->nv = nv;
   m->nf = nf;
-  m->ipos = calloc(3 * (size_t)nv + 1, sizeof *m->ipos);
-  m->faceStart = calloc((size_t)nf + 1, sizeof *m->faceStart);
-  m->faceIdx = calloc((size_t)corners + 1, sizeof *m->faceIdx);
+  m->ipos = (int32_t *)calloc(3 * (size_t)nv + 1, sizeof *m->ipos);
+  m->faceStart = (uint32_t *)calloc((size_t)nf + 1, sizeof *m->faceStart);
+  m->faceIdx = (uint32_t *)calloc((size_t)corners + 1, sizeof *m->faceIdx);
   if (!m->ipos || !m->faceStart || !m->faceIdx) { mesh_free(m); return -1; }
   return 0;
 }
 
 /* From static tables: pos 3*nv, faces as degree-prefixed lists. */
-static int tg_fromTables(mesh_Mesh *m, uint32_t nv, const int32_t *pos, uint32_t nf, const uint32_t *deg,
-                         const uint32_t *idx) {
+static inline int tg_fromTables(mesh_Mesh *m, uint32_t nv, const int32_t *pos, uint32_t nf, const uint32_t *deg,
+                                const uint32_t *idx) {
   uint32_t corners = 0;
   for (uint32_t f = 0; f < nf; f++) corners += deg[f];
   if (tg_alloc(m, nv, nf, corners)) return -1;
@@ -35,14 +36,14 @@ static int tg_fromTables(mesh_Mesh *m, uint32_t nv, const int32_t *pos, uint32_t
   return 0;
 }
 
-static int tg_tetra(mesh_Mesh *m) {
+static inline int tg_tetra(mesh_Mesh *m) {
   static const int32_t p[] = {100, 100, 100, 100, -100, -100, -100, 100, -100, -100, -100, 100};
   static const uint32_t d[] = {3, 3, 3, 3};
   static const uint32_t f[] = {0, 1, 2, 0, 3, 1, 0, 2, 3, 1, 3, 2};
   return tg_fromTables(m, 4, p, 4, d, f);
 }
 
-static int tg_cube(mesh_Mesh *m) {
+static inline int tg_cube(mesh_Mesh *m) {
   int32_t p[24];
   static const uint32_t d[] = {4, 4, 4, 4, 4, 4};
   /* vertex i: x = bit 0, y = bit 1, z = bit 2 */
@@ -55,14 +56,14 @@ static int tg_cube(mesh_Mesh *m) {
   return tg_fromTables(m, 8, p, 6, d, f);
 }
 
-static int tg_octa(mesh_Mesh *m) {
+static inline int tg_octa(mesh_Mesh *m) {
   static const int32_t p[] = {100, 0, 0, -100, 0, 0, 0, 100, 0, 0, -100, 0, 0, 0, 100, 0, 0, -100};
   static const uint32_t d[] = {3, 3, 3, 3, 3, 3, 3, 3};
   static const uint32_t f[] = {0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5};
   return tg_fromTables(m, 6, p, 8, d, f);
 }
 
-static int tg_icosa(mesh_Mesh *m) {
+static inline int tg_icosa(mesh_Mesh *m) {
   /* (0, +-1, +-t), (+-1, +-t, 0), (+-t, 0, +-1) scaled by 100, t ~ 1.618 */
   static const int32_t p[] = {-100, 162, 0, 100, 162, 0, -100, -162, 0, 100, -162, 0,
                               0, -100, 162, 0, 100, 162, 0, -100, -162, 0, 100, -162,
@@ -75,7 +76,7 @@ static int tg_icosa(mesh_Mesh *m) {
 }
 
 /* Prism over a regular n-gon (n >= 3): two n-gon caps and n side quads. */
-static int tg_prism(mesh_Mesh *m, uint32_t n) {
+static inline int tg_prism(mesh_Mesh *m, uint32_t n) {
   if (tg_alloc(m, 2 * n, n + 2, 6 * n)) return -1;
   for (uint32_t i = 0; i < n; i++) {
     double a = 2 * 3.14159265358979323846 * i / n;
@@ -101,7 +102,7 @@ static int tg_prism(mesh_Mesh *m, uint32_t n) {
 }
 
 /* Open w x h grid of quads in the plane z = 0 (boundary all around). */
-static int tg_grid(mesh_Mesh *m, uint32_t w, uint32_t h) {
+static inline int tg_grid(mesh_Mesh *m, uint32_t w, uint32_t h) {
   if (tg_alloc(m, (w + 1) * (h + 1), w * h, 4 * w * h)) return -1;
   for (uint32_t y = 0; y <= h; y++)
     for (uint32_t x = 0; x <= w; x++) {
@@ -118,7 +119,7 @@ static int tg_grid(mesh_Mesh *m, uint32_t w, uint32_t h) {
 }
 
 /* w x h quad torus (w, h >= 3): every vertex has valence 4. */
-static int tg_torus(mesh_Mesh *m, uint32_t w, uint32_t h) {
+static inline int tg_torus(mesh_Mesh *m, uint32_t w, uint32_t h) {
   if (tg_alloc(m, w * h, w * h, 4 * w * h)) return -1;
   for (uint32_t y = 0; y < h; y++)
     for (uint32_t x = 0; x < w; x++) {
@@ -139,7 +140,7 @@ static int tg_torus(mesh_Mesh *m, uint32_t w, uint32_t h) {
 
 /* Boundary quads of a union of unit voxels; occ is an X*Y*Z array (x fastest), nonzero = filled. The
  * caller must avoid voxels touching only along an edge or at a corner (non-manifold results). */
-static int tg_voxels(mesh_Mesh *m, uint32_t X, uint32_t Y, uint32_t Z, const uint8_t *occ) {
+static inline int tg_voxels(mesh_Mesh *m, uint32_t X, uint32_t Y, uint32_t Z, const uint8_t *occ) {
   static const int dir[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
   uint32_t PX = X + 1, PY = Y + 1, np = PX * PY * (Z + 1), nf = 0;
 #define TG_OCC(x, y, z) ((x) >= 0 && (y) >= 0 && (z) >= 0 && (x) < (int)X && (y) < (int)Y && (z) < (int)Z && \
@@ -149,7 +150,7 @@ static int tg_voxels(mesh_Mesh *m, uint32_t X, uint32_t Y, uint32_t Z, const uin
       for (int x = 0; x < (int)X; x++)
         if (TG_OCC(x, y, z))
           for (int d = 0; d < 6; d++) nf += !TG_OCC(x + dir[d][0], y + dir[d][1], z + dir[d][2]);
-  uint32_t *map = malloc((size_t)np * sizeof *map), *fi = malloc(4 * (size_t)nf * sizeof *fi), nv = 0, k = 0;
+  uint32_t *map = (uint32_t *)malloc((size_t)np * sizeof *map), *fi = (uint32_t *)malloc(4 * (size_t)nf * sizeof *fi), nv = 0, k = 0;
   if (!map || !fi) { free(map); free(fi); return -1; }
   for (uint32_t i = 0; i < np; i++) map[i] = UINT32_MAX;
   for (int z = 0; z < (int)Z; z++)
@@ -185,17 +186,17 @@ static int tg_voxels(mesh_Mesh *m, uint32_t X, uint32_t Y, uint32_t Z, const uin
 }
 
 /* Genus 1: a 3x3x1 ring of voxels. Genus 2: 3x5x1 with two holes. */
-static int tg_voxelRing(mesh_Mesh *m) {
+static inline int tg_voxelRing(mesh_Mesh *m) {
   static const uint8_t o[9] = {1, 1, 1, 1, 0, 1, 1, 1, 1};
   return tg_voxels(m, 3, 3, 1, o);
 }
-static int tg_genus2(mesh_Mesh *m) {
+static inline int tg_genus2(mesh_Mesh *m) {
   static const uint8_t o[15] = {1, 1, 1, 1, 0, 1, 1, 1, 1, 1, 0, 1, 1, 1, 1};
   return tg_voxels(m, 3, 5, 1, o);
 }
 
 /* Fan triangulation of every face from its corner 0 (quads split along the 0-2 diagonal). */
-static int tg_triangulate(mesh_Mesh *dst, const mesh_Mesh *src) {
+static inline int tg_triangulate(mesh_Mesh *dst, const mesh_Mesh *src) {
   uint32_t nt = 0;
   for (uint32_t f = 0; f < src->nf; f++) nt += src->faceStart[f + 1] - src->faceStart[f] - 2;
   if (tg_alloc(dst, src->nv, nt, 3 * nt)) return -1;
