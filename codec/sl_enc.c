@@ -162,19 +162,39 @@ static int candidates(int topo, int out[8]) {
   return n;
 }
 
-static int make_plan(lift_Plan **plan, const mesh_Hier *h, const int *scheme) {
+/* A plan over steps 0..steps-1 of h with the given schemes. */
+static int make_plan(lift_Plan **plan, const mesh_Hier *h, int steps, const int *scheme) {
   lift_Scheme s[SL_MAX_LEVELS];
-  for (int k = 0; k < h->levels; k++) s[k] = (lift_Scheme)scheme[k];
-  return lift_planCreate(plan, h->lev, h->levels, s);
+  for (int k = 0; k < steps; k++) s[k] = (lift_Scheme)scheme[k];
+  return lift_planCreate(plan, h->lev, steps, s);
 }
 
-/* Analysis from the finest level down. With SL_SCHEME_AUTO each step takes the candidate whose details
- * code smallest (greedy, fresh models); `best` also compares against every single-scheme plan. */
-static int analyze(enc_State *st, const sl_cParams *p, char *why, size_t whyCap) {
+/* The final analysis: st->coef = the transform of pos (slot order) with st->scheme at every level. */
+static int transform(enc_State *st, const int32_t *pos, char *why, size_t whyCap) {
+  const mesh_Hier *h = &st->h;
+  memcpy(st->coef, pos, 3 * (size_t)h->nVerts[h->levels] * sizeof *pos);
+  lift_Plan *pl = NULL;
+  int rc = make_plan(&pl, h, h->levels, st->scheme);
+  if (rc != LIFT_OK) {
+    sl_setWhy(why, whyCap, "cannot plan the transform (%s)", rc == LIFT_ERR_MEMORY ? "out of memory" : "unsupported mesh");
+    return rc == LIFT_ERR_MEMORY ? SL_ERR_MEMORY : SL_ERR_TOPOLOGY;
+  }
+  rc = lift_analyze(pl, st->coef);
+  lift_planFree(pl);
+  if (rc != LIFT_OK) {
+    sl_setWhy(why, whyCap, "the lifting transform left the int32 range (coordinates too large)");
+    return SL_ERR_RANGE;
+  }
+  return SL_OK;
+}
+
+/* Scheme per level. A fixed scheme, or with SL_SCHEME_AUTO greedily from the finest level down: each
+ * step takes the candidate whose details code smallest with fresh models. The estimate runs each step
+ * with a plan over the coarser steps only (scale-tracked schemes then see unit scales at that level);
+ * the final transform uses the exact plan. */
+static int choose_schemes(enc_State *st, const sl_cParams *p, const int32_t *pos, char *why, size_t whyCap) {
   mesh_Hier *h = &st->h;
   int L = h->levels;
-  size_t n3 = 3 * (size_t)h->nVerts[L];
-  if (L == 0) return SL_OK;
   int cand[8], nc = 0;
   if (p->scheme != SL_SCHEME_AUTO) {
     if (sl_topologyOfScheme(p->scheme) != (int)h->topo) {
@@ -182,76 +202,61 @@ static int analyze(enc_State *st, const sl_cParams *p, char *why, size_t whyCap)
                 h->topo == LIFT_TOPO_QUAD ? "quad" : h->topo == LIFT_TOPO_TRI ? "triangle" : "dual");
       return SL_ERR_PARAM;
     }
-    cand[nc++] = p->scheme;
-  } else {
-    nc = candidates(h->topo, cand);
+    for (int k = 0; k < L; k++) st->scheme[k] = p->scheme;
+    return SL_OK;
   }
-  /* drop candidates this build cannot plan */
-  int usable[8], nu = 0;
-  for (int i = 0; i < nc; i++) {
-    int sc[SL_MAX_LEVELS];
-    for (int k = 0; k < L; k++) sc[k] = cand[i];
-    lift_Plan *pl = NULL;
-    int rc = make_plan(&pl, h, sc);
-    lift_planFree(pl);
-    if (rc == LIFT_ERR_MEMORY) return SL_ERR_MEMORY;
-    if (rc == LIFT_OK) usable[nu++] = cand[i];
-  }
-  if (nu == 0) {
-    sl_setWhy(why, whyCap, "no wavelet scheme available for this hierarchy");
-    return SL_ERR_TOPOLOGY;
-  }
+  nc = candidates(h->topo, cand);
+  size_t n3 = 3 * (size_t)h->nVerts[L], scratchCap = 16 + 12 * (size_t)h->nVerts[L];
   int32_t *work = malloc(n3 * sizeof *work), *trial = malloc(n3 * sizeof *trial);
-  size_t scratchCap = 16 + 12 * (size_t)h->nVerts[L];
   uint8_t *scratch = malloc(scratchCap);
   sl_CoefModels *cm = malloc(sizeof *cm);
-  int rc = SL_OK;
+  int rc = SL_OK, usable[8] = {0};
+  for (int i = 0; i < nc; i++) usable[i] = 1;
   if (!work || !trial || !scratch || !cm) { rc = SL_ERR_MEMORY; goto done; }
-  memcpy(work, st->coef, n3 * sizeof *work);
-  for (int k = 0; k < L; k++) st->scheme[k] = usable[0];
+  memcpy(work, pos, n3 * sizeof *work);
   for (int k = L - 1; k >= 0; k--) {
     size_t bestSize = SIZE_MAX;
-    int bestScheme = usable[0];
-    size_t n3k = 3 * (size_t)h->nVerts[k + 1];
-    for (int i = 0; i < nu; i++) {
+    int best = -1;
+    lift_Plan *bestPlan = NULL;
+    sl_LevelCtx c;
+    if (sl_buildLevelCtx(&c, &h->lev[k], h->nVerts[0]) != SL_OK) { rc = SL_ERR_MEMORY; goto done; }
+    for (int i = 0; i < nc; i++) {
+      if (!usable[i]) continue;
       int sc[SL_MAX_LEVELS];
-      memcpy(sc, st->scheme, sizeof sc);
-      for (int j = 0; j <= k; j++) sc[j] = usable[i];
+      for (int j = 0; j <= k; j++) sc[j] = cand[i];
       lift_Plan *pl = NULL;
-      if ((rc = make_plan(&pl, h, sc)) != LIFT_OK) { rc = SL_ERR_MEMORY; goto done; }
-      memcpy(trial, work, n3k * sizeof *trial);
-      int arc = lift_analyzeStep(pl, k, trial);
-      lift_planFree(pl);
-      if (arc != LIFT_OK) continue;
-      size_t size = SIZE_MAX;
-      if (nu > 1) {
-        sl_LevelCtx c;
-        if (sl_buildLevelCtx(&c, &h->lev[k], h->nVerts[0]) != SL_OK) { rc = SL_ERR_MEMORY; goto done; }
-        sl_initCoefModels(cm);
-        /* coarser coefficients are not final yet: the context sees this level's values only */
-        size = code_level(&c, sl_levelClass(k + 1, L), trial, cm, 0, scratch, scratchCap);
-        sl_freeLevelCtx(&c);
-        if (size == 0) size = SIZE_MAX - 1;
+      int prc = make_plan(&pl, h, k + 1, sc);
+      if (prc == LIFT_ERR_MEMORY) { sl_freeLevelCtx(&c); rc = SL_ERR_MEMORY; goto done; }
+      if (prc != LIFT_OK) { usable[i] = 0; continue; } /* e.g. not built, or a valence it refuses */
+      memcpy(trial, work, 3 * (size_t)h->nVerts[k + 1] * sizeof *trial);
+      size_t size = SIZE_MAX - 1;
+      if (lift_analyzeStep(pl, k, trial) == LIFT_OK) {
+        /* without and with full-weight neighbour prediction: approximating schemes need the latter */
+        for (int pred = 0; pred <= 0x88; pred += 0x88) {
+          sl_initCoefModels(cm);
+          size_t n = code_level(&c, sl_levelClass(k + 1, L), trial, cm, pred, scratch, scratchCap);
+          if (n && n < size) size = n;
+        }
       }
-      if (size < bestSize || i == 0) {
+      if (size < bestSize) {
         bestSize = size;
-        bestScheme = usable[i];
+        best = i;
+        lift_planFree(bestPlan);
+        bestPlan = pl;
+      } else {
+        lift_planFree(pl);
       }
     }
-    st->scheme[k] = bestScheme;
-    for (int j = 0; j < k; j++) st->scheme[j] = bestScheme;
-    lift_Plan *pl = NULL;
-    if (make_plan(&pl, h, st->scheme) != LIFT_OK) { rc = SL_ERR_MEMORY; goto done; }
-    int arc = lift_analyzeStep(pl, k, work);
-    lift_planFree(pl);
-    if (arc != LIFT_OK) {
-      sl_setWhy(why, whyCap, "lifting overflowed at level %d (coordinates too large)", k + 1);
-      rc = SL_ERR_RANGE;
+    sl_freeLevelCtx(&c);
+    if (best < 0) {
+      sl_setWhy(why, whyCap, "no wavelet scheme available for this hierarchy");
+      rc = SL_ERR_TOPOLOGY;
       goto done;
     }
+    st->scheme[k] = cand[best];
+    lift_analyzeStep(bestPlan, k, work);
+    lift_planFree(bestPlan);
   }
-  memcpy(st->coef, work, n3 * sizeof *work);
-  (void)p->best;
 done:
   free(work);
   free(trial);
@@ -454,6 +459,34 @@ done:
   return rc;
 }
 
+/* --best: also try every single scheme for all levels and keep whatever frame is smallest. */
+static int best_uniform(enc_State *st, const sl_Mesh *m, const sl_cParams *p, const int32_t *pos, char *why,
+                        size_t whyCap) {
+  int L = st->h.levels, cand[8], nc = candidates(st->h.topo, cand);
+  size_t cap = sl_compressBound(m);
+  uint8_t *buf = malloc(cap);
+  if (!buf) return SL_ERR_MEMORY;
+  int bestScheme[SL_MAX_LEVELS];
+  memcpy(bestScheme, st->scheme, sizeof bestScheme);
+  enc_Out o = {buf, cap, 0, 0};
+  int rc = write_frame(st, m, p, &o, NULL);
+  size_t bestSize = o.pos;
+  for (int i = 0; i < nc && rc == SL_OK; i++) {
+    for (int k = 0; k < L; k++) st->scheme[k] = cand[i];
+    if (transform(st, pos, NULL, 0) != SL_OK) continue; /* not available here */
+    enc_Out t = {buf, cap, 0, 0};
+    rc = write_frame(st, m, p, &t, NULL);
+    if (rc == SL_OK && !t.overflow && t.pos < bestSize) {
+      bestSize = t.pos;
+      memcpy(bestScheme, st->scheme, sizeof bestScheme);
+    }
+  }
+  free(buf);
+  if (rc != SL_OK) return rc;
+  memcpy(st->scheme, bestScheme, sizeof bestScheme);
+  return transform(st, pos, why, whyCap);
+}
+
 int sl_compress(void *dst, size_t dstCap, size_t *dstSize, const sl_Mesh *m, const sl_cParams *p,
                 sl_encodeInfo *info, char *why, size_t whyCap) {
   sl_cParams def;
@@ -479,14 +512,24 @@ int sl_compress(void *dst, size_t dstCap, size_t *dstSize, const sl_Mesh *m, con
   }
   enc_State st;
   memset(&st, 0, sizeof st);
-  int rc = prepare(&st, m, p, why, whyCap);
-  if (rc == SL_OK) rc = analyze(&st, p, why, whyCap);
+  int32_t *pos = NULL;
   enc_Out o = {dst, dstCap, 0, 0};
+  int rc = prepare(&st, m, p, why, whyCap);
+  if (rc == SL_OK) {
+    size_t n3 = 3 * (size_t)st.h.nVerts[st.h.levels];
+    pos = malloc(n3 * sizeof *pos);
+    if (!pos) rc = SL_ERR_MEMORY;
+    else memcpy(pos, st.coef, n3 * sizeof *pos);
+  }
+  if (rc == SL_OK) rc = choose_schemes(&st, p, pos, why, whyCap);
+  if (rc == SL_OK) rc = transform(&st, pos, why, whyCap);
+  if (rc == SL_OK && p->best && p->scheme == SL_SCHEME_AUTO) rc = best_uniform(&st, m, p, pos, why, whyCap);
   if (rc == SL_OK) rc = write_frame(&st, m, p, &o, info);
   if (rc == SL_OK && o.overflow) {
     sl_setWhy(why, whyCap, "destination buffer too small (%zu bytes)", dstCap);
     rc = SL_ERR_DST_SMALL;
   }
+  free(pos);
   if (rc == SL_OK) *dstSize = o.pos;
   else if (why && whyCap && !why[0]) sl_setWhy(why, whyCap, "%s", sl_errorName(rc));
   enc_free(&st);
