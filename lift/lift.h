@@ -112,16 +112,17 @@ void lift_synthesizeStep(const lift_Plan *plan, int k, int32_t *xyz);
 /* All steps: analysis from L down to 0; synthesis from 0 up to level `upto` (0..L).
  * lift_analyze returns LIFT_ERR_RANGE if the input exceeds LIFT_MAX_COORD or a coefficient would leave
  * int32 (then xyz is garbage: keep a copy to retry with another scheme). Worst-case gains from full-range
- * input (tests/t_lift.c): linear 8, cubic 17, Loop 17 at any depth; quintic 64, 95, 103, 123, 130-181,
- * ~240 for L = 1..6, so quintic with L >= 5 can reject adversarial input near 2^24 (smooth data has
- * tiny details and never comes close). */
+ * input (tests/t_lift.c): linear 8, cubic 17, Loop 17 at any depth; quintic 64, 95, 103, 123-145,
+ * 130-181, 240 for L = 1..6 (regular torus and small bases), so quintic with L >= 5 can reject
+ * adversarial input near 2^24 (smooth data has tiny details and never comes close). */
 int  lift_analyze(const lift_Plan *plan, int32_t *xyz);
 void lift_synthesize(const lift_Plan *plan, int32_t *xyz, int upto);
 
 /* True-scale preview of level k (0..L) from its stored scaling values (after synthesis to level k):
  * out[3*i+c] = xyz[3*i+c] / scale(k, i). scale(k, i) = sigma, the factor by which stored values exceed
- * true-unit values (MATH.md preview rule): 4^-(L-k) for B-spline levels (each contributes 1/4), the
- * product of beta's for scale-tracked slots, 1 for interpolating levels and for k = L. */
+ * true-unit values (MATH.md preview rule), a product over the levels above k: each B-spline level
+ * contributes b^2 of its last s-lift (linear 1, cubic 1/4, quintic 1/16), a scale-tracked level beta (or
+ * its scheme's factor) per slot, an interpolating level 1; scale(L, i) = 1. */
 void lift_preview(const lift_Plan *plan, int k, const int32_t *xyz, double *out);
 /* scale(k, i) for the slots of level k (nVerts(k) values). */
 void lift_levelScale(const lift_Plan *plan, int k, double *scaleOut);

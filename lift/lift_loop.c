@@ -31,24 +31,30 @@ static double lp_alpha(uint32_t n) {
   return 0.375 + t * t;
 }
 
-/* Quantize one row of m weights: the largest shift s <= 40 with max|w| 2^s < 2^(30 - ceil(log2 m)). */
+/* Quantize one row of m weights: the largest shift s <= 40 with max|w| 2^s < 2^(29 - lg), lg = ceil(log2 m),
+ * so every |q_j| <= 2^(29 - lg) and sum |q_j| <= 2^29. Powers of two scale exactly: the search is exact. */
+static const double k_pow2[41] = {0x1p0, 0x1p1, 0x1p2, 0x1p3, 0x1p4, 0x1p5, 0x1p6, 0x1p7, 0x1p8, 0x1p9, 0x1p10, 0x1p11, 0x1p12, 0x1p13, 0x1p14, 0x1p15, 0x1p16, 0x1p17, 0x1p18, 0x1p19, 0x1p20, 0x1p21, 0x1p22, 0x1p23, 0x1p24, 0x1p25, 0x1p26, 0x1p27, 0x1p28, 0x1p29, 0x1p30, 0x1p31, 0x1p32, 0x1p33, 0x1p34, 0x1p35, 0x1p36, 0x1p37, 0x1p38, 0x1p39, 0x1p40};
 static int lp_quant(const double *w, uint32_t m, int32_t *q, uint8_t *shift) {
   uint32_t lg = 0;
   while ((1u << lg) < m) lg++;
-  const double lim = (double)(1u << (30 - lg));
+  const double lim = k_pow2[29 - lg];
   double mx = 0;
   for (uint32_t j = 0; j < m; j++) mx = w[j] < 0 ? (-w[j] > mx ? -w[j] : mx) : (w[j] > mx ? w[j] : mx);
-  if (!(mx < lim * 0.5)) return mx == 0 ? LIFT_OK : LIFT_ERR_RANGE; /* also rejects NaN */
-  int s = 0;
-  double scale = 1.0;
-  while (s < 40 && mx * scale * 2.0 < lim * 0.5) { s++; scale *= 2.0; }
+  if (!(mx < lim)) return LIFT_ERR_RANGE; /* also rejects NaN */
+  int lo = 0, hi = 40; /* invariant: mx * 2^lo < lim; find the largest such s */
+  while (lo < hi) {
+    const int mid = (lo + hi + 1) / 2;
+    if (mx * k_pow2[mid] < lim) lo = mid;
+    else hi = mid - 1;
+  }
+  const double scale = k_pow2[lo];
   for (uint32_t j = 0; j < m; j++) {
     double v = w[j] * scale + 0.5;
     double f = (double)(int64_t)v;
     if (f > v) f -= 1.0; /* floor */
     q[j] = (int32_t)f;
   }
-  *shift = (uint8_t)s;
+  *shift = (uint8_t)lo;
   return LIFT_OK;
 }
 

@@ -243,11 +243,21 @@ static void roundTrips(t_Counts *tc, unsigned long long *seed) {
       mesh_freeHier(&h);
     }
   }
-  /* mixed schemes per level */
+  /* mixed schemes per level, including the other helpers' schemes of the same topology (plan dispatch) */
   {
-    lift_Scheme sch[4] = {LIFT_QUINTIC, LIFT_LINEAR, LIFT_CUBIC, LIFT_LINEAR};
+    lift_Scheme sch[5] = {LIFT_QUINTIC, LIFT_LINEAR, LIFT_CUBIC, LIFT_CATMULL_CLARK, LIFT_INTERP_QUAD};
     twoBlobs(&b);
-    if (build(tc, &h, &b, LIFT_TOPO_QUAD, 4)) { roundTrip(tc, &h, "mixed", sch, PAT_RANDOM, seed); mesh_freeHier(&h); }
+    if (build(tc, &h, &b, LIFT_TOPO_QUAD, 5)) {
+      roundTrip(tc, &h, "mixed-quad", sch, PAT_RANDOM, seed);
+      lift_Scheme sch2[5] = {LIFT_INTERP_QUAD, LIFT_CATMULL_CLARK, LIFT_CUBIC, LIFT_LINEAR, LIFT_QUINTIC};
+      roundTrip(tc, &h, "mixed-quad", sch2, PAT_RANDOM, seed);
+      mesh_freeHier(&h);
+    }
+    lift_Scheme tri[4] = {LIFT_LOOP, LIFT_INTERP_TRI, LIFT_LOOP, LIFT_INTERP_TRI};
+    disk(&b, 6);
+    if (build(tc, &h, &b, LIFT_TOPO_TRI, 4)) { roundTrip(tc, &h, "mixed-tri", tri, PAT_RANDOM, seed); mesh_freeHier(&h); }
+    icosahedron(&b);
+    if (build(tc, &h, &b, LIFT_TOPO_TRI, 4)) { roundTrip(tc, &h, "mixed-tri", tri, PAT_RANDOM, seed); mesh_freeHier(&h); }
   }
   /* Loop: closed, boundary, valences 3..12 */
   lift_Scheme loop[MESH_MAX_LEVELS];
@@ -468,19 +478,23 @@ static void scaleTest(t_Counts *tc) {
   mesh_Hier h;
   twoBlobs(&b);
   const int L = 3;
-  if (build(tc, &h, &b, LIFT_TOPO_QUAD, L)) {
-    lift_Scheme sch[3] = {LIFT_CUBIC, LIFT_CUBIC, LIFT_CUBIC};
+  /* per level the coarse values shrink by b^2 of the last s-lift: linear 1, cubic 1/4, quintic 1/16 */
+  const lift_Scheme bs[3] = {LIFT_LINEAR, LIFT_CUBIC, LIFT_QUINTIC};
+  const double per[3] = {1.0, 0.25, 0.0625};
+  for (int q = 0; q < 3 && build(tc, &h, &b, LIFT_TOPO_QUAD, L); q++) {
+    lift_Scheme sch[3] = {bs[q], bs[q], bs[q]};
     lift_Plan *plan = NULL;
     CHECK(tc, lift_planCreate(&plan, h.lev, L, sch) == LIFT_OK);
     for (int k = 0; k <= L; k++) {
       double *s = malloc(h.nVerts[k] * sizeof *s);
       lift_levelScale(plan, k, s);
       int ok = 1;
-      for (uint32_t i = 0; i < h.nVerts[k]; i++) ok &= s[i] == pow(0.25, L - k);
-      CHECKF(tc, ok, "cubic scale of level %d", k);
+      for (uint32_t i = 0; i < h.nVerts[k]; i++) ok &= s[i] == pow(per[q], L - k);
+      CHECKF(tc, ok, "%s scale of level %d", lift_schemeName(bs[q]), k);
       free(s);
     }
-    /* preview: a constant surface analyses to about constant/4^L at level 0 and previews back to it */
+    /* preview: a constant surface analyses to about constant * scale at level 0 and previews back to it
+     * within the rounding of the stored values (a few units of 1/scale) */
     uint32_t n = h.nVerts[L];
     int32_t *x = malloc(3 * (size_t)n * sizeof *x);
     for (size_t i = 0; i < 3 * (size_t)n; i++) x[i] = 1 << 20;
@@ -489,7 +503,7 @@ static void scaleTest(t_Counts *tc) {
     lift_preview(plan, 0, x, out);
     double dev = 0;
     for (uint32_t i = 0; i < 3 * h.nVerts[0]; i++) dev = fmax(dev, fabs(out[i] - (1 << 20)));
-    CHECKF(tc, dev <= 3 * 64, "cubic preview of a constant deviates by %g", dev);
+    CHECKF(tc, dev <= 3 / pow(per[q], L), "%s preview of a constant deviates by %g", lift_schemeName(bs[q]), dev);
     free(x); free(out);
     lift_planFree(plan);
     mesh_freeHier(&h);
@@ -598,6 +612,33 @@ static void adversarialTest(t_Counts *tc, const Base *b, lift_Topology topo, int
   mesh_freeHier(&h);
 }
 
+/* Decoder direction: synthesis of arbitrary coefficients then analysis gives them back (moderate range),
+ * and synthesis of hostile full-range int32 data finishes without undefined behaviour (run under UBSan). */
+static void inverseTest(t_Counts *tc, const Base *b, lift_Topology topo, int L, lift_Scheme s, unsigned long long *seed) {
+  mesh_Hier h;
+  if (!build(tc, &h, b, topo, L)) return;
+  lift_Scheme sch[MESH_MAX_LEVELS];
+  for (int k = 0; k < L; k++) sch[k] = s;
+  lift_Plan *plan = NULL;
+  CHECK(tc, lift_planCreate(&plan, h.lev, L, sch) == LIFT_OK);
+  const uint32_t n = h.nVerts[L];
+  int32_t *c = malloc(3 * (size_t)n * sizeof *c), *x = malloc(3 * (size_t)n * sizeof *x);
+  for (size_t i = 0; i < 3 * (size_t)n; i++) c[i] = (int32_t)(t_rand(seed) % 2001) - 1000;
+  memcpy(x, c, 3 * (size_t)n * sizeof *c);
+  lift_synthesize(plan, x, L);
+  int rc = lift_analyze(plan, x);
+  CHECKF(tc, rc == LIFT_OK && memcmp(x, c, 3 * (size_t)n * sizeof *c) == 0, "%s %s: synthesis->analysis %d",
+         b->name, lift_schemeName(s), rc);
+  for (size_t i = 0; i < 3 * (size_t)n; i++) x[i] = (int32_t)(uint32_t)t_rand(seed);
+  lift_synthesize(plan, x, L);
+  long long sum = 0;
+  for (size_t i = 0; i < 3 * (size_t)n; i++) sum += x[i] & 1;
+  CHECK(tc, sum >= 0);
+  free(c); free(x);
+  lift_planFree(plan);
+  mesh_freeHier(&h);
+}
+
 static void cosTest(t_Counts *tc) {
   double worst = 0;
   for (uint32_t n = 1; n <= 200; n++)
@@ -636,6 +677,12 @@ int main(void) {
     adversarialTest(&tc, &b, LIFT_TOPO_QUAD, 5, LIFT_CUBIC);
     bipyramid(&b, 3);
     adversarialTest(&tc, &b, LIFT_TOPO_TRI, 4, LIFT_LOOP);
+    disk(&b, 5);
+    inverseTest(&tc, &b, LIFT_TOPO_TRI, 4, LIFT_LOOP, &seed);
+    inverseTest(&tc, &b, LIFT_TOPO_QUAD, 3, LIFT_QUINTIC, &seed);
+    twoBlobs(&b);
+    inverseTest(&tc, &b, LIFT_TOPO_QUAD, 4, LIFT_LINEAR, &seed);
+    inverseTest(&tc, &b, LIFT_TOPO_QUAD, 4, LIFT_CUBIC, &seed);
   }
   for (int s = 1; s < LIFT_SCHEME_COUNT; s++)
     if (g_maxAbs[s])
