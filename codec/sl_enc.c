@@ -459,31 +459,44 @@ done:
   return rc;
 }
 
-/* --best: also try every single scheme for all levels and keep whatever frame is smallest. */
-static int best_uniform(enc_State *st, const sl_Mesh *m, const sl_cParams *p, const int32_t *pos, char *why,
-                        size_t whyCap) {
-  int L = st->h.levels, cand[8], nc = candidates(st->h.topo, cand);
-  size_t cap = sl_compressBound(m);
-  uint8_t *buf = malloc(cap);
-  if (!buf) return SL_ERR_MEMORY;
-  int bestScheme[SL_MAX_LEVELS];
-  memcpy(bestScheme, st->scheme, sizeof bestScheme);
+/* Frame size with st->scheme (st->coef already transformed), written into buf. */
+static int frame_size(enc_State *st, const sl_Mesh *m, const sl_cParams *p, uint8_t *buf, size_t cap, size_t *n) {
   enc_Out o = {buf, cap, 0, 0};
   int rc = write_frame(st, m, p, &o, NULL);
-  size_t bestSize = o.pos;
-  for (int i = 0; i < nc && rc == SL_OK; i++) {
-    for (int k = 0; k < L; k++) st->scheme[k] = cand[i];
-    if (transform(st, pos, NULL, 0) != SL_OK) continue; /* not available here */
-    enc_Out t = {buf, cap, 0, 0};
-    rc = write_frame(st, m, p, &t, NULL);
-    if (rc == SL_OK && !t.overflow && t.pos < bestSize) {
-      bestSize = t.pos;
-      memcpy(bestScheme, st->scheme, sizeof bestScheme);
+  *n = o.overflow ? SIZE_MAX : o.pos;
+  return rc;
+}
+
+/* With SL_SCHEME_AUTO the greedy choice is also measured against every single scheme for all levels, so
+ * auto is never larger than the best of them; --best adds every two-scheme split (scheme A up to some
+ * level, B above it). The smallest frame wins; ties keep the earlier candidate. */
+static int refine_choice(enc_State *st, const sl_Mesh *m, const sl_cParams *p, const int32_t *pos, char *why,
+                         size_t whyCap) {
+  int L = st->h.levels, cand[8], nc = candidates(st->h.topo, cand);
+  size_t cap = sl_compressBound(m), bestSize;
+  uint8_t *buf = malloc(cap);
+  if (!buf) return SL_ERR_MEMORY;
+  int best[SL_MAX_LEVELS], trial[SL_MAX_LEVELS];
+  memcpy(best, st->scheme, sizeof best);
+  int rc = frame_size(st, m, p, buf, cap, &bestSize);
+  for (int a = 0; a < nc && rc == SL_OK; a++)
+    for (int b = 0; b < nc && rc == SL_OK; b++) {
+      if (b != a && !p->best) continue;
+      for (int split = a == b ? L : 1; split <= L; split++) { /* levels < split use a, the rest b */
+        for (int k = 0; k < L; k++) trial[k] = k < split ? cand[a] : cand[b];
+        memcpy(st->scheme, trial, sizeof trial);
+        if (transform(st, pos, NULL, 0) != SL_OK) continue; /* not available here */
+        size_t n;
+        if ((rc = frame_size(st, m, p, buf, cap, &n)) != SL_OK) break;
+        if (n < bestSize) {
+          bestSize = n;
+          memcpy(best, trial, sizeof best);
+        }
+      }
     }
-  }
   free(buf);
   if (rc != SL_OK) return rc;
-  memcpy(st->scheme, bestScheme, sizeof bestScheme);
+  memcpy(st->scheme, best, sizeof best);
   return transform(st, pos, why, whyCap);
 }
 
@@ -523,7 +536,7 @@ int sl_compress(void *dst, size_t dstCap, size_t *dstSize, const sl_Mesh *m, con
   }
   if (rc == SL_OK) rc = choose_schemes(&st, p, pos, why, whyCap);
   if (rc == SL_OK) rc = transform(&st, pos, why, whyCap);
-  if (rc == SL_OK && p->best && p->scheme == SL_SCHEME_AUTO) rc = best_uniform(&st, m, p, pos, why, whyCap);
+  if (rc == SL_OK && p->scheme == SL_SCHEME_AUTO) rc = refine_choice(&st, m, p, pos, why, whyCap);
   if (rc == SL_OK) rc = write_frame(&st, m, p, &o, info);
   if (rc == SL_OK && o.overflow) {
     sl_setWhy(why, whyCap, "destination buffer too small (%zu bytes)", dstCap);
