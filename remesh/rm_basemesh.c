@@ -9,12 +9,15 @@
  *    inside corners are joined through the square when F(centre) > iso, separated otherwise. Both cells
  *    sharing a square derive the same decision, so every surface edge gets exactly two faces.
  *  - Within a cell, the surface-crossing edges form cycles (each crossing edge lies on two of the cell's
- *    squares); each cycle becomes its own vertex, placed at the mean of its edges' crossing points. So a
+ *    squares); each cycle becomes its own vertex, placed at the mean of its edges' crossing points (found by
+ *    bisection on F, so they lie on the surface even where F is far from linear across a coarse cell). So a
  *    cell with several surface sheets gets several vertices and every vertex has one disc of faces.
  *  - The remaining failure, two surface edges between the same two vertices (a tunnel one cell thin), is
  *    detected and the grid is retried with a slightly different spacing.
- * h is searched so the quad count is near targetFaces (count ~ area / h^2). Then vertices are relaxed
- * tangentially (better angles) and Newton-projected with rm_project. For LIFT_TOPO_TRI each quad is split
+ * h is searched so the quad count is near targetFaces (count ~ area / h^2). If every crossing comes from the
+ * forced outside layer (F > iso on the whole domain), or none exists, there is no surface. Then vertices are
+ * Newton-projected with rm_project and relaxed tangentially (better angles) three times; a vertex whose
+ * projection fails or jumps more than 2h keeps its last on-surface position (initially its nearest crossing). For LIFT_TOPO_TRI each quad is split
  * along its shorter diagonal (the other one if that edge already exists). Components and genus are those
  * of the surface nets at the chosen h. Deterministic: no randomness, all loops in index order. */
 #include <math.h>
@@ -125,11 +128,25 @@ static void edgeCorners(int e, int *c0, int *c1) {
 typedef struct {
   int nCyc;
   int cyc[12];        /* cycle index of each local edge, -1 if not crossing */
+  int nBad;
+  uint64_t bad[6];    /* ambiguous squares whose two edge pairs ended in the same cycle of this cell */
 } bm_CellTopo;
 
+/* Decisions of ambiguous squares to invert (sorted square ids 3 * min corner node + normal axis). */
+typedef struct {
+  uint64_t *id;
+  size_t n, cap;
+} bm_Flips;
+
+static int cmpU64(const void *a, const void *b);
+static int isFlipped(const bm_Flips *fl, uint64_t id) {
+  return fl->n && bsearch(&id, fl->id, fl->n, sizeof id, cmpU64) != NULL;
+}
+
 /* Decides pairings for the 6 squares of the cell with min corner node (i,j,k) and labels its cycles. */
-static int cellCycles(const rm_Field *f, double iso, const bm_Grid *g, long i, long j, long k, bm_CellTopo *ct) {
-  int st[8];
+static int cellCycles(const rm_Field *f, double iso, const bm_Grid *g, const bm_Flips *fl, long i, long j, long k,
+                      bm_CellTopo *ct) {
+  int st[8], amb[6][3], nAmb = 0; /* ambiguous squares: square slot (a, s) and one edge of each pair */
   for (int c = 0; c < 8; c++) st[c] = g->in[nodeIdx(g, i + (c & 1), j + (c >> 1 & 1), k + (c >> 2 & 1))];
   int link[12][2], nl[12];
   for (int e = 0; e < 12; e++) nl[e] = 0;
@@ -161,6 +178,9 @@ static int cellCycles(const rm_Field *f, double iso, const bm_Grid *g, long i, l
         for (int d = 0; d < 3; d++) ctr[d] = g->org[d] + 0.25 * pc[d] * g->h;
         double v = iso, gr[3];
         int joinIn = !f->eval(f, ctr, &v, gr) && isfinite(v) && v > iso;
+        const long sq[3] = {i + (a == 0 ? s : 0), j + (a == 1 ? s : 0), k + (a == 2 ? s : 0)};
+        const uint64_t sqId = 3 * (uint64_t)nodeIdx(g, sq[0], sq[1], sq[2]) + (uint64_t)a;
+        if (isFlipped(fl, sqId)) joinIn = !joinIn;
         /* Pair the two edges at each corner of the kind that gets separated. */
         const int sepState = joinIn ? 0 : 1;
         for (int t = 0; t < 4; t++)
@@ -169,6 +189,10 @@ static int cellCycles(const rm_Field *f, double iso, const bm_Grid *g, long i, l
             pairs[np][1] = E[t];
             np++;
           }
+        amb[nAmb][0] = 2 * a + s;
+        amb[nAmb][1] = pairs[0][0];
+        amb[nAmb][2] = pairs[1][0];
+        nAmb++;
       }
       for (int pi = 0; pi < np; pi++) {
         const int x = pairs[pi][0], y = pairs[pi][1];
@@ -193,6 +217,13 @@ static int cellCycles(const rm_Field *f, double iso, const bm_Grid *g, long i, l
     }
     ct->nCyc++;
   }
+  ct->nBad = 0;
+  for (int t = 0; t < nAmb; t++)
+    if (ct->cyc[amb[t][1]] == ct->cyc[amb[t][2]]) {
+      const int a = amb[t][0] / 2, s = amb[t][0] % 2;
+      const long sq[3] = {i + (a == 0 ? s : 0), j + (a == 1 ? s : 0), k + (a == 2 ? s : 0)};
+      ct->bad[ct->nBad++] = 3 * (uint64_t)nodeIdx(g, sq[0], sq[1], sq[2]) + (uint64_t)a;
+    }
   return 0;
 }
 
@@ -252,11 +283,17 @@ static double edgeCrossing(const rm_Field *f, double iso, const bm_Grid *g, size
   return 0.5 * (lo + hi);
 }
 
-/* Builds the surface-nets quads of g. Returns 0, 1 if the result is not manifold, <0 on error. */
-static int buildNets(const rm_Field *f, double iso, const bm_Grid *g, mesh_Mesh *m, double **anchorOut,
-                     mesh_Err *err) {
+/* Builds the surface-nets quads of g. Returns 0, 1 if the result is not manifold, <0 on error. When it is
+ * not manifold because two surface edges join the same two vertices (an ambiguous square whose two edge
+ * pairs fall into one cycle on both sides), those squares are toggled in *fl so that a retry decides them the
+ * other way; *toggled counts them. */
+static int buildNets(const rm_Field *f, double iso, const bm_Grid *g, bm_Flips *fl, size_t *toggled, mesh_Mesh *m,
+                     double **anchorOut, mesh_Err *err) {
   memset(m, 0, sizeof *m);
   *anchorOut = NULL;
+  *toggled = 0;
+  uint64_t *bad = NULL;
+  size_t nBad = 0;
   const uint64_t nq = g->nCross;
   if (nq == 0) return bmErr(err, MESH_ERR_INVALID, "no surface: F = iso does not cross the sampling grid");
   if (nq > BASE_MAX_FACES) return bmErr(err, MESH_ERR_LIMIT, "base mesh too large");
@@ -297,13 +334,15 @@ static int buildNets(const rm_Field *f, double iso, const bm_Grid *g, mesh_Mesh 
   int32_t *cellVert = malloc(na * 12 * sizeof *cellVert);
   double *pos = malloc(na * 4 * 3 * sizeof *pos); /* at most 4 cycles per cell */
   double *anchor = malloc(na * 4 * 3 * sizeof *anchor);
+  bad = malloc(na * 6 * sizeof *bad);
   uint32_t nv = 0;
-  if (!cellVert || !pos || !anchor) { rc = bmErr(err, MESH_ERR_MEMORY, "out of memory building the base mesh"); goto done1; }
+  if (!cellVert || !pos || !anchor || !bad) { rc = bmErr(err, MESH_ERR_MEMORY, "out of memory building the base mesh"); goto done1; }
   for (size_t t = 0; t < na; t++) {
     const size_t id = (size_t)act[t];
     const long i = (long)(id % sy), j = (long)((id / sy) % g->n[1]), k = (long)(id / sz);
     bm_CellTopo ct;
-    if (cellCycles(f, iso, g, i, j, k, &ct) || ct.nCyc > 4 || ct.nCyc == 0) { rc = 1; goto done1; }
+    if (cellCycles(f, iso, g, fl, i, j, k, &ct) || ct.nCyc > 4 || ct.nCyc == 0) { rc = 1; goto done1; }
+    for (int b = 0; b < ct.nBad; b++) bad[nBad++] = ct.bad[b];
     double acc[4][4], cross[36];
     memset(acc, 0, sizeof acc);
     for (int e = 0; e < 12; e++) {
@@ -345,15 +384,13 @@ static int buildNets(const rm_Field *f, double iso, const bm_Grid *g, mesh_Mesh 
   if (!m->faceStart || !m->faceIdx) { rc = bmErr(err, MESH_ERR_MEMORY, "out of memory building the base mesh"); goto done1; }
   for (size_t e = 0; e < ne; e++) {
     const size_t id = (size_t)(edges[e] / 3);
-    const int a = (int)(edges[e] % 3), b = (a + 1) % 3, c = (a + 2) % 3;
+    const int a = (int)(edges[e] % 3);
     uint32_t vq[4];
     for (int r = 0; r < 4; r++) {
       const uint64_t cell = cells[4 * e + r];
       const uint64_t *hit = bsearch(&cell, act, na, sizeof *act, cmpU64);
       const size_t t = (size_t)(hit - act);
-      const int local = 4 * a + (-k_ring[r][0]) + 2 * (-k_ring[r][1]);
-      (void)b;
-      (void)c;
+      const int local = 4 * a + (-k_ring[r][0]) + 2 * (-k_ring[r][1]); /* the edge's offsets in that cell */
       const int32_t v = cellVert[12 * t + local];
       if (v < 0) { rc = 1; goto done1; }
       vq[r] = (uint32_t)v;
@@ -368,7 +405,30 @@ static int buildNets(const rm_Field *f, double iso, const bm_Grid *g, mesh_Mesh 
     if (mr < 0) rc = bmErr(err, MESH_ERR_MEMORY, "out of memory checking the base mesh");
     else if (mr) rc = 1;
   }
+  if (rc == 1) { /* squares bad in both cells: toggle them */
+    qsort(bad, nBad, sizeof *bad, cmpU64);
+    for (size_t t = 0; t + 1 < nBad; t++) {
+      if (bad[t] != bad[t + 1] || (t > 0 && bad[t - 1] == bad[t])) continue;
+      if (fl->n == fl->cap) {
+        size_t nc = fl->cap ? 2 * fl->cap : 64;
+        uint64_t *ni = realloc(fl->id, nc * sizeof *ni);
+        if (!ni) { rc = bmErr(err, MESH_ERR_MEMORY, "out of memory building the base mesh"); break; }
+        fl->id = ni;
+        fl->cap = nc;
+      }
+      uint64_t *hit = fl->n ? bsearch(&bad[t], fl->id, fl->n, sizeof *hit, cmpU64) : NULL;
+      if (hit) { /* toggled before: drop it again */
+        memmove(hit, hit + 1, (size_t)(fl->id + fl->n - hit - 1) * sizeof *hit);
+        fl->n--;
+      } else {
+        fl->id[fl->n++] = bad[t];
+        qsort(fl->id, fl->n, sizeof *fl->id, cmpU64);
+      }
+      (*toggled)++;
+    }
+  }
 done1:
+  free(bad);
   if (rc == 0) *anchorOut = anchor;
   else free(anchor);
   free(act);
@@ -436,31 +496,23 @@ static int relaxAndProject(const rm_Field *f, double iso, double h, mesh_Mesh *m
   return 0;
 }
 
+static int cmpPair(const void *a, const void *b) {
+  const uint64_t *x = a, *y = b;
+  if (x[0] != y[0]) return x[0] < y[0] ? -1 : 1;
+  return x[1] < y[1] ? -1 : x[1] > y[1];
+}
+
 static uint64_t edgeKey(uint32_t a, uint32_t b) { return a < b ? (uint64_t)a << 32 | b : (uint64_t)b << 32 | a; }
 
+/* Splits each quad along its shorter diagonal; a face whose diagonal would duplicate an existing edge (or
+ * another face's diagonal) takes its other diagonal. */
 static int triangulateQuads(mesh_Mesh *m, mesh_Err *err) {
   const uint32_t nf = m->nf;
-  uint64_t *keys = malloc((size_t)nf * 4 * sizeof *keys);
+  uint8_t *alt = malloc(nf ? nf : 1);
   uint32_t *fs = malloc(((size_t)2 * nf + 1) * sizeof *fs), *fi = malloc((size_t)6 * nf * sizeof *fi);
-  if (!keys || !fs || !fi) {
-    free(keys);
-    free(fs);
-    free(fi);
-    return bmErr(err, MESH_ERR_MEMORY, "out of memory triangulating the base mesh");
-  }
-  for (uint32_t f = 0; f < nf; f++)
-    for (int c = 0; c < 4; c++) keys[4 * f + c] = edgeKey(m->faceIdx[4 * f + c], m->faceIdx[4 * f + (c + 1) % 4]);
-  qsort(keys, (size_t)nf * 4, sizeof *keys, cmpU64);
-  /* diagonals chosen so far; tiny meshes, so a linear list sorted at the end would do, but keep it simple: */
-  uint64_t *diag = malloc((size_t)(nf ? nf : 1) * sizeof *diag);
-  if (!diag) {
-    free(keys);
-    free(fs);
-    free(fi);
-    return bmErr(err, MESH_ERR_MEMORY, "out of memory triangulating the base mesh");
-  }
-  int rc = 0;
-  for (uint32_t f = 0; f < nf && !rc; f++) {
+  uint64_t *tagged = malloc((size_t)nf * 5 * 2 * sizeof *tagged); /* pairs (edge key << 1 | isDiagonal, face) */
+  int rc = alt && fs && fi && tagged ? 0 : bmErr(err, MESH_ERR_MEMORY, "out of memory triangulating the base mesh");
+  for (uint32_t f = 0; !rc && f < nf; f++) {
     const uint32_t *q = m->faceIdx + 4 * f;
     double d02 = 0, d13 = 0;
     for (int k = 0; k < 3; k++) {
@@ -468,22 +520,41 @@ static int triangulateQuads(mesh_Mesh *m, mesh_Err *err) {
       d02 += x * x;
       d13 += y * y;
     }
-    int s = d13 < d02; /* 1: split along 1-3 */
-    for (int tries = 0; tries < 2; tries++) {
-      uint64_t key = s ? edgeKey(q[1], q[3]) : edgeKey(q[0], q[2]);
-      int used = bsearch(&key, keys, (size_t)nf * 4, sizeof *keys, cmpU64) != NULL;
-      for (uint32_t g = 0; g < f && !used; g++) used = diag[g] == key;
-      if (!used) break;
-      if (tries == 1) rc = bmErr(err, MESH_ERR_INVALID, "base mesh cannot be triangulated without a duplicate edge");
-      s = !s;
+    alt[f] = d13 < d02; /* 1: split along 1-3 */
+  }
+  for (int pass = 0; !rc && pass < 4; pass++) {
+    size_t n = 0;
+    for (uint32_t f = 0; f < nf; f++) {
+      const uint32_t *q = m->faceIdx + 4 * f;
+      for (int c = 0; c < 4; c++) {
+        tagged[2 * n] = edgeKey(q[c], q[(c + 1) % 4]) << 1;
+        tagged[2 * n + 1] = f;
+        n++;
+      }
+      tagged[2 * n] = (alt[f] ? edgeKey(q[1], q[3]) : edgeKey(q[0], q[2])) << 1 | 1;
+      tagged[2 * n + 1] = f;
+      n++;
     }
-    diag[f] = s ? edgeKey(q[1], q[3]) : edgeKey(q[0], q[2]);
+    qsort(tagged, n, 2 * sizeof *tagged, cmpPair); /* equal keys: quad edges first, then diagonals by face */
+    int conflicts = 0;
+    for (size_t i = 0; i + 1 < n; i++) {
+      if ((tagged[2 * i] >> 1) != (tagged[2 * i + 2] >> 1)) continue;
+      if (tagged[2 * i + 2] & 1) { /* a diagonal equal to an edge or an earlier diagonal: flip it */
+        alt[tagged[2 * i + 3]] ^= 1;
+        conflicts++;
+      }
+    }
+    if (!conflicts) break;
+    if (pass == 3) rc = bmErr(err, MESH_ERR_INVALID, "base mesh cannot be triangulated without a duplicate edge");
+  }
+  for (uint32_t f = 0; !rc && f < nf; f++) {
+    const uint32_t *q = m->faceIdx + 4 * f;
     uint32_t *t = fi + 6 * f;
-    if (s) { t[0] = q[1]; t[1] = q[2]; t[2] = q[3]; t[3] = q[1]; t[4] = q[3]; t[5] = q[0]; }
+    if (alt[f]) { t[0] = q[1]; t[1] = q[2]; t[2] = q[3]; t[3] = q[1]; t[4] = q[3]; t[5] = q[0]; }
     else { t[0] = q[0]; t[1] = q[1]; t[2] = q[2]; t[3] = q[0]; t[4] = q[2]; t[5] = q[3]; }
   }
-  free(keys);
-  free(diag);
+  free(alt);
+  free(tagged);
   if (rc) {
     free(fs);
     free(fi);
@@ -544,7 +615,8 @@ int rm_autoBase(const rm_Field *f, double iso, int topo, int targetFaces, mesh_M
   }
   if (bestH == 0) return bmErr(err, MESH_ERR_INVALID, "no surface: F = iso does not cross the field's domain");
 
-  /* Build; a non-manifold net (tunnels one cell thin) is retried with nearby spacings. */
+  /* Build; a non-manifold net (a tunnel one cell thin) first gets its ambiguous squares decided the other
+   * way, then is retried with nearby spacings. */
   static const double k_jitter[] = {1.0, 1.037, 0.963, 1.081, 0.927, 1.131, 0.889, 1.19};
   for (size_t t = 0; t < sizeof k_jitter / sizeof k_jitter[0]; t++) {
     const double hh = bestH * k_jitter[t];
@@ -553,8 +625,14 @@ int rm_autoBase(const rm_Field *f, double iso, int topo, int targetFaces, mesh_M
     if (rc == MESH_ERR_LIMIT) continue;
     if (rc) return rc;
     if (g.nCross == 0) { gridFree(&g); continue; }
+    bm_Flips fl = {NULL, 0, 0};
     double *anchor = NULL;
-    rc = buildNets(f, iso, &g, base, &anchor, err);
+    for (int pass = 0; pass < 6; pass++) {
+      size_t toggled = 0;
+      rc = buildNets(f, iso, &g, &fl, &toggled, base, &anchor, err);
+      if (rc != 1 || toggled == 0) break;
+    }
+    free(fl.id);
     gridFree(&g);
     if (rc < 0) return rc;
     if (rc == 0) {

@@ -1,19 +1,30 @@
 /* rm_volume.c -- voxel volumes (INRIMAGE .inr / .inr.gz, raw grids) sampled as smooth fields.
  *
+ * Reading: INRIMAGE-4 headers (256-byte blocks ending in "##}\n"; XDIM YDIM ZDIM VDIM=1 TYPE PIXSIZE VX VY VZ,
+ * CPU= for the byte order: decm/alpha/pc little-endian, sun/sgi/hp big-endian, absent = little-endian), types
+ * unsigned/signed fixed 8/16/32 bits and float 32/64 bits; raw grids uint8/uint16/float32 little-endian.
+ * Sizes are checked before reading: dimensions <= 2^20, voxels <= 2^30, plain files must have exactly
+ * header + voxels bytes; gzip streams grow their buffer with the data actually present, so a header that
+ * claims more than the stream holds fails without a large allocation. Voxels are stored as float
+ * (integers exactly; float64 is rounded).
+ *
  * Interpolants (RM_INTERP_*):
  *  - tricubic: tensor-product Catmull-Rom spline on the voxel values. It interpolates (F = voxel value at
- *    voxel centres), is C1 everywhere (value and gradient continuous across cell faces), needs no
- *    prefiltering pass and reads a 4x4x4 neighbourhood. Outside the grid the volume is extended by
- *    replicating the border voxels, which keeps the spline C1 up to and beyond the border.
+ *    voxel centres), is C1 everywhere, reproduces quadratics, needs no prefiltering pass and reads a 4x4x4
+ *    neighbourhood. (A cubic B-spline would be C2 but needs a prefilter to interpolate, and both ring near
+ *    steps: Catmull-Rom overshoots a 0/255 step by up to ~10% per axis -- use the label field for labels.)
+ *    Outside the grid the border voxels are replicated, which keeps the spline C1 up to and beyond it.
  *  - trilinear: C0, gradient piecewise (the analytic derivative inside each cell).
- * Optional pre-smoothing: separable Gaussian (sigma in voxels along each axis, radius ceil(4 sigma), border
- * replicated) on a float copy of the data that the field owns -- meant for label volumes, whose raw
- * steps would otherwise give a staircase surface.
- *
- * Voxels are stored as float (uint8/uint16/int16 exactly; float64 input is rounded to float). */
+ * Optional pre-smoothing: separable Gaussian, sigma in voxels along each axis, radius ceil(4 sigma), border
+ * replicated, on a float copy the field owns.
+ * Label fields (rm_labelField): signed Euclidean distance (exact, Felzenszwalb-Huttenlocher, anisotropic
+ * spacing) between the centres of voxels > iso and the rest, +d inside, -d outside, then the same smoothing
+ * and interpolation. Raw labels are flat away from their boundary, so projection could not find the surface
+ * from a coarse base mesh; the distance has |grad| ~ 1 everywhere. */
 #include <errno.h>
 #include <limits.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -32,8 +43,13 @@ struct rm_Volume {
   float *data; /* dim[0]*dim[1]*dim[2], x fastest */
 };
 
-static int volErr(mesh_Err *err, int code, const char *fmt, const char *a, const char *b) {
-  if (err) snprintf(err->msg, sizeof err->msg, fmt, a, b);
+static int volErr(mesh_Err *err, int code, const char *fmt, ...) {
+  if (err) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err->msg, sizeof err->msg, fmt, ap);
+    va_end(ap);
+  }
   return code;
 }
 
@@ -63,14 +79,14 @@ static int srcOpen(vol_Src *s, const char *path, mesh_Err *err) {
     s->isGz = 1;
     return 0;
 #else
-    return volErr(err, MESH_ERR_FORMAT, "%s is gzip-compressed but sublift was built without zlib%s", path, "");
+    return volErr(err, MESH_ERR_FORMAT, "%s is gzip-compressed but sublift was built without zlib", path);
 #endif
   }
-  if (fseek(f, 0, SEEK_END) != 0) { fclose(f); return volErr(err, MESH_ERR_IO, "cannot seek in %s%s", path, ""); }
+  if (fseek(f, 0, SEEK_END) != 0) { fclose(f); return volErr(err, MESH_ERR_IO, "cannot seek in %s", path); }
   long sz = ftell(f);
   if (sz < 0 || fseek(f, 0, SEEK_SET) != 0) {
     fclose(f);
-    return volErr(err, MESH_ERR_IO, "cannot seek in %s%s", path, "");
+    return volErr(err, MESH_ERR_IO, "cannot seek in %s", path);
   }
   s->f = f;
   s->plainSize = sz;
@@ -95,6 +111,13 @@ static long long srcRead(vol_Src *s, void *buf, size_t n) {
   size_t r = fread(buf, 1, n, s->f);
   if (r < n && ferror(s->f)) return -1;
   return (long long)r;
+}
+
+static int srcSeek(vol_Src *s, long long off) {
+#ifdef SL_HAVE_ZLIB
+  if (s->isGz) return gzseek(s->gz, (z_off_t)off, SEEK_SET) == (z_off_t)off ? 0 : -1;
+#endif
+  return fseek(s->f, (long)off, SEEK_SET);
 }
 
 static void srcClose(vol_Src *s) {
@@ -142,38 +165,35 @@ static int readVoxels(vol_Src *s, const char *path, uint64_t nvox, vol_Type t, i
   const size_t tb = typeBytes(t);
   enum { CHUNK = 1 << 20 };
   unsigned char *buf = malloc((size_t)CHUNK * tb + 1);
-  if (!buf) return volErr(err, MESH_ERR_MEMORY, "out of memory reading %s%s", path, "");
+  if (!buf) return volErr(err, MESH_ERR_MEMORY, "out of memory reading %s", path);
   float *data = NULL;
   uint64_t cap = 0, have = 0;
   int rc = 0;
   while (have < nvox) {
     size_t want = (nvox - have) > CHUNK ? CHUNK : (size_t)(nvox - have);
     long long got = srcRead(s, buf, want * tb);
-    if (got < 0) { rc = volErr(err, MESH_ERR_IO, "read error in %s%s", path, ""); break; }
+    if (got < 0) { rc = volErr(err, MESH_ERR_IO, "read error in %s", path); break; }
     size_t nv = (size_t)got / tb;
     if (have + nv > cap) {
       uint64_t nc = cap ? cap * 2 : (uint64_t)CHUNK;
       if (nc > nvox) nc = nvox;
       if (nc < have + nv) nc = have + nv;
       float *nd = realloc(data, (size_t)nc * sizeof *data);
-      if (!nd) { rc = volErr(err, MESH_ERR_MEMORY, "out of memory reading %s%s", path, ""); break; }
+      if (!nd) { rc = volErr(err, MESH_ERR_MEMORY, "out of memory reading %s", path); break; }
       data = nd;
       cap = nc;
     }
     for (size_t i = 0; i < nv; i++) data[have + i] = decodeVoxel(buf + i * tb, t, bigEndian);
     have += nv;
     if ((size_t)got < want * tb) {
-      char a[64], b[64];
-      snprintf(a, sizeof a, "%llu", (unsigned long long)have);
-      snprintf(b, sizeof b, "%llu", (unsigned long long)nvox);
-      if (err) snprintf(err->msg, sizeof err->msg, "%s is truncated: %s of %s voxels present", path, a, b);
-      rc = MESH_ERR_FORMAT;
+      rc = volErr(err, MESH_ERR_FORMAT, "%s is truncated: %llu of %llu voxels present", path,
+                  (unsigned long long)have, (unsigned long long)nvox);
       break;
     }
   }
   if (rc == 0) { /* reject trailing data: a sign of wrong dimensions or type */
     long long extra = srcRead(s, buf, 1);
-    if (extra != 0) rc = volErr(err, MESH_ERR_FORMAT, "%s has more data than its dimensions say%s", path, "");
+    if (extra != 0) rc = volErr(err, MESH_ERR_FORMAT, "%s has more data than its dimensions say", path);
   }
   free(buf);
   if (rc) { free(data); return rc; }
@@ -183,27 +203,26 @@ static int readVoxels(vol_Src *s, const char *path, uint64_t nvox, vol_Type t, i
 
 static int newVolume(rm_Volume **vol, const uint32_t dims[3], const double sp[3], float *data, mesh_Err *err) {
   rm_Volume *v = calloc(1, sizeof *v);
-  if (!v) { free(data); return volErr(err, MESH_ERR_MEMORY, "out of memory%s%s", "", ""); }
+  if (!v) { free(data); return volErr(err, MESH_ERR_MEMORY, "out of memory"); }
   for (int a = 0; a < 3; a++) { v->dim[a] = dims[a]; v->spacing[a] = sp[a]; }
   v->data = data;
   *vol = v;
   return 0;
 }
 
-static int checkGeometry(const char *path, const uint32_t dims[3], const double sp[3], size_t tb,
-                         uint64_t *nvox, mesh_Err *err) {
+static int checkGeometry(const char *path, const uint32_t dims[3], const double sp[3], uint64_t *nvox,
+                         mesh_Err *err) {
   for (int a = 0; a < 3; a++) {
     if (dims[a] == 0 || dims[a] > RM_MAX_DIM)
-      return volErr(err, MESH_ERR_LIMIT, "%s: dimension out of range (1..1048576)%s", path, "");
+      return volErr(err, MESH_ERR_LIMIT, "%s: dimension out of range (1..1048576)", path);
     if (!(sp[a] > 0) || !isfinite(sp[a]) || sp[a] > 1e12)
-      return volErr(err, MESH_ERR_FORMAT, "%s: voxel spacing must be positive and finite%s", path, "");
+      return volErr(err, MESH_ERR_FORMAT, "%s: voxel spacing must be positive and finite", path);
   }
   uint64_t n = (uint64_t)dims[0] * dims[1] * dims[2];
-  if (n > RM_MAX_VOXELS) return volErr(err, MESH_ERR_LIMIT, "%s: more than 2^30 voxels%s", path, "");
+  if (n > RM_MAX_VOXELS) return volErr(err, MESH_ERR_LIMIT, "%s: more than 2^30 voxels", path);
   if (dims[0] < 2 || dims[1] < 2 || dims[2] < 2)
-    return volErr(err, MESH_ERR_FORMAT, "%s: a volume needs at least 2 voxels along each axis%s", path, "");
+    return volErr(err, MESH_ERR_FORMAT, "%s: a volume needs at least 2 voxels along each axis", path);
   *nvox = n;
-  (void)tb;
   return 0;
 }
 
@@ -213,9 +232,8 @@ static int checkPlainSize(const vol_Src *s, const char *path, long long header, 
   if (s->plainSize < 0) return 0;
   unsigned long long need = (unsigned long long)header + nvox * tb;
   if ((unsigned long long)s->plainSize != need) {
-    char a[160];
-    snprintf(a, sizeof a, "has %lld bytes, header and dimensions say %llu", s->plainSize, need);
-    return volErr(err, MESH_ERR_FORMAT, "%s %s", path, a);
+    return volErr(err, MESH_ERR_FORMAT, "%s has %lld bytes, its header and dimensions say %llu", path,
+                  s->plainSize, need);
   }
   return 0;
 }
@@ -244,29 +262,32 @@ static int parseDouble(const char *s, double *out) {
 }
 
 int rm_openInr(const char *path, rm_Volume **vol, mesh_Err *err) {
-  if (!path || !vol) return volErr(err, MESH_ERR_PARAM, "rm_openInr: NULL argument%s%s", "", "");
+  if (!path || !vol) return volErr(err, MESH_ERR_PARAM, "rm_openInr: NULL argument");
   *vol = NULL;
   vol_Src s;
   int rc = srcOpen(&s, path, err);
   if (rc) return rc;
   char *hdr = malloc(RM_INR_MAX_HEADER + 1);
-  if (!hdr) { srcClose(&s); return volErr(err, MESH_ERR_MEMORY, "out of memory%s%s", "", ""); }
-  size_t len = 0;
-  int ended = 0;
-  while (!ended && len < RM_INR_MAX_HEADER) {
+  if (!hdr) { srcClose(&s); return volErr(err, MESH_ERR_MEMORY, "out of memory"); }
+  /* The header is normally a multiple of 256 bytes ending in "##}\n"; some writers end it earlier, so the
+   * data starts right after the first "\n##}\n" (seeking back over what was read beyond it). */
+  size_t len = 0, hdrEnd = 0;
+  while (!rc && !hdrEnd && len < RM_INR_MAX_HEADER) {
     long long got = srcRead(&s, hdr + len, 256);
-    if (got != 256) {
-      rc = volErr(err, MESH_ERR_FORMAT, "%s: truncated INRIMAGE header%s", path, "");
+    if (got < 0) { rc = volErr(err, MESH_ERR_IO, "read error in %s", path); break; }
+    len += (size_t)got;
+    if (len >= 13 && memcmp(hdr, "#INRIMAGE-4#{", 13) != 0) {
+      rc = volErr(err, MESH_ERR_FORMAT, "%s: not an INRIMAGE-4 file (no #INRIMAGE-4#{ magic)", path);
       break;
     }
-    if (len == 0 && memcmp(hdr, "#INRIMAGE-4#{", 13) != 0) {
-      rc = volErr(err, MESH_ERR_FORMAT, "%s: not an INRIMAGE-4 file (no #INRIMAGE-4#{ magic)%s", path, "");
-      break;
-    }
-    len += 256;
-    if (memcmp(hdr + len - 4, "##}\n", 4) == 0) ended = 1;
+    for (size_t i = 13; i + 5 <= len; i++)
+      if (!memcmp(hdr + i, "\n##}\n", 5)) { hdrEnd = i + 5; break; }
+    if (!hdrEnd && got < 256) rc = volErr(err, MESH_ERR_FORMAT, "%s: truncated INRIMAGE header", path);
   }
-  if (!rc && !ended) rc = volErr(err, MESH_ERR_FORMAT, "%s: INRIMAGE header has no ##} terminator%s", path, "");
+  if (!rc && !hdrEnd) rc = volErr(err, MESH_ERR_FORMAT, "%s: INRIMAGE header has no ##} terminator", path);
+  if (!rc && hdrEnd < len && srcSeek(&s, (long long)hdrEnd))
+    rc = volErr(err, MESH_ERR_IO, "cannot seek in %s", path);
+  if (!rc) len = hdrEnd;
   uint32_t dims[3] = {0, 0, 0}, vdim = 1, pixbits = 0;
   double sp[3] = {1, 1, 1};
   int kind = -1; /* 0 unsigned fixed, 1 signed fixed, 2 float */
@@ -315,19 +336,19 @@ int rm_openInr(const char *path, rm_Volume **vol, mesh_Err *err) {
   vol_Type t = VT_U8;
   if (!rc) {
     if (!dims[0] || !dims[1] || !dims[2])
-      rc = volErr(err, MESH_ERR_FORMAT, "%s: INRIMAGE header lacks XDIM/YDIM/ZDIM%s", path, "");
+      rc = volErr(err, MESH_ERR_FORMAT, "%s: INRIMAGE header lacks XDIM/YDIM/ZDIM", path);
     else if (vdim != 1)
-      rc = volErr(err, MESH_ERR_FORMAT, "%s: only scalar volumes (VDIM=1) are supported%s", path, "");
+      rc = volErr(err, MESH_ERR_FORMAT, "%s: only scalar volumes (VDIM=1) are supported", path);
     else if (kind < 0 || !pixbits)
-      rc = volErr(err, MESH_ERR_FORMAT, "%s: INRIMAGE header lacks TYPE or PIXSIZE%s", path, "");
+      rc = volErr(err, MESH_ERR_FORMAT, "%s: INRIMAGE header lacks TYPE or PIXSIZE", path);
     else if (kind == 0 && pixbits <= 32) t = pixbits == 8 ? VT_U8 : pixbits == 16 ? VT_U16 : VT_U32;
     else if (kind == 1 && pixbits <= 32) t = pixbits == 8 ? VT_S8 : pixbits == 16 ? VT_S16 : VT_S32;
     else if (kind == 2 && pixbits >= 32) t = pixbits == 32 ? VT_F32 : VT_F64;
-    else rc = volErr(err, MESH_ERR_FORMAT, "%s: unsupported TYPE/PIXSIZE combination%s", path, "");
+    else rc = volErr(err, MESH_ERR_FORMAT, "%s: unsupported TYPE/PIXSIZE combination", path);
   }
   free(hdr);
   uint64_t nvox = 0;
-  if (!rc) rc = checkGeometry(path, dims, sp, typeBytes(t), &nvox, err);
+  if (!rc) rc = checkGeometry(path, dims, sp, &nvox, err);
   if (!rc) rc = checkPlainSize(&s, path, (long long)len, nvox, typeBytes(t), err);
   float *data = NULL;
   if (!rc) rc = readVoxels(&s, path, nvox, t, big, &data, err);
@@ -338,19 +359,19 @@ int rm_openInr(const char *path, rm_Volume **vol, mesh_Err *err) {
 
 int rm_openRaw(const char *path, const uint32_t dims[3], rm_VoxelType type, const double spacing[3],
                rm_Volume **vol, mesh_Err *err) {
-  if (!path || !vol || !dims) return volErr(err, MESH_ERR_PARAM, "rm_openRaw: NULL argument%s%s", "", "");
+  if (!path || !vol || !dims) return volErr(err, MESH_ERR_PARAM, "rm_openRaw: NULL argument");
   *vol = NULL;
   vol_Type t;
   switch (type) {
   case RM_VOX_UINT8: t = VT_U8; break;
   case RM_VOX_UINT16: t = VT_U16; break;
   case RM_VOX_FLOAT32: t = VT_F32; break;
-  default: return volErr(err, MESH_ERR_PARAM, "%s: unknown voxel type (uint8, uint16, float32)%s", path, "");
+  default: return volErr(err, MESH_ERR_PARAM, "%s: unknown voxel type (uint8, uint16, float32)", path);
   }
   const double one[3] = {1, 1, 1};
   const double *sp = spacing ? spacing : one;
   uint64_t nvox = 0;
-  int rc = checkGeometry(path, dims, sp, typeBytes(t), &nvox, err);
+  int rc = checkGeometry(path, dims, sp, &nvox, err);
   if (rc) return rc;
   vol_Src s;
   rc = srcOpen(&s, path, err);
@@ -487,25 +508,32 @@ static void releaseVol(rm_Field *f) {
   free(c);
 }
 
-/* 1-D Gaussian pass along axis a, src -> dst, border replicated. */
-static void blurAxis(const float *src, float *dst, const uint32_t dim[3], int a, const double *w, int r) {
+/* 1-D Gaussian pass along axis a, src -> dst, border replicated. y and z passes run over whole x rows so
+ * that memory is read contiguously. acc: dim[0] doubles of scratch. */
+static void blurAxis(const float *src, float *dst, const uint32_t dim[3], int a, const double *w, int r,
+                     double *acc) {
   const size_t nx = dim[0], ny = dim[1], nz = dim[2];
-  const size_t stride = a == 0 ? 1 : a == 1 ? nx : nx * ny;
-  const long n = (long)dim[a];
-  const size_t lines = nx * ny * nz / (size_t)n;
-  for (size_t l = 0; l < lines; l++) {
-    size_t start; /* first voxel of line l */
-    if (a == 0) start = l * nx;
-    else if (a == 1) start = (l / nx) * nx * ny + l % nx;
-    else start = l;
-    const float *s = src + start;
-    float *d = dst + start;
-    for (long i = 0; i < n; i++) {
-      double acc = 0;
-      for (int k = -r; k <= r; k++) acc += w[k + r] * s[(size_t)clampIdx(i + k, (uint32_t)n) * stride];
-      d[(size_t)i * stride] = (float)acc;
+  for (size_t z = 0; z < nz; z++)
+    for (size_t y = 0; y < ny; y++) {
+      const size_t row = (z * ny + y) * nx;
+      if (a == 0) {
+        const float *sr = src + row;
+        for (size_t x = 0; x < nx; x++) {
+          double t = 0;
+          for (int k = -r; k <= r; k++) t += w[k + r] * sr[clampIdx((long)x + k, (uint32_t)nx)];
+          dst[row + x] = (float)t;
+        }
+        continue;
+      }
+      for (size_t x = 0; x < nx; x++) acc[x] = 0;
+      for (int k = -r; k <= r; k++) {
+        const size_t i = a == 1 ? (size_t)clampIdx((long)y + k, (uint32_t)ny) : (size_t)clampIdx((long)z + k, (uint32_t)nz);
+        const float *sr = src + (a == 1 ? (z * ny + i) * nx : (i * ny + y) * nx);
+        const double wk = w[k + r];
+        for (size_t x = 0; x < nx; x++) acc[x] += wk * sr[x];
+      }
+      for (size_t x = 0; x < nx; x++) dst[row + x] = (float)acc[x];
     }
-  }
 }
 
 /* Gaussian-smoothed copy of src (dims of vol) in *out. */
@@ -513,20 +541,23 @@ static int smoothCopy(const rm_Volume *vol, const float *src, double sigma, floa
   const size_t n = (size_t)vol->dim[0] * vol->dim[1] * vol->dim[2];
   int r = (int)ceil(4 * sigma);
   if (r < 1) r = 1;
-  if (r > 64) return volErr(err, MESH_ERR_PARAM, "smoothing width too large (at most 16 voxels)%s%s", "", "");
+  if (r > 64) return volErr(err, MESH_ERR_PARAM, "smoothing width too large (at most 16 voxels)");
   double w[129], sum = 0;
   for (int k = -r; k <= r; k++) sum += w[k + r] = exp(-0.5 * k * k / (sigma * sigma));
   for (int k = 0; k <= 2 * r; k++) w[k] /= sum;
   float *a = malloc(n * sizeof *a), *b = malloc(n * sizeof *b);
-  if (!a || !b) {
+  double *acc = malloc(vol->dim[0] * sizeof *acc);
+  if (!a || !b || !acc) {
     free(a);
     free(b);
-    return volErr(err, MESH_ERR_MEMORY, "out of memory smoothing the volume%s%s", "", "");
+    free(acc);
+    return volErr(err, MESH_ERR_MEMORY, "out of memory smoothing the volume");
   }
-  blurAxis(src, a, vol->dim, 0, w, r);
-  blurAxis(a, b, vol->dim, 1, w, r);
-  blurAxis(b, a, vol->dim, 2, w, r);
+  blurAxis(src, a, vol->dim, 0, w, r, acc);
+  blurAxis(a, b, vol->dim, 1, w, r, acc);
+  blurAxis(b, a, vol->dim, 2, w, r, acc);
   free(b);
+  free(acc);
   *out = a;
   return 0;
 }
@@ -537,7 +568,7 @@ static int makeField(const rm_Volume *vol, int interp, const float *data, float 
   vol_Ctx *c = calloc(1, sizeof *c);
   if (!c) {
     free(owned);
-    return volErr(err, MESH_ERR_MEMORY, "out of memory%s%s", "", "");
+    return volErr(err, MESH_ERR_MEMORY, "out of memory");
   }
   c->data = data;
   c->owned = owned;
@@ -558,12 +589,12 @@ static int makeField(const rm_Volume *vol, int interp, const float *data, float 
 }
 
 static int checkFieldArgs(const rm_Volume *vol, int interp, double smooth, rm_Field *f, mesh_Err *err) {
-  if (!vol || !f) return volErr(err, MESH_ERR_PARAM, "volume field: NULL argument%s%s", "", "");
+  if (!vol || !f) return volErr(err, MESH_ERR_PARAM, "volume field: NULL argument");
   memset(f, 0, sizeof *f);
   if (interp != RM_INTERP_TRICUBIC && interp != RM_INTERP_TRILINEAR)
-    return volErr(err, MESH_ERR_PARAM, "volume field: unknown interpolation%s%s", "", "");
+    return volErr(err, MESH_ERR_PARAM, "volume field: unknown interpolation");
   if (!(smooth >= 0) || !isfinite(smooth) || smooth > 16)
-    return volErr(err, MESH_ERR_PARAM, "volume field: smoothing width must be 0..16 voxels%s%s", "", "");
+    return volErr(err, MESH_ERR_PARAM, "volume field: smoothing width must be 0..16 voxels");
   return 0;
 }
 
@@ -608,43 +639,46 @@ static void edt1d(const double *d, long n, double s, double *out, long *v, doubl
   }
 }
 
-/* Squared distance (world units) from every voxel centre to the nearest voxel with in == want, into dist. */
+/* Squared distance (world units) from every voxel centre to the nearest voxel with in == want, into dist.
+ * Lines along y and z are processed EDT_BLOCK x positions at a time, so memory is read in contiguous runs. */
+#define EDT_BLOCK 32
 static int edt3d(const rm_Volume *vol, const uint8_t *in, int want, float *dist) {
   const size_t nx = vol->dim[0], ny = vol->dim[1], nz = vol->dim[2];
   size_t nmax = nx > ny ? nx : ny;
   if (nz > nmax) nmax = nz;
-  double *line = malloc(nmax * sizeof *line), *out = malloc(nmax * sizeof *out);
+  double *lines = malloc(EDT_BLOCK * nmax * sizeof *lines), *out = malloc(nmax * sizeof *out);
   double *z = malloc((nmax + 1) * sizeof *z);
   long *v = malloc(nmax * sizeof *v);
-  if (!line || !out || !z || !v) {
-    free(line);
-    free(out);
-    free(z);
-    free(v);
-    return -1;
+  int rc = lines && out && z && v ? 0 : -1;
+  for (size_t i = 0; !rc && i < nx * ny * nz; i++) dist[i] = in[i] == want ? 0.0f : INFINITY;
+  for (int a = 0; !rc && a < 3; a++) {
+    const size_t n = vol->dim[a], stride = a == 0 ? 1 : a == 1 ? nx : nx * ny;
+    const size_t outer = a == 2 ? ny : nz; /* the axis that is neither x nor a (for a == 0: z, with y inside) */
+    for (size_t o = 0; o < outer; o++)
+      for (size_t x0 = 0; x0 < (a == 0 ? ny : nx); x0 += (a == 0 ? 1 : EDT_BLOCK)) {
+        const size_t nb = a == 0 ? 1 : (nx - x0 < EDT_BLOCK ? nx - x0 : EDT_BLOCK);
+        const size_t base = a == 0 ? (o * ny + x0) * nx : a == 1 ? o * nx * ny + x0 : o * nx + x0;
+        for (size_t q = 0; q < n; q++)
+          for (size_t b = 0; b < nb; b++) lines[b * n + q] = dist[base + q * stride + b];
+        for (size_t b = 0; b < nb; b++) {
+          edt1d(lines + b * n, (long)n, vol->spacing[a], out, v, z);
+          memcpy(lines + b * n, out, n * sizeof *out);
+        }
+        for (size_t q = 0; q < n; q++)
+          for (size_t b = 0; b < nb; b++) dist[base + q * stride + b] = (float)lines[b * n + q];
+      }
   }
-  for (size_t i = 0; i < nx * ny * nz; i++) dist[i] = in[i] == want ? 0.0f : INFINITY;
-  for (int a = 0; a < 3; a++) {
-    const size_t stride = a == 0 ? 1 : a == 1 ? nx : nx * ny, n = vol->dim[a];
-    const size_t lines = nx * ny * nz / n;
-    for (size_t l = 0; l < lines; l++) {
-      const size_t start = a == 0 ? l * nx : a == 1 ? (l / nx) * nx * ny + l % nx : l;
-      for (size_t q = 0; q < n; q++) line[q] = dist[start + q * stride];
-      edt1d(line, (long)n, vol->spacing[a], out, v, z);
-      for (size_t q = 0; q < n; q++) dist[start + q * stride] = (float)out[q];
-    }
-  }
-  free(line);
+  free(lines);
   free(out);
   free(z);
   free(v);
-  return 0;
+  return rc;
 }
 
 int rm_labelField(const rm_Volume *vol, double iso, int interp, double smooth, rm_Field *f, mesh_Err *err) {
   int rc = checkFieldArgs(vol, interp, smooth, f, err);
   if (rc) return rc;
-  if (!isfinite(iso)) return volErr(err, MESH_ERR_PARAM, "label field: iso value must be finite%s%s", "", "");
+  if (!isfinite(iso)) return volErr(err, MESH_ERR_PARAM, "label field: iso value must be finite");
   const size_t n = (size_t)vol->dim[0] * vol->dim[1] * vol->dim[2];
   uint8_t *in = malloc(n);
   float *dOut = malloc(n * sizeof *dOut), *dIn = malloc(n * sizeof *dIn);
@@ -652,15 +686,14 @@ int rm_labelField(const rm_Volume *vol, double iso, int interp, double smooth, r
     free(in);
     free(dOut);
     free(dIn);
-    return volErr(err, MESH_ERR_MEMORY, "out of memory for the distance transform%s%s", "", "");
+    return volErr(err, MESH_ERR_MEMORY, "out of memory for the distance transform");
   }
-  size_t nIn = 0;
-  for (size_t i = 0; i < n; i++) nIn += in[i] = vol->data[i] > iso;
+  for (size_t i = 0; i < n; i++) in[i] = vol->data[i] > iso;
   if (edt3d(vol, in, 0, dOut) || edt3d(vol, in, 1, dIn)) {
     free(in);
     free(dOut);
     free(dIn);
-    return volErr(err, MESH_ERR_MEMORY, "out of memory for the distance transform%s%s", "", "");
+    return volErr(err, MESH_ERR_MEMORY, "out of memory for the distance transform");
   }
   /* all-inside or all-outside volumes have no second class: cap distances at the diagonal */
   double diag = 0;
@@ -672,7 +705,6 @@ int rm_labelField(const rm_Volume *vol, double iso, int interp, double smooth, r
   }
   free(in);
   free(dIn);
-  (void)nIn;
   float *sd = dOut;
   if (smooth > 0) {
     float *sm = NULL;

@@ -23,7 +23,16 @@ if [ ! -f "$liver" ]; then
 fi
 [ -f "$liver" ] || { echo "sh_liver: $passed passed, $((failed + 1)) failed"; exit 1; }
 
-# API-level acceptance at three sizes: t_volume prints its own figures and "liver: N passed, N failed".
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/sh_liver.XXXXXX")
+trap 'rm -rf "$tmp"' EXIT
+# A build without zlib cannot read .inr.gz (clear error): test on a decompressed copy instead.
+if "$BUILD/tests/t_volume" --open "$liver" 2>&1 | grep -q 'built without zlib'; then
+  echo "sh_liver: note: built without zlib, using a decompressed copy"
+  gzip -dc "$liver" >"$tmp/liver.inr" || { echo "sh_liver: $passed passed, $((failed + 1)) failed"; exit 1; }
+  liver=$tmp/liver.inr
+fi
+
+# API-level acceptance at three sizes: t_volume prints its figures and "liver: N passed, N failed".
 for args in "1.0 500:3 500:4 2000:3"; do
   out=$("$BUILD/tests/t_volume" --liver "$liver" $args 2>&1); rc=$?
   printf '%s\n' "$out" | grep -v ' passed, '
@@ -31,17 +40,15 @@ for args in "1.0 500:3 500:4 2000:3"; do
 done
 
 # CLI end to end (volume path: INRIMAGE reader, automatic base, remesh, PLY writer).
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/sh_liver.XXXXXX")
-trap 'rm -rf "$tmp"' EXIT
 labels=
 if "$SUBLIFT" remesh --help 2>/dev/null | grep -q -- '--labels'; then labels=--labels; else labels="--smooth 1"; fi
 if "$SUBLIFT" remesh "$liver" --iso 0.5 $labels --levels 3 --base-faces 500 -o "$tmp/liver.ply" >"$tmp/report" 2>&1 &&
    [ -s "$tmp/liver.ply" ]; then ok; else bad "sublift remesh liver ($labels)"; tail -3 "$tmp/report"; fi
-# an iso value with no surface: non-zero exit, one-line error, no output file
-if "$SUBLIFT" remesh "$liver" --iso 300 --levels 1 -o "$tmp/none.ply" >"$tmp/err" 2>&1; then
-  bad "iso 300 accepted"
+# an iso value above every voxel (and any overshoot of the spline): no surface, non-zero exit, one-line error, no output file
+if "$SUBLIFT" remesh "$liver" --iso 1000 --levels 1 -o "$tmp/none.ply" >"$tmp/err" 2>&1; then
+  bad "iso 1000 accepted"
 else
-  if [ ! -e "$tmp/none.ply" ] && [ "$(grep -c . "$tmp/err")" -ge 1 ]; then ok; else bad "iso 300: output left or no message"; fi
+  if [ ! -e "$tmp/none.ply" ] && [ "$(grep -c . "$tmp/err")" -ge 1 ]; then ok; else bad "iso 1000: output left or no message"; fi
 fi
 echo "sh_liver: $passed passed, $failed failed"
 [ $failed -eq 0 ]

@@ -2,7 +2,8 @@
  * gzip), raw grids, hostile headers, tricubic interpolation (reproduces voxels and quadratics, C1), smoothing,
  * label distance fields, rm_autoBase on analytic fields (components, genus, closed oriented manifolds).
  *
- * `t_volume --liver FILE [baseFaces levels smooth]` runs the liver acceptance instead (tests/sh_liver.sh). */
+ * `t_volume --liver FILE [SMOOTH [FACES:LEVELS ...]]` runs the liver acceptance instead (tests/sh_liver.sh);
+ * `t_volume --open FILE` only reads an INRIMAGE file (exit 0 if it can). */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdint.h>
@@ -124,7 +125,7 @@ static void testInrTypes(t_Counts *tc) {
   for (size_t t = 0; t < sizeof types / sizeof types[0]; t++)
     for (int big = 0; big < 3; big++)     /* 0: CPU=decm, 1: CPU=sgi, 2: no CPU line (little-endian) */
       for (int gz = 0; gz < 2; gz++)
-        for (int hsize = 256; hsize <= 512; hsize += 256) {
+        for (int hsize = 240; hsize <= 512; hsize = hsize == 240 ? 256 : 2 * hsize) { /* 240: early end */
 #ifndef SL_HAVE_ZLIB
           if (gz) continue;
 #endif
@@ -154,7 +155,7 @@ static void testInrTypes(t_Counts *tc) {
           }
           rm_freeVolume(vol);
         }
-  CHECK(tc, cases >= 42);
+  CHECK(tc, cases >= 63);
 }
 
 /* A header claiming `lines`, followed by `nbytes` zero bytes: must be rejected with `code`. */
@@ -490,6 +491,39 @@ static void testLabelField(t_Counts *tc) {
   rm_freeField(&f);
   CHECK(tc, rm_labelField(vol, NAN, RM_INTERP_TRICUBIC, 1.0, &f, &err) == MESH_ERR_PARAM);
   rm_freeVolume(vol);
+
+  /* the distance transform against brute force, on random labels with anisotropic voxels: at voxel centres
+   * (trilinear, no smoothing) F - iso = +distance to the nearest outside centre, -distance to the nearest
+   * inside centre */
+  const uint32_t d[3] = {11, 7, 9};
+  const double asp[3] = {0.6, 1.3, 0.9};
+  float lab[11 * 7 * 9];
+  unsigned long long s = 77;
+  for (int i = 0; i < 11 * 7 * 9; i++) lab[i] = (float)(t_rand(&s) % 100 < 12 ? 3 : 0);
+  vol = floatVolume("labels.raw", d, asp, lab);
+  CHECK(tc, vol != NULL);
+  if (!vol) return;
+  CHECK(tc, rm_labelField(vol, 1.5, RM_INTERP_TRILINEAR, 0, &f, &err) == 0);
+  double worst = 0;
+  for (uint32_t k = 0; k < d[2]; k++)
+    for (uint32_t j = 0; j < d[1]; j++)
+      for (uint32_t i = 0; i < d[0]; i++) {
+        const int in = lab[i + d[0] * (j + d[1] * k)] > 1.5;
+        double best = HUGE_VAL;
+        for (uint32_t kk = 0; kk < d[2]; kk++)
+          for (uint32_t jj = 0; jj < d[1]; jj++)
+            for (uint32_t ii = 0; ii < d[0]; ii++) {
+              if ((lab[ii + d[0] * (jj + d[1] * kk)] > 1.5) == in) continue;
+              const double dx = ((double)ii - i) * asp[0], dy = ((double)jj - j) * asp[1], dz = ((double)kk - k) * asp[2];
+              best = fmin(best, sqrt(dx * dx + dy * dy + dz * dz));
+            }
+        double q[3] = {i * asp[0], j * asp[1], k * asp[2]}, fv, fg[3];
+        f.eval(&f, q, &fv, fg);
+        worst = fmax(worst, fabs((fv - 1.5) - (in ? best : -best)));
+      }
+  CHECKF(tc, worst < 1e-5, "distance transform error %g", worst);
+  rm_freeField(&f);
+  rm_freeVolume(vol);
 }
 
 /* ---- mesh validation (independent of rm_basemesh.c) ----------------------------------------------------- */
@@ -725,6 +759,7 @@ static void testAutoBase(t_Counts *tc) {
     }
     rm_freeField(&f);
   }
+  if (getenv("T_VOLUME_VERBOSE")) printf("soups: %d of %d built\n", built, tried);
   CHECK(tc, validAll);
   CHECKF(tc, built >= tried * 9 / 10, "only %d of %d soups gave a base mesh", built, tried);
   /* a label volume (ball) through the distance field: one sphere */
@@ -801,6 +836,14 @@ static int liver(const char *path, double smooth, int n, const int *faces, const
 }
 
 int main(int argc, char **argv) {
+  if (argc == 3 && !strcmp(argv[1], "--open")) { /* can this build read FILE? (sh_liver.sh's zlib probe) */
+    rm_Volume *vol = NULL;
+    mesh_Err err;
+    int rc = rm_openInr(argv[2], &vol, &err);
+    if (rc) fprintf(stderr, "t_volume: %s\n", err.msg);
+    rm_freeVolume(vol);
+    return rc ? 1 : 0;
+  }
   if (argc >= 3 && !strcmp(argv[1], "--liver")) { /* --liver FILE [SMOOTH [FACES:LEVELS ...]] */
     int faces[8] = {500, 500}, levels[8] = {3, 4}, n = 2;
     if (argc > 4) {
