@@ -28,6 +28,8 @@ static void usage(FILE *f) {
           "  --bits Q | --step S    quantization: Q bits over the bounding box, or a fixed step with origin 0\n"
           "                         (default: the preset's quantum, else --bits 16)\n"
           "  --trilinear            trilinear instead of tricubic volume sampling\n"
+          "  --labels               the volume is a segmentation: remesh the signed distance to the\n"
+          "                         boundary between voxels above and below --iso (smooth, converges)\n"
           "  --smooth S             Gaussian pre-smoothing of volumes, in voxels (default 0)\n"
           "  -o FILE                output: binary PLY, int32 coordinates, quantization in a comment\n"
           "The quality report goes to stdout, progress (runs over a second) to stderr. Outputs over %u vertices\n"
@@ -97,7 +99,7 @@ int cmd_remesh(int argc, char **argv) {
   const char *preset = NULL, *gauss = NULL, *volume = NULL, *raw = NULL, *out = NULL, *dimsArg = NULL,
              *typeArg = NULL, *spacingArg = NULL;
   double iso = 0, step = 0, smooth = 0;
-  int haveIso = 0, trilinear = 0, bits = 0, levels = -1, baseFaces = -1;
+  int haveIso = 0, trilinear = 0, labels = 0, bits = 0, levels = -1, baseFaces = -1;
   lift_Topology topo = LIFT_TOPO_QUAD;
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
@@ -109,6 +111,9 @@ int cmd_remesh(int argc, char **argv) {
       return 0;
     } else if (!strcmp(a, "--trilinear")) {
       trilinear = 1;
+      continue;
+    } else if (!strcmp(a, "--labels")) {
+      labels = 1;
       continue;
     } else if (a[0] != '-') {
       if (volume) return usageError("more than one volume given:", a);
@@ -154,7 +159,8 @@ int cmd_remesh(int argc, char **argv) {
   if (preset && baseFaces > 0) return usageError("--base-faces applies to automatic base meshes, not presets", NULL);
   if (!raw && (dimsArg || typeArg || spacingArg)) return usageError("--dims/--type/--spacing need --raw", NULL);
   if (raw && (!dimsArg || !typeArg)) return usageError("--raw needs --dims X,Y,Z and --type", NULL);
-  if ((trilinear || smooth > 0) && !volume && !raw) return usageError("--trilinear/--smooth apply to volumes", NULL);
+  if ((trilinear || labels || smooth > 0) && !volume && !raw)
+    return usageError("--trilinear/--labels/--smooth apply to volumes", NULL);
 
   Progress prog = {nowSec(), 0};
   mesh_Err err = {{0}};
@@ -223,7 +229,9 @@ int cmd_remesh(int argc, char **argv) {
         rc = rm_openRaw(raw, dims, ty, sp, &vol, &err);
       }
       if (rc) goto done;
-      rc = rm_volumeField(vol, trilinear ? RM_INTERP_TRILINEAR : RM_INTERP_TRICUBIC, smooth, &field, &err);
+      int interp = trilinear ? RM_INTERP_TRILINEAR : RM_INTERP_TRICUBIC;
+      rc = labels ? rm_labelField(vol, iso, interp, smooth, &field, &err)
+                  : rm_volumeField(vol, interp, smooth, &field, &err);
       if (rc) goto done;
       o.levels = levels >= 0 ? levels : 3;
     }
