@@ -1,5 +1,6 @@
 /* sl_enc.c -- the encoder: detect the hierarchy, run the lifting analysis, write the frame
  * (docs/FORMAT.md). */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include "sl_internal.h"
@@ -356,6 +357,26 @@ static int prepare(enc_State *st, const sl_Mesh *m, const sl_cParams *p, char *w
   return SL_OK;
 }
 
+/* Order-0 entropy in bytes of n values, one histogram (sorting a copy). */
+static int cmp_i32(const void *a, const void *b) {
+  int32_t x = *(const int32_t *)a, y = *(const int32_t *)b;
+  return (x > y) - (x < y);
+}
+static double order0_bytes(const int32_t *v, size_t n) {
+  int32_t *t = malloc(n * sizeof *t + 1);
+  if (!t) return 0;
+  memcpy(t, v, n * sizeof *t);
+  qsort(t, n, sizeof *t, cmp_i32);
+  double bits = 0;
+  for (size_t i = 0, j; i < n; i = j) {
+    for (j = i; j < n && t[j] == t[i]; j++) {}
+    double c = (double)(j - i);
+    bits -= c * log2(c / (double)n);
+  }
+  free(t);
+  return bits / 8;
+}
+
 /* ---- frame ------------------------------------------------------------------------------------------- */
 static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc_Out *o, sl_encodeInfo *info) {
   const mesh_Hier *h = &st->h;
@@ -451,6 +472,7 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
     }
     info->headerBytes = ho.pos;
     info->totalBytes = o->pos;
+    info->order0Bytes = order0_bytes(st->coef, 3 * (size_t)h->nVerts[L]);
   }
 done:
   free(buf);

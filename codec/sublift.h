@@ -94,6 +94,9 @@ typedef struct {
   size_t headerBytes, baseBytes, orderBytes;
   size_t levelBytes[SL_MAX_LEVELS];        /* block k+1 (details of level k+1)                  */
   size_t totalBytes;
+  double order0Bytes;                      /* order-0 entropy of all coefficients (one static histogram,
+                                              the method of Bertram et al.), for comparison with the
+                                              coded base and level blocks                              */
 } sl_encodeInfo;
 
 /* Upper bound of the compressed size of m (any scheme, keepOrder included). */

@@ -212,6 +212,10 @@ static void printEncodeInfo(FILE *f, const sl_encodeInfo *in, uint32_t nv) {
   for (int k = 0; k < in->levels; k++)
     fprintf(f, "  level %2d  %-12s %8u vertices %9zu B\n", k + 1, sl_schemeName(in->scheme[k]),
             in->vertexCount[k + 1], in->levelBytes[k]);
+  size_t coefBytes = in->baseBytes;
+  for (int k = 0; k < in->levels; k++) coefBytes += in->levelBytes[k];
+  fprintf(f, "  base + levels %zu B; order-0 entropy of the same coefficients %.0f B (coded: %.1f%% smaller)\n",
+          coefBytes, in->order0Bytes, 100.0 * (1.0 - (double)coefBytes / in->order0Bytes));
   fprintf(f, "  total %zu B = %.3f bits/vertex\n", in->totalBytes, 8.0 * (double)in->totalBytes / nv);
 }
 
