@@ -47,7 +47,10 @@ typedef struct {
 
 /* Find the largest L (<= maxLevels) and base such that m is the L-fold refinement of the base, for
  * the topology `topo`, or for every topology when topo == 0 (most levels wins; ties: quad, tri, dual).
- * Deterministic. Succeeds with levels >= 0 (levels == 0: the base is the input itself, and err->msg
+ * Quad splits and Doo-Sabin steps are symmetric under duality: a closed base and its dual refine to the
+ * same mesh, so the base is ambiguous from connectivity alone; among equally deep answers detection takes
+ * the base closest to all-quads (smallest sum of |degree - 4|), then the one with more vertices, then the
+ * first found. Deterministic. Succeeds with levels >= 0 (levels == 0: the base is the input itself, and err->msg
  * says why no level was found); fails with MESH_ERR_INVALID if m is not a valid oriented manifold. */
 int mesh_detect(mesh_Detect *d, const mesh_Mesh *m, int topo, int maxLevels, mesh_Err *err);
 void mesh_freeDetect(mesh_Detect *d);
