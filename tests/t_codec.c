@@ -379,7 +379,8 @@ static void testHostile(t_Counts *tc) {
   uint8_t p[256];
   sl_frameInfo fi;
   sl_Mesh d;
-  int cubic[2] = {SL_SCHEME_CUBIC, SL_SCHEME_CUBIC};
+  int cubic[16] = {SL_SCHEME_CUBIC, SL_SCHEME_CUBIC}; /* 13 entries are read for the 13-level header */
+  for (int k = 2; k < 16; k++) cubic[k] = SL_SCHEME_CUBIC;
   uint32_t ok[9] = {8, 6, 24, 26, 24, 96, 98, 96, 384};
   size_t n = header(p, 1, 0, 1, 2, cubic, ok);
   CHECK(tc, sl_getFrameInfo(&fi, p, n) == SL_OK && fi.levels == 2 && fi.vertexCount[2] == 98);
@@ -394,7 +395,8 @@ static void testHostile(t_Counts *tc) {
   int bad[2] = {99, 2};
   n = header(p, 1, 0, 1, 2, bad, ok);
   CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_CORRUPT);
-  n = header(p, 1, 0, 1, 13, cubic, ok);
+  uint32_t many[42] = {0};
+  n = header(p, 1, 0, 1, 13, cubic, many);
   CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_CORRUPT);
   uint32_t huge[9] = {8, 6, 24, 26, 24, 96, 4000000000u, 96, 384};
   n = header(p, 1, 0, 1, 2, cubic, huge);
