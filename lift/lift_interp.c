@@ -36,7 +36,7 @@ typedef struct {
 typedef struct {
   uint32_t src[IP_MAX_TERMS];
   double w[IP_MAX_TERMS];
-  int n;
+  int n, overflow; /* overflow: a rule needed more than IP_MAX_TERMS sources (plan fails) */
 } ip_Stencil;
 
 static void st_add(ip_Stencil *s, uint32_t src, double w) {
@@ -48,6 +48,8 @@ static void st_add(ip_Stencil *s, uint32_t src, double w) {
   if (s->n < IP_MAX_TERMS) {
     s->src[s->n] = src;
     s->w[s->n++] = w;
+  } else {
+    s->overflow = 1;
   }
 }
 
@@ -192,7 +194,9 @@ static int build_group(ip_Group *g, const lift_Level *lv, uint32_t first, uint32
   for (uint32_t t = 0; t < n; t++) {
     ip_Stencil s;
     s.n = 0;
+    s.overflow = 0;
     rule(lv, t + first - base, &s);
+    if (s.overflow) return LIFT_ERR_TOPOLOGY; /* valence or face degree too high for these rules */
     g->start[t] = at;
     int64_t sum = 0;
     int big = 0;

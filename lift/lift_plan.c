@@ -1,8 +1,13 @@
 /* lift_plan.c -- plans (per-level scheme state + scales) and the dispatch of lift.h through the
  * per-scheme ops tables of lift_impl.h. */
+#include <float.h>
 #include <stdlib.h>
 #include <string.h>
 #include "lift_impl.h"
+
+/* Plan-time weights are computed in double and must round identically on every decoder: no excess
+ * precision (x87) allowed. The Makefile also passes -ffp-contract=off (no fused multiply-add). */
+_Static_assert(FLT_EVAL_METHOD == 0, "sublift needs IEEE double evaluation without excess precision");
 
 /* Indexed by lift_Scheme; NULL = not implemented (planCreate fails with LIFT_ERR_PARAM). */
 static const lift_SchemeOps *const k_ops[LIFT_SCHEME_COUNT] = {
