@@ -14,7 +14,8 @@ enum { ST_HEADER, ST_BASE, ST_LEVEL, ST_ORDER, ST_DONE, ST_ERROR };
 
 struct sl_DCtx_s {
   sl_dParams dp;
-  uint8_t *buf;
+  uint8_t *buf;          /* the bytes fed (progressive decoding)                                */
+  const uint8_t *in;     /* what is parsed: buf, or the caller's buffer in one-shot decoding     */
   size_t len, cap, pos;  /* bytes fed, capacity, parse position                                 */
   size_t maxFrame;       /* no valid frame with this header is longer                           */
   int state, err;
@@ -22,7 +23,8 @@ struct sl_DCtx_s {
   mesh_Hier h;
   lift_Plan *plan;
   int32_t *coef, *xyz;   /* decoded coefficients (contexts read these) and the synthesis state   */
-  double *preview;
+  double *preview;       /* allocated on first use; one-shot decoding needs none                */
+  int noPreview;
   sl_CoefModels *cm;
   int ready;             /* level whose mesh sl_nextLevel returns next, -1 if none              */
   int decoded;           /* levels fully decoded so far (0 = none, 1 = base, ...)               */
@@ -147,6 +149,7 @@ static int append(sl_DCtx *d, const uint8_t *data, size_t size) {
   }
   memcpy(d->buf + d->len, data, size);
   d->len += size;
+  d->in = d->buf;
   return SL_OK;
 }
 
@@ -165,7 +168,6 @@ int sl_feed(sl_DCtx *d, const void *data, size_t size) {
     size -= take;
     rc = step(d);
     if (rc < 0) return rc;
-    if (rc == SL_AGAIN && d->len == SL_HEADER_MAX) return fail(d, SL_ERR_CORRUPT);
   }
   return size ? append(d, p, size) : SL_OK;
 }
@@ -173,12 +175,12 @@ int sl_feed(sl_DCtx *d, const void *data, size_t size) {
 /* The next block if complete: SL_OK with its mode and payload, SL_AGAIN, or an error. */
 static int take_block(sl_DCtx *d, int *mode, const uint8_t **payload, size_t *n) {
   uint32_t len;
-  int r = sl_readVarint(d->buf + d->pos, d->len - d->pos, &len);
+  int r = sl_readVarint(d->in + d->pos, d->len - d->pos, &len);
   if (r == 0) return SL_AGAIN;
   if (r < 0 || len > d->maxFrame) return SL_ERR_CORRUPT;
   size_t need = (size_t)r + 1 + len + 4;
   if (d->len - d->pos < need) return SL_AGAIN;
-  const uint8_t *b = d->buf + d->pos + r;
+  const uint8_t *b = d->in + d->pos + r;
   if (sl_get32(b + 1 + len) != sl_crc32(b, (size_t)len + 1)) return SL_ERR_CORRUPT;
   if (b[0] != SL_BLOCK_CODED && b[0] != SL_BLOCK_RAW) return SL_ERR_CORRUPT;
   *mode = b[0];
@@ -196,6 +198,12 @@ static int dec_finish(const ent_Dec *e, size_t n) {
 static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
   const sl_frameInfo *fi = &d->fi;
   uint32_t nv = fi->vertexCount[0], nf = fi->faceCount[0], nh = fi->cornerCount[0];
+  /* Counts the payload cannot hold are rejected before they size an allocation: a raw block has a fixed
+   * size; coded, each face, corner and coordinate takes a binary decision, and a byte holds fewer than
+   * 2^19 of them (16-bit probabilities: each costs >= -log2(65535/65536) bits). */
+  if (mode == SL_BLOCK_RAW ? n != (uint64_t)nf + 4ull * nh + 12ull * nv
+                           : (uint64_t)nf + nh + 3ull * nv > ((uint64_t)n + 1) << 19)
+    return SL_ERR_CORRUPT;
   uint32_t *fs = malloc(((size_t)nf + 1) * sizeof *fs), *fx = malloc((size_t)nh * sizeof *fx);
   int32_t *coef = malloc(3 * (size_t)nv * sizeof *coef);
   int rc = SL_OK;
@@ -267,9 +275,8 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
   size_t n3 = 3 * (size_t)fi->vertexCount[L];
   d->coef = malloc(n3 * sizeof *d->coef);
   d->xyz = malloc(n3 * sizeof *d->xyz);
-  d->preview = malloc(n3 * sizeof *d->preview);
   d->cm = malloc(sizeof *d->cm);
-  if (!d->coef || !d->xyz || !d->preview || !d->cm) { rc = SL_ERR_MEMORY; goto done; }
+  if (!d->coef || !d->xyz || !d->cm) { rc = SL_ERR_MEMORY; goto done; }
   memcpy(d->coef, coef, 3 * (size_t)nv * sizeof *coef);
   memcpy(d->xyz, coef, 3 * (size_t)nv * sizeof *coef);
   sl_initCoefModels(d->cm);
@@ -277,6 +284,123 @@ done:
   free(fs);
   free(fx);
   free(coef);
+  return rc;
+}
+
+/* Running sums of decoded details (FORMAT.md#coefficients): the same-level neighbours of an edge point (a, b)
+ * that are below it are exactly the edge points around a and around b decoded so far, and those of a Doo-Sabin
+ * corner the corners of its F-face and V-face decoded so far. Adding each detail to the sums of its endpoints
+ * (or its faces) once decoded makes every such context O(1); the encoder's explicit lists give the same sums. */
+typedef struct {
+  int64_t sum[3];
+  uint64_t mag[3];
+  uint32_t n;
+} dec_Acc;
+
+static inline void acc_add(dec_Acc *A, const int32_t *x) {
+  for (int a = 0; a < 3; a++) {
+    A->sum[a] += x[a];
+    A->mag[a] += (uint64_t)(x[a] < 0 ? -(int64_t)x[a] : x[a]);
+  }
+  A->n++;
+}
+static inline void coarse_add(uint64_t cmag[3], uint32_t *nc, const int32_t *coef, uint32_t v, uint32_t baseVerts) {
+  if (v == LIFT_NONE || v < baseVerts) return;
+  const int32_t *x = coef + 3 * (size_t)v;
+  for (int a = 0; a < 3; a++) cmag[a] += (uint64_t)(x[a] < 0 ? -(int64_t)x[a] : x[a]);
+  (*nc)++;
+}
+
+/* Decode slot s's three coefficients from its neighbour sums. */
+static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_t s, int ctxBase, const int64_t sum[3],
+                           const uint64_t mag[3], uint32_t ns, const uint64_t cmag[3], uint32_t nc, int alphaQ) {
+  int ctx[3];
+  int32_t pr[3];
+  sl_slotFinish(ctxBase, sum, mag, ns, cmag, nc, alphaQ, ctx, pr);
+  int32_t *x = coef + 3 * (size_t)s;
+  for (int a = 0; a < 3; a++) {
+    int32_t v = ent_decSInt(e, &cm->m[ctx[a]]) + pr[a]; /* |pr| <= 2^30: no overflow */
+    if (v > DEC_MAX_COEF || v < -DEC_MAX_COEF) return SL_ERR_CORRUPT;
+    x[a] = v;
+  }
+  return SL_OK;
+}
+
+/* The coded details of one level, in slot order (FORMAT.md#level_blockj). */
+static int decode_coded(sl_DCtx *d, const lift_Level *lv, int levelClass, int pred, ent_Dec *e) {
+  uint32_t nv = lv->nv, ne = lv->ne, baseVerts = d->h.nVerts[0];
+  int32_t *coef = d->coef;
+  int base0 = levelClass * SL_CTX_TYPES * SL_CTX_SAME, base1 = base0 + SL_CTX_SAME;
+  int q0 = pred & 15, q1 = pred >> 4;
+  int rc = SL_OK;
+  if (lv->topo == LIFT_TOPO_DUAL) {
+    uint32_t first = nv, n = lv->nFine - first, nf = lv->nf;
+    uint32_t *slotFace = malloc((size_t)n * sizeof *slotFace + 1), *slotVert = malloc((size_t)n * sizeof *slotVert + 1);
+    dec_Acc *acc = calloc((size_t)nf + nv, sizeof *acc); /* F-faces, then V-faces */
+    if (!slotFace || !slotVert || !acc) rc = SL_ERR_MEMORY;
+    for (uint32_t f = 0; rc == SL_OK && f < nf; f++)
+      for (uint32_t k = lv->faceCorners.start[f]; k < lv->faceCorners.start[f + 1]; k++)
+        if (lv->faceCorners.idx[k] >= first) slotFace[lv->faceCorners.idx[k] - first] = f;
+    for (uint32_t v = 0; rc == SL_OK && v < nv; v++)
+      for (uint32_t k = lv->vertCorners.start[v]; k < lv->vertCorners.start[v + 1]; k++)
+        if (lv->vertCorners.idx[k] >= first) slotVert[lv->vertCorners.idx[k] - first] = v;
+    for (uint32_t i = 0; rc == SL_OK && i < n && !e->over; i++) {
+      uint32_t f = slotFace[i], v = slotVert[i];
+      dec_Acc *F = &acc[f], *V = &acc[nf + v];
+      int64_t sum[3];
+      uint64_t mag[3], cmag[3] = {0, 0, 0};
+      uint32_t nc = 0;
+      for (int a = 0; a < 3; a++) sum[a] = F->sum[a] + V->sum[a], mag[a] = F->mag[a] + V->mag[a];
+      coarse_add(cmag, &nc, coef, v, baseVerts);
+      rc = dec_slot(e, d->cm, coef, first + i, base0, sum, mag, F->n + V->n, cmag, nc, q0);
+      acc_add(F, coef + 3 * (size_t)(first + i));
+      acc_add(V, coef + 3 * (size_t)(first + i));
+    }
+    free(slotFace);
+    free(slotVert);
+    free(acc);
+    return rc;
+  }
+  /* edge points (quad and triangle) */
+  dec_Acc *acc = calloc(nv, sizeof *acc);
+  if (!acc) return SL_ERR_MEMORY;
+  const uint32_t *ev = lv->edgeVerts, *wings = lv->topo == LIFT_TOPO_TRI ? lv->edgeWings : NULL;
+  for (uint32_t ed = 0; rc == SL_OK && ed < ne && !e->over; ed++) {
+    dec_Acc *A = &acc[ev[2 * ed]], *B = &acc[ev[2 * ed + 1]];
+    int64_t sum[3];
+    uint64_t mag[3], cmag[3] = {0, 0, 0};
+    uint32_t nc = 0;
+    for (int a = 0; a < 3; a++) sum[a] = A->sum[a] + B->sum[a], mag[a] = A->mag[a] + B->mag[a];
+    coarse_add(cmag, &nc, coef, ev[2 * ed], baseVerts);
+    coarse_add(cmag, &nc, coef, ev[2 * ed + 1], baseVerts);
+    if (wings) {
+      coarse_add(cmag, &nc, coef, wings[2 * ed], baseVerts);
+      coarse_add(cmag, &nc, coef, wings[2 * ed + 1], baseVerts);
+    }
+    rc = dec_slot(e, d->cm, coef, nv + ed, base0, sum, mag, A->n + B->n, cmag, nc, q0);
+    acc_add(A, coef + 3 * ((size_t)nv + ed));
+    acc_add(B, coef + 3 * ((size_t)nv + ed));
+  }
+  free(acc);
+  if (lv->topo != LIFT_TOPO_QUAD) return rc;
+  /* quad face points: the face's edge points and the face points across its edges decoded so far */
+  for (uint32_t f = 0; rc == SL_OK && f < lv->nf && !e->over; f++) {
+    uint32_t s = nv + ne + f, ns = 0, nc = 0;
+    int64_t sum[3] = {0, 0, 0};
+    uint64_t mag[3] = {0, 0, 0}, cmag[3] = {0, 0, 0};
+    for (uint32_t k = lv->faceEdges.start[f]; k < lv->faceEdges.start[f + 1]; k++) {
+      uint32_t es = lv->faceEdges.idx[k], ed = es - nv, t[3] = {es, lv->edgeFaces[2 * ed], lv->edgeFaces[2 * ed + 1]};
+      for (int j = 0; j < 3; j++) {
+        if (t[j] == LIFT_NONE || t[j] >= s) continue;
+        const int32_t *x = coef + 3 * (size_t)t[j];
+        for (int a = 0; a < 3; a++) sum[a] += x[a], mag[a] += (uint64_t)(x[a] < 0 ? -(int64_t)x[a] : x[a]);
+        ns++;
+      }
+    }
+    for (uint32_t k = lv->faceVerts.start[f]; k < lv->faceVerts.start[f + 1]; k++)
+      coarse_add(cmag, &nc, coef, lv->faceVerts.idx[k], baseVerts);
+    rc = dec_slot(e, d->cm, coef, s, base1, sum, mag, ns, cmag, nc, q1);
+  }
   return rc;
 }
 
@@ -293,26 +417,11 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
     }
   } else {
     if (n < 1 || (p[0] & 15) > SL_PRED_MAX || (p[0] >> 4) > SL_PRED_MAX) return SL_ERR_CORRUPT;
-    int pred = p[0];
-    p++;
-    n--;
-    sl_LevelCtx c;
-    if (sl_buildLevelCtx(&c, lv, d->h.nVerts[0]) != SL_OK) return SL_ERR_MEMORY;
     ent_Dec e;
-    ent_decInit(&e, p, n);
-    int lc = sl_levelClass(j, d->h.levels), rc = SL_OK;
-    for (uint32_t s = first; s < end && rc == SL_OK; s++) {
-      int ctx[3];
-      int32_t pr[3];
-      sl_slotModel(&c, lc, s, d->coef, sl_predAlpha(pred, s, &c), ctx, pr);
-      for (int a = 0; a < 3; a++) {
-        int32_t v = ent_decSInt(&e, &d->cm->m[ctx[a]]) + pr[a]; /* |pr| <= 2^30: no overflow */
-        if (v > DEC_MAX_COEF || v < -DEC_MAX_COEF) { rc = SL_ERR_CORRUPT; break; }
-        d->coef[3 * (size_t)s + a] = v;
-      }
-    }
-    sl_freeLevelCtx(&c);
-    if (rc == SL_OK) rc = dec_finish(&e, n);
+    ent_decInit(&e, p + 1, n - 1);
+    int rc = decode_coded(d, lv, sl_levelClass(j, d->h.levels), p[0], &e);
+    if (rc == SL_OK && e.over) rc = SL_ERR_CORRUPT;
+    if (rc == SL_OK) rc = dec_finish(&e, n - 1);
     if (rc != SL_OK) return rc;
   }
   memcpy(d->xyz + 3 * (size_t)first, dst, count * sizeof *dst);
@@ -320,36 +429,54 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
   return SL_OK;
 }
 
+/* Order block (FORMAT.md#order_block): input vertex i -> slot, input face j -> finest face and rotation. */
 static int decode_order(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
   int L = d->h.levels;
   uint32_t nv = d->h.nVerts[L], nf = d->h.nFaces[L];
-  if (mode != SL_BLOCK_CODED) return SL_ERR_CORRUPT;
   d->vertSlot = malloc((size_t)nv * sizeof *d->vertSlot);
   d->faceSlot = malloc((size_t)nf * sizeof *d->faceSlot);
   d->faceRot = malloc(nf);
   uint8_t *seen = calloc((size_t)(nv > nf ? nv : nf), 1);
   int rc = SL_OK;
   if (!d->vertSlot || !d->faceSlot || !d->faceRot || !seen) { rc = SL_ERR_MEMORY; goto done; }
+  const lift_Csr *ff = mesh_hierFaces(&d->h, L);
   ent_Dec e;
-  ent_decInit(&e, p, n);
-  int vb = (int)sl_bitlen(nv - 1), fb = (int)sl_bitlen(nf - 1);
+  ent_IntModel mv, mf, mr;
+  if (mode == SL_BLOCK_RAW) {
+    if (n != 4 * (size_t)nv + 5 * (size_t)nf) { rc = SL_ERR_CORRUPT; goto done; }
+  } else {
+    ent_decInit(&e, p, n);
+    ent_intInit(&mv);
+    ent_intInit(&mf);
+    ent_intInit(&mr);
+  }
+  int64_t prev = -1;
   for (uint32_t i = 0; i < nv && rc == SL_OK; i++) {
-    uint32_t s = ent_decBypass(&e, vb);
-    if (s >= nv || seen[s]) rc = SL_ERR_CORRUPT;
-    else seen[s] = 1, d->vertSlot[i] = s;
+    int64_t s = mode == SL_BLOCK_RAW ? (int64_t)sl_get32(p + 4 * (size_t)i) : prev + 1 + ent_decSInt(&e, &mv);
+    if (s < 0 || s >= nv || seen[s]) rc = SL_ERR_CORRUPT;
+    else seen[s] = 1, d->vertSlot[i] = (uint32_t)s, prev = s;
   }
   memset(seen, 0, (size_t)(nv > nf ? nv : nf));
-  const lift_Csr *ff = mesh_hierFaces(&d->h, L);
+  prev = -1;
+  const uint8_t *q = p + 4 * (size_t)nv;
   for (uint32_t j = 0; j < nf && rc == SL_OK; j++) {
-    uint32_t f = ent_decBypass(&e, fb);
-    if (f >= nf || seen[f]) { rc = SL_ERR_CORRUPT; break; }
+    int64_t f;
+    uint32_t r;
+    if (mode == SL_BLOCK_RAW) {
+      f = sl_get32(q + 5 * (size_t)j);
+      r = q[5 * (size_t)j + 4];
+    } else {
+      f = prev + 1 + ent_decSInt(&e, &mf);
+      r = ent_decUInt(&e, &mr);
+    }
+    if (f < 0 || f >= nf || seen[f]) { rc = SL_ERR_CORRUPT; break; }
     seen[f] = 1;
-    d->faceSlot[j] = f;
-    uint32_t deg = ff->start[f + 1] - ff->start[f], r = ent_decBypass(&e, (int)sl_bitlen(deg - 1));
-    if (r >= deg) rc = SL_ERR_CORRUPT;
+    prev = f;
+    d->faceSlot[j] = (uint32_t)f;
+    if (r >= ff->start[f + 1] - ff->start[f]) rc = SL_ERR_CORRUPT;
     d->faceRot[j] = (uint8_t)r;
   }
-  if (rc == SL_OK) rc = dec_finish(&e, n);
+  if (rc == SL_OK && mode != SL_BLOCK_RAW) rc = dec_finish(&e, n);
 done:
   free(seen);
   return rc;
@@ -358,7 +485,8 @@ done:
 /* Advance the state machine by at most one block. */
 static int step(sl_DCtx *d) {
   if (d->state == ST_HEADER) {
-    int rc = parse_header(&d->fi, d->buf, d->len, d->dp.maxVertices);
+    int rc = parse_header(&d->fi, d->in, d->len, d->dp.maxVertices);
+    if (rc == SL_AGAIN && d->len >= SL_HEADER_MAX) return fail(d, SL_ERR_CORRUPT);
     if (rc != SL_OK) return rc == SL_AGAIN ? SL_AGAIN : fail(d, rc);
     d->pos = d->fi.headerSize;
     d->maxFrame = frame_bound(&d->fi);
@@ -399,8 +527,12 @@ int sl_nextLevel(sl_DCtx *d, sl_Level *out) {
       out->faceCount = f->rows;
       out->faceStart = f->start;
       out->faceIndex = f->idx;
-      if (L) lift_preview(d->plan, k, d->xyz, d->preview);
-      else for (size_t i = 0; i < 3 * (size_t)out->vertexCount; i++) d->preview[i] = d->xyz[i];
+      if (!d->noPreview) {
+        if (!d->preview && !(d->preview = malloc(3 * (size_t)d->fi.vertexCount[L] * sizeof *d->preview)))
+          return fail(d, SL_ERR_MEMORY);
+        if (L) lift_preview(d->plan, k, d->xyz, d->preview);
+        else for (size_t i = 0; i < 3 * (size_t)out->vertexCount; i++) d->preview[i] = d->xyz[i];
+      }
       out->preview = d->preview;
       out->pos = k == L ? d->xyz : NULL;
       return SL_OK;
@@ -423,7 +555,12 @@ int sl_decompress(sl_Mesh *out, const void *src, size_t n, const sl_dParams *dp)
   memset(out, 0, sizeof *out);
   sl_DCtx *d = sl_createDCtx(dp);
   if (!d) return SL_ERR_MEMORY;
-  int rc = sl_feed(d, src, n);
+  /* the whole frame is here: parse it in place (the same checks as sl_feed, without the copy) and skip the
+   * previews nobody looks at */
+  d->in = src;
+  d->len = n;
+  d->noPreview = 1;
+  int rc = SL_OK;
   sl_Level lvl;
   while (rc >= 0 && (rc = sl_nextLevel(d, &lvl)) == SL_OK) {}
   if (rc == SL_AGAIN) rc = SL_ERR_TRUNCATED;
@@ -432,9 +569,18 @@ int sl_decompress(sl_Mesh *out, const void *src, size_t n, const sl_dParams *dp)
     int L = d->h.levels;
     uint32_t nv = d->h.nVerts[L], nf = d->h.nFaces[L];
     const lift_Csr *f = mesh_hierFaces(&d->h, L);
-    out->pos = malloc(3 * (size_t)nv * sizeof *out->pos);
-    out->faceStart = malloc(((size_t)nf + 1) * sizeof *out->faceStart);
-    out->faceIndex = malloc((size_t)f->start[nf] * sizeof *out->faceIndex);
+    int own = 0; /* hierarchy order: the synthesis result and the finest faces are the output, no copies */
+    if (!d->fi.keepOrder) {
+      out->pos = d->xyz;
+      d->xyz = NULL;
+      own = mesh_hierTakeFaces(&d->h, &out->faceStart, &out->faceIndex) == 0;
+    } else {
+      out->pos = malloc(3 * (size_t)nv * sizeof *out->pos);
+    }
+    if (!own) {
+      out->faceStart = malloc(((size_t)nf + 1) * sizeof *out->faceStart);
+      out->faceIndex = malloc((size_t)f->start[nf] * sizeof *out->faceIndex);
+    }
     if (!out->pos || !out->faceStart || !out->faceIndex) {
       sl_freeMesh(out);
       rc = SL_ERR_MEMORY;
@@ -445,9 +591,8 @@ int sl_decompress(sl_Mesh *out, const void *src, size_t n, const sl_dParams *dp)
       memcpy(out->origin, d->fi.origin, sizeof out->origin);
       out->step = d->fi.step;
       if (!d->fi.keepOrder) {
-        memcpy(out->pos, d->xyz, 3 * (size_t)nv * sizeof *out->pos);
-        memcpy(out->faceStart, f->start, ((size_t)nf + 1) * sizeof *out->faceStart);
-        memcpy(out->faceIndex, f->idx, (size_t)f->start[nf] * sizeof *out->faceIndex);
+        if (!own) memcpy(out->faceStart, f->start, ((size_t)nf + 1) * sizeof *out->faceStart);
+        if (!own) memcpy(out->faceIndex, f->idx, (size_t)f->start[nf] * sizeof *out->faceIndex);
       } else { /* back to the input's vertex and face order (FORMAT.md#order-block) */
         uint32_t *slotToVert = malloc((size_t)nv * sizeof *slotToVert);
         if (!slotToVert) {

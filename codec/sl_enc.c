@@ -445,21 +445,40 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
     if (info) info->levelBytes[j - 1] = o->pos - mark;
   }
 
-  if (p->keepOrder) { /* FORMAT.md#order-block: bypass-coded permutation and rotations */
+  if (p->keepOrder) { /* FORMAT.md#order-block: delta-coded permutations, raw if that is not smaller */
     mark = o->pos;
-    ent_Enc e;
-    ent_encInit(&e, buf, cap);
-    int vb = (int)sl_bitlen(st->inputNv - 1), fb = (int)sl_bitlen(st->inputNf - 1);
-    for (uint32_t i = 0; i < st->inputNv; i++) ent_encBypass(&e, st->vertSlot[i], vb);
     const lift_Csr *ff = mesh_hierFaces(h, L);
+    size_t raw = 4 * (size_t)st->inputNv + 5 * (size_t)st->inputNf;
+    ent_Enc e;
+    ent_encInit(&e, buf, raw < cap ? raw : cap);
+    ent_IntModel mv, mf, mr;
+    ent_intInit(&mv);
+    ent_intInit(&mf);
+    ent_intInit(&mr);
+    int64_t prev = -1;
+    for (uint32_t i = 0; i < st->inputNv; i++) {
+      ent_encSInt(&e, &mv, (int32_t)((int64_t)st->vertSlot[i] - prev - 1));
+      prev = st->vertSlot[i];
+    }
+    prev = -1;
     for (uint32_t j = 0; j < st->inputNf; j++) {
-      ent_encBypass(&e, st->faceSlot[j], fb);
-      uint32_t deg = ff->start[st->faceSlot[j] + 1] - ff->start[st->faceSlot[j]];
-      ent_encBypass(&e, st->faceRot[j], (int)sl_bitlen(deg - 1));
+      ent_encSInt(&e, &mf, (int32_t)((int64_t)st->faceSlot[j] - prev - 1));
+      prev = st->faceSlot[j];
+      ent_encUInt(&e, &mr, st->faceRot[j]);
     }
     size_t n;
-    if (ent_encFinish(&e, &n) != ENT_OK) { rc = SL_ERR_MEMORY; goto done; }
-    write_block(o, SL_BLOCK_CODED, buf, n);
+    if (ent_encFinish(&e, &n) == ENT_OK && n < raw) {
+      write_block(o, SL_BLOCK_CODED, buf, n);
+    } else {
+      size_t at = 0;
+      for (uint32_t i = 0; i < st->inputNv; i++, at += 4) sl_put32(buf + at, st->vertSlot[i]);
+      for (uint32_t j = 0; j < st->inputNf; j++, at += 5) {
+        sl_put32(buf + at, st->faceSlot[j]);
+        buf[at + 4] = st->faceRot[j];
+      }
+      write_block(o, SL_BLOCK_RAW, buf, raw);
+    }
+    (void)ff;
     if (info) info->orderBytes = o->pos - mark;
   }
   if (info) {

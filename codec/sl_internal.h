@@ -60,12 +60,32 @@ void sl_initCoefModels(sl_CoefModels *cm);
 
 static inline uint32_t sl_bitlen(uint32_t x) { return x ? 32u - (uint32_t)__builtin_clz(x) : 0u; }
 
-/* min(bitlength(min(floor(2 sum / n), 2^24 - 1)), maxBucket), 0 for an empty list. */
+/* min(bitlength(min(floor(2 sum / n), 2^24 - 1)), maxBucket), 0 for an empty list (maxBucket < 24).
+ * Without a division: with q = floor(2 sum / n) and d = bitlength(2 sum) - bitlength(n), bitlength(q) is d + 1
+ * if 2 sum >= n * 2^d, else d (tests/t_slctx.c checks this against the definition). */
 static inline uint32_t sl_bucket(uint64_t sum, uint32_t n, uint32_t maxBucket) {
-  if (n == 0) return 0;
-  uint64_t a = 2 * sum / n;
-  uint32_t b = sl_bitlen(a > 0xffffffu ? 0xffffffu : (uint32_t)a);
+  uint64_t t = 2 * sum;
+  if (n == 0 || t < n) return 0;
+  uint32_t d = (uint32_t)(__builtin_clzll(n) - __builtin_clzll(t)); /* n fits in 32 bits: n << d <= t */
+  uint32_t b = d + (t >= (uint64_t)n << d);
   return b > maxBucket ? maxBucket : b;
+}
+
+/* Model index and prediction of the three axes of a slot from its neighbour sums (FORMAT.md#coefficients):
+ * sum and mag are the signed and absolute sums of the ns same-level neighbours, cmag the absolute sum of the
+ * nc coarser neighbours; ctxBase = (levelClass * SL_CTX_TYPES + type) * SL_CTX_SAME. */
+static inline void sl_slotFinish(int ctxBase, const int64_t sum[3], const uint64_t mag[3], uint32_t ns,
+                                 const uint64_t cmag[3], uint32_t nc, int alphaQ, int ctx[3], int32_t pred[3]) {
+  for (int a = 0; a < 3; a++) {
+    ctx[a] = (int)((ctxBase + sl_bucket(mag[a], ns, SL_CTX_SAME - 1)) * SL_CTX_COARSE +
+                   sl_bucket(cmag[a], nc, SL_CTX_COARSE - 1));
+    if (ns == 0 || alphaQ == 0) {
+      pred[a] = 0;
+    } else { /* floor((alphaQ * sum + 4 ns) / (8 ns)) */
+      int64_t d = 8 * (int64_t)ns, t = sum[a] * alphaQ + d / 2, q = t / d;
+      pred[a] = (int32_t)(q - ((t % d != 0) & (t < 0)));
+    }
+  }
 }
 
 /* Model index (FORMAT.md#coefficients) and prediction of the three axes of detail slot s, from the
@@ -94,16 +114,7 @@ static inline void sl_slotModel(const sl_LevelCtx *c, int levelClass, uint32_t s
     }
   }
   int base = (levelClass * SL_CTX_TYPES + (s >= c->typeSplit)) * SL_CTX_SAME;
-  for (int a = 0; a < 3; a++) {
-    ctx[a] = (int)((base + sl_bucket(mag[a], ns, SL_CTX_SAME - 1)) * SL_CTX_COARSE +
-                   sl_bucket(cmag[a], m1 - m0, SL_CTX_COARSE - 1));
-    if (ns == 0 || alphaQ == 0) {
-      pred[a] = 0;
-    } else { /* floor((alphaQ * sum + 4 ns) / (8 ns)) */
-      int64_t d = 8 * (int64_t)ns, t = sum[a] * alphaQ + d / 2, q = t / d;
-      pred[a] = (int32_t)(q - ((t % d != 0) & (t < 0)));
-    }
-  }
+  sl_slotFinish(base, sum, mag, ns, cmag, m1 - m0, alphaQ, ctx, pred);
 }
 /* The predictor byte that opens a coded level payload: a nibble alphaQ (0..8) per type. */
 static inline int sl_predAlpha(int predByte, uint32_t s, const sl_LevelCtx *c) {

@@ -28,7 +28,7 @@ typedef struct {
   size_t count, cap;
 } hier_Store;
 
-static void *store_alloc(hier_Store *s, size_t n, size_t size) {
+static void *store_get(hier_Store *s, size_t n, size_t size, int zero) {
   if (s->count == s->cap) {
     size_t cap = s->cap ? 2 * s->cap : 64;
     void **b = realloc(s->blocks, cap * sizeof *b);
@@ -36,10 +36,14 @@ static void *store_alloc(hier_Store *s, size_t n, size_t size) {
     s->blocks = b;
     s->cap = cap;
   }
-  void *p = calloc(n ? n : 1, size);
+  if (n == 0) n = 1;
+  void *p = zero ? calloc(n, size) : size && n > SIZE_MAX / size ? NULL : malloc(n * size);
   if (p) s->blocks[s->count++] = p;
   return p;
 }
+/* Uninitialised: for arrays that are written in full before they are read (most of them). */
+static void *store_alloc(hier_Store *s, size_t n, size_t size) { return store_get(s, n, size, 0); }
+static void *store_zalloc(hier_Store *s, size_t n, size_t size) { return store_get(s, n, size, 1); }
 
 static void store_free(hier_Store *s) {
   if (!s) return;
@@ -67,13 +71,20 @@ typedef struct {
   uint32_t *cornerEdge;     /* nh: edge of the half-edge leaving each corner               */
   uint32_t *edgeV;          /* 2*ne: (a, b) as first met                                   */
   uint32_t *edgeHe;         /* 2*ne: corner of a->b, corner of b->a (LIFT_NONE: boundary)  */
+  uint32_t deg;             /* 4 or 3 when every face has that degree (split meshes), else 0 */
+  const uint32_t *twin;     /* nh: the other half-edge's corner, when known (split meshes)  */
 } hier_Coarse;
 
+/* Corners of face f are fs[f] .. fs[f+1]-1; split meshes (deg 4 or 3) need no lookup. */
 static inline uint32_t next_corner(const hier_Coarse *c, uint32_t k) {
+  if (c->deg == 4) return (k & ~3u) | ((k + 1) & 3u);
+  if (c->deg == 3) return k % 3 == 2 ? k - 2 : k + 1;
   uint32_t f = c->cornerFace[k];
   return k + 1 < c->fs[f + 1] ? k + 1 : c->fs[f];
 }
 static inline uint32_t prev_corner(const hier_Coarse *c, uint32_t k) {
+  if (c->deg == 4) return (k & ~3u) | ((k - 1) & 3u);
+  if (c->deg == 3) return k % 3 == 0 ? k + 2 : k - 1;
   uint32_t f = c->cornerFace[k];
   return k > c->fs[f] ? k - 1 : c->fs[f + 1] - 1;
 }
@@ -96,7 +107,7 @@ static int build_edges(hier_Coarse *c, hier_Store *s, mesh_Err *err) {
   c->edgeHe = store_alloc(s, 2 * (size_t)nh, sizeof(uint32_t));
   size_t cap = 16;
   while (cap < 2 * (size_t)nh) cap *= 2;
-  uint32_t *table = store_alloc(s, cap, sizeof(uint32_t)); /* edge id + 1, 0 = empty */
+  uint32_t *table = store_zalloc(s, cap, sizeof(uint32_t)); /* edge id + 1, 0 = empty */
   if (!c->cornerFace || !c->cornerEdge || !c->edgeV || !c->edgeHe || !table)
     return fail(err, MESH_ERR_MEMORY, "out of memory building edges");
   for (uint32_t f = 0; f < c->nf; f++)
@@ -134,8 +145,71 @@ static int build_edges(hier_Coarse *c, hier_Store *s, mesh_Err *err) {
   return MESH_OK;
 }
 
+/* The other half-edge (its corner) of corner k's edge, LIFT_NONE on a boundary. */
+static inline uint32_t twin_corner(const hier_Coarse *c, uint32_t k) {
+  uint32_t e = c->cornerEdge[k];
+  return c->edgeHe[2 * e] == k ? c->edgeHe[2 * e + 1] : c->edgeHe[2 * e];
+}
+
+/* Twins of the corners of the fine mesh of a quad or triangle split of c, from c's twins (the fine faces'
+ * layout is fixed, see the header comment), so the next level's edges need no hashing. NULL: no memory. */
+static uint32_t *fine_twins(const hier_Coarse *c, lift_Topology topo) {
+  uint32_t nh = c->nh, *t = malloc(4 * (size_t)nh * sizeof *t + 1);
+  if (!t) return NULL;
+  if (topo == LIFT_TOPO_QUAD) { /* fine face kk = (c_kk, e_kk, f, e_prev(kk)), corners 4kk .. 4kk+3 */
+    for (uint32_t kk = 0; kk < nh; kk++) {
+      uint32_t ct = twin_corner(c, kk), cp = twin_corner(c, prev_corner(c, kk)), *o = t + 4 * (size_t)kk;
+      o[0] = ct == LIFT_NONE ? LIFT_NONE : 4 * next_corner(c, ct) + 3; /* c_kk -> e_kk */
+      o[1] = 4 * next_corner(c, kk) + 2;                              /* e_kk -> f    */
+      o[2] = 4 * prev_corner(c, kk) + 1;                              /* f -> e_prev  */
+      o[3] = cp == LIFT_NONE ? LIFT_NONE : 4 * cp;                    /* e_prev -> c  */
+    }
+  } else { /* triangle f: fine face 4f+i = (x_i, e_i, e_(i-1)) for i < 3, 4f+3 = (e_0, e_1, e_2) */
+    for (uint32_t f = 0; f < c->nf; f++)
+      for (uint32_t i = 0; i < 3; i++) {
+        uint32_t ct = twin_corner(c, 3 * f + i), cp = twin_corner(c, 3 * f + (i + 2) % 3), *o = t + 12 * (size_t)f;
+        /* x_i -> e_i: in the face across e_i, the fine face of x_i holds e_i -> x_i at its third corner */
+        o[3 * i] = ct == LIFT_NONE ? LIFT_NONE : 12 * (ct / 3) + 3 * ((ct % 3 + 1) % 3) + 2;
+        o[3 * i + 1] = 12 * f + 9 + (i + 2) % 3;                            /* e_i -> e_(i-1)  */
+        o[3 * i + 2] = cp == LIFT_NONE ? LIFT_NONE : 12 * (cp / 3) + 3 * (cp % 3); /* e_(i-1) -> x_i */
+        o[9 + i] = 12 * f + 3 * ((i + 1) % 3) + 1;                          /* e_i -> e_(i+1)  */
+      }
+  }
+  return t;
+}
+
+/* build_edges for a mesh whose corner twins are known (a split of a valid mesh: nothing to validate). The
+ * numbering is the same: an edge is first met at the smaller corner of its two half-edges. */
+static int edges_from_twins(hier_Coarse *c, hier_Store *s, const uint32_t *twin, mesh_Err *err) {
+  uint32_t nh = c->nh, ne = 0;
+  c->cornerFace = store_alloc(s, nh, sizeof(uint32_t));
+  c->cornerEdge = store_alloc(s, nh, sizeof(uint32_t));
+  c->edgeV = store_alloc(s, 2 * (size_t)nh, sizeof(uint32_t));
+  c->edgeHe = store_alloc(s, 2 * (size_t)nh, sizeof(uint32_t));
+  if (!c->cornerFace || !c->cornerEdge || !c->edgeV || !c->edgeHe)
+    return fail(err, MESH_ERR_MEMORY, "out of memory building edges");
+  for (uint32_t f = 0; f < c->nf; f++)
+    for (uint32_t k = c->fs[f]; k < c->fs[f + 1]; k++) c->cornerFace[k] = f;
+  for (uint32_t k = 0; k < nh; k++) {
+    uint32_t t = twin[k];
+    if (t != LIFT_NONE && t < k) {
+      c->cornerEdge[k] = c->cornerEdge[t];
+      continue;
+    }
+    c->edgeV[2 * ne] = c->fi[k];
+    c->edgeV[2 * ne + 1] = c->fi[next_corner(c, k)];
+    c->edgeHe[2 * ne] = k;
+    c->edgeHe[2 * ne + 1] = t;
+    c->cornerEdge[k] = ne++;
+  }
+  c->ne = ne;
+  return MESH_OK;
+}
+
 /* Rings in rotation order: ringEdge (edge ids), ringVert, ringFace (coarse faces) and ringCorner (the corner
- * of v in ringFace). Row v has deg(v) edges; faces: deg(v) (interior) or deg(v) - 1 (boundary). */
+ * of v in ringFace). Row v has deg(v) edges; faces: deg(v) (interior) or deg(v) - 1 (boundary).
+ * The primal levels keep the rings as their vertex tables, so build_rings writes them into the level's store
+ * with the slot offsets already added (edge slot = edgeBase + edge, face entry = faceBase + face). */
 typedef struct {
   uint32_t *start;    /* nv+1, edges per vertex                */
   uint32_t *edge, *vert;
@@ -144,14 +218,15 @@ typedef struct {
   uint8_t *boundary;
 } hier_Rings;
 
-static int build_rings(const hier_Coarse *c, hier_Store *s, hier_Rings *r, mesh_Err *err) {
+static int build_rings(const hier_Coarse *c, hier_Store *s, hier_Store *keep, uint32_t edgeBase, uint32_t faceBase,
+                       hier_Rings *r, mesh_Err *err) {
   uint32_t nv = c->nv, nh = c->nh;
   uint32_t *firstCorner = store_alloc(s, nv, sizeof(uint32_t));
-  uint32_t *cornerCount = store_alloc(s, nv, sizeof(uint32_t));
+  uint32_t *cornerCount = store_zalloc(s, nv, sizeof(uint32_t));
   uint32_t *bstart = store_alloc(s, nv, sizeof(uint32_t)); /* corner whose outgoing edge is boundary */
-  r->start = store_alloc(s, (size_t)nv + 1, sizeof(uint32_t));
-  r->fstart = store_alloc(s, (size_t)nv + 1, sizeof(uint32_t));
-  r->boundary = store_alloc(s, nv, 1);
+  r->start = store_alloc(keep, (size_t)nv + 1, sizeof(uint32_t));
+  r->fstart = store_alloc(keep, (size_t)nv + 1, sizeof(uint32_t));
+  r->boundary = store_alloc(keep, nv, 1);
   if (!firstCorner || !cornerCount || !bstart || !r->start || !r->fstart || !r->boundary)
     return fail(err, MESH_ERR_MEMORY, "out of memory building rings");
   for (uint32_t v = 0; v < nv; v++) firstCorner[v] = bstart[v] = LIFT_NONE;
@@ -177,9 +252,9 @@ static int build_rings(const hier_Coarse *c, hier_Store *s, hier_Rings *r, mesh_
   }
   r->start[nv] = edges;
   r->fstart[nv] = faces;
-  r->edge = store_alloc(s, edges, sizeof(uint32_t));
-  r->vert = store_alloc(s, edges, sizeof(uint32_t));
-  r->face = store_alloc(s, faces, sizeof(uint32_t));
+  r->edge = store_alloc(keep, edges, sizeof(uint32_t));
+  r->vert = store_alloc(keep, edges, sizeof(uint32_t));
+  r->face = store_alloc(keep, faces, sizeof(uint32_t));
   r->corner = store_alloc(s, faces, sizeof(uint32_t));
   if (!r->edge || !r->vert || !r->face || !r->corner)
     return fail(err, MESH_ERR_MEMORY, "out of memory building rings");
@@ -189,15 +264,15 @@ static int build_rings(const hier_Coarse *c, hier_Store *s, hier_Rings *r, mesh_
     for (;;) {
       if (nf == nfEnd)
         return fail(err, MESH_ERR_INVALID, "vertex %u is non-manifold (its faces form several fans)", v);
-      r->edge[ne] = c->cornerEdge[k];
+      r->edge[ne] = edgeBase + c->cornerEdge[k];
       r->vert[ne++] = c->fi[next_corner(c, k)];
-      r->face[nf] = c->cornerFace[k];
+      r->face[nf] = faceBase + c->cornerFace[k];
       r->corner[nf++] = k;
       uint32_t kp = prev_corner(c, k), ep = c->cornerEdge[kp];
       /* the face across edge (p, v) holds v -> p; that half-edge's corner is v's corner there */
-      uint32_t other = c->edgeHe[2 * ep] == kp ? c->edgeHe[2 * ep + 1] : c->edgeHe[2 * ep];
+      uint32_t other = c->twin ? c->twin[kp] : c->edgeHe[2 * ep] == kp ? c->edgeHe[2 * ep + 1] : c->edgeHe[2 * ep];
       if (other == LIFT_NONE) { /* reached the closing boundary edge */
-        r->edge[ne] = ep;
+        r->edge[ne] = edgeBase + ep;
         r->vert[ne++] = c->fi[kp];
         break;
       }
@@ -220,16 +295,6 @@ static int csr_alloc(hier_Store *s, lift_Csr *out, uint32_t rows, uint64_t entri
   return *start && *idx;
 }
 
-/* Copy ring rows, mapping each entry through base + table[entry] (or base + entry if table is NULL). */
-static int ring_csr(hier_Store *s, lift_Csr *out, uint32_t nv, const uint32_t *rstart, const uint32_t *ridx,
-                    uint32_t base) {
-  uint32_t *st, *ix;
-  if (!csr_alloc(s, out, nv, rstart[nv], &st, &ix)) return 0;
-  memcpy(st, rstart, ((size_t)nv + 1) * sizeof *st);
-  for (uint32_t i = 0; i < rstart[nv]; i++) ix[i] = base + ridx[i];
-  return 1;
-}
-
 static int build_level(mesh_Hier *h, int k, const hier_Coarse *c, const hier_Rings *r, hier_Store *s,
                        mesh_Err *err) {
   lift_Level *lv = &h->lev[k];
@@ -248,23 +313,22 @@ static int build_level(mesh_Hier *h, int k, const hier_Coarse *c, const hier_Rin
     ok = ok && ev;
     if (ok) memcpy(ev, c->edgeV, 2 * (size_t)ne * sizeof *ev);
     lv->edgeVerts = ev;
-    ok = ok && csr_alloc(s, &lv->faceVerts, nf, nh, &st, &ix);
+    /* the coarse faces (the base copy or the previous level's fine faces) and the rings live in this
+     * hierarchy's store already: the level shares them */
+    lift_Csr fv = {nf, c->fs, c->fi}, ve = {nv, r->start, r->edge}, vv = {nv, r->start, r->vert},
+             vf = {nv, r->fstart, r->face};
+    lv->faceVerts = fv;
+    lv->vertEdges = ve;
+    lv->vertVerts = vv;
+    lv->vertFaces = vf;
+    lv->vertBoundary = r->boundary;
+    ix = ok ? store_alloc(s, nh, sizeof(uint32_t)) : NULL;
+    ok = ok && ix;
     if (ok) {
-      memcpy(st, c->fs, ((size_t)nf + 1) * sizeof *st);
-      memcpy(ix, c->fi, (size_t)nh * sizeof *ix);
-    }
-    ok = ok && csr_alloc(s, &lv->faceEdges, nf, nh, &st, &ix);
-    if (ok) {
-      memcpy(st, c->fs, ((size_t)nf + 1) * sizeof *st);
       for (uint32_t i = 0; i < nh; i++) ix[i] = nv + c->cornerEdge[i];
+      lift_Csr fe = {nf, c->fs, ix};
+      lv->faceEdges = fe;
     }
-    ok = ok && ring_csr(s, &lv->vertEdges, nv, r->start, r->edge, nv);
-    ok = ok && ring_csr(s, &lv->vertVerts, nv, r->start, r->vert, 0);
-    ok = ok && ring_csr(s, &lv->vertFaces, nv, r->fstart, r->face, h->topo == LIFT_TOPO_QUAD ? nv + ne : 0);
-    uint8_t *bd = store_alloc(s, nv, 1);
-    ok = ok && bd;
-    if (ok) memcpy(bd, r->boundary, nv);
-    lv->vertBoundary = bd;
   }
   if (!ok) return fail(err, MESH_ERR_MEMORY, "out of memory building level %d", k);
 
@@ -317,17 +381,10 @@ static int build_level(mesh_Hier *h, int k, const hier_Coarse *c, const hier_Rin
     for (uint32_t kk = 0; kk < nh; kk++)
       if (slot[kk] == LIFT_NONE) slot[kk] = next++;
     lv->nFine = nh;
-    int okd = csr_alloc(s, &lv->faceVerts, nf, nh, &st, &ix);
-    if (okd) {
-      memcpy(st, c->fs, ((size_t)nf + 1) * sizeof *st);
-      memcpy(ix, c->fi, (size_t)nh * sizeof *ix);
-    }
-    okd = okd && csr_alloc(s, &lv->faceCorners, nf, nh, &st, &ix);
-    if (okd) {
-      memcpy(st, c->fs, ((size_t)nf + 1) * sizeof *st);
-      memcpy(ix, slot, (size_t)nh * sizeof *ix);
-    }
-    okd = okd && csr_alloc(s, &lv->vertCorners, nv, r->fstart[nv], &st, &ix);
+    lift_Csr fv = {nf, c->fs, c->fi}, fc = {nf, c->fs, slot}; /* shared, as for the primal levels */
+    lv->faceVerts = fv;
+    lv->faceCorners = fc;
+    int okd = csr_alloc(s, &lv->vertCorners, nv, r->fstart[nv], &st, &ix); /* the dual's rings are scratch */
     if (okd) {
       memcpy(st, r->fstart, ((size_t)nv + 1) * sizeof *st);
       for (uint32_t i = 0; i < r->fstart[nv]; i++) ix[i] = slot[r->corner[i]];
@@ -389,6 +446,22 @@ const lift_Csr *mesh_hierFaces(const mesh_Hier *h, int k) {
   return k == 0 ? &h->baseFaces : &h->lev[k - 1].fineFaces;
 }
 
+int mesh_hierTakeFaces(mesh_Hier *h, uint32_t **start, uint32_t **idx) {
+  const lift_Csr *f = mesh_hierFaces(h, h ? h->levels : 0);
+  hier_Store *s = h ? h->priv : NULL;
+  if (!f || !s) return -1;
+  size_t is = s->count, ii = s->count;
+  for (size_t i = 0; i < s->count; i++) {
+    if (s->blocks[i] == f->start) is = i;
+    if (s->blocks[i] == f->idx) ii = i;
+  }
+  if (is == s->count || ii == s->count || is == ii) return -1;
+  *start = s->blocks[is];
+  *idx = s->blocks[ii];
+  s->blocks[is] = s->blocks[ii] = NULL; /* free(NULL) in store_free */
+  return 0;
+}
+
 void mesh_freeHier(mesh_Hier *h) {
   if (!h) return;
   store_free(h->priv);
@@ -435,11 +508,14 @@ int mesh_buildHier(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, ui
   memcpy(bi, faceIdx, (size_t)faceStart[nf] * sizeof *bi);
 
   /* Edges and rings of each coarse mesh are scratch: they live in a temporary store, freed per level. */
-  hier_Coarse c = {nv, nf, faceStart[nf], bs, bi, 0, NULL, NULL, NULL, NULL};
+  hier_Coarse c = {nv, nf, faceStart[nf], bs, bi, 0, NULL, NULL, NULL, NULL, 0, NULL};
+  uint32_t *twin = NULL; /* corner twins of c when it is a quad or triangle split (levels >= 1) */
   for (int k = 0; k < levels || k == 0; k++) {
     hier_Store *tmp = calloc(1, sizeof *tmp);
-    if (!tmp) goto fail_mem;
-    if ((rc = build_edges(&c, tmp, err)) < 0) { store_free(tmp); goto fail_rc; }
+    if (!tmp) { free(twin); goto fail_mem; }
+    rc = twin ? edges_from_twins(&c, tmp, twin, err) : build_edges(&c, tmp, err);
+    c.twin = twin;
+    if (rc < 0) { store_free(tmp); free(twin); goto fail_rc; }
     if (k == 0) {
       if (topo == LIFT_TOPO_DUAL)
         for (uint32_t e = 0; e < c.ne && rc >= 0; e++)
@@ -450,14 +526,23 @@ int mesh_buildHier(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, ui
     }
     hier_Rings r;
     memset(&r, 0, sizeof r);
-    if (rc >= 0) rc = build_rings(&c, tmp, &r, err); /* also validates the base when levels == 0 */
+    /* the primal levels keep their rings as vertex tables: build them in the hierarchy's store */
+    int keepRings = k < levels && topo != LIFT_TOPO_DUAL;
+    uint32_t edgeBase = keepRings ? c.nv : 0, faceBase = keepRings && topo == LIFT_TOPO_QUAD ? c.nv + c.ne : 0;
+    if (rc >= 0) rc = build_rings(&c, tmp, keepRings ? s : tmp, edgeBase, faceBase, &r, err); /* also validates the base */
     if (rc >= 0 && k < levels) rc = build_level(h, k, &c, &r, s, err);
+    uint32_t *nextTwin = NULL;
+    if (rc >= 0 && k + 1 < levels && topo != LIFT_TOPO_DUAL && !(nextTwin = fine_twins(&c, topo)))
+      rc = fail(err, MESH_ERR_MEMORY, "out of memory");
     store_free(tmp);
+    free(twin);
+    twin = nextTwin;
     if (rc < 0) goto fail_rc;
     if (k == levels) break;
     const lift_Level *lv = &h->lev[k];
+    uint32_t deg = topo == LIFT_TOPO_QUAD ? 4 : topo == LIFT_TOPO_TRI ? 3 : 0; /* every fine face */
     hier_Coarse nc = {lv->nFine, lv->fineFaces.rows, lv->fineFaces.start[lv->fineFaces.rows],
-                      lv->fineFaces.start, lv->fineFaces.idx, 0, NULL, NULL, NULL, NULL};
+                      lv->fineFaces.start, lv->fineFaces.idx, 0, NULL, NULL, NULL, NULL, deg, NULL};
     c = nc;
   }
   return MESH_OK;

@@ -33,6 +33,9 @@ int mesh_buildHier(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, ui
                    const uint32_t *faceStart, const uint32_t *faceIdx, uint64_t maxVertices,
                    mesh_Err *err);
 void mesh_freeHier(mesh_Hier *h); /* accepts a zeroed struct */
+/* Hands the finest level's face arrays (start, idx) over to the caller, who frees them with free(); the
+ * hierarchy keeps pointing at them, so afterwards it may only be freed. 0, or -1 (nothing changed). */
+int mesh_hierTakeFaces(mesh_Hier *h, uint32_t **start, uint32_t **idx);
 
 /* Result of detection: the input mesh is the `levels`-fold refinement of the base mesh. */
 typedef struct {

@@ -22,8 +22,8 @@ static sl_Mesh view(const mesh_Mesh *m) {
   return s;
 }
 
-/* Refine base L times (topology topo) and give the finest level coordinates: random within +-range, or
- * smooth (a paraboloid-like function of the slot) when range == 0. Caller frees with mesh_free. */
+/* Refine base L times (topology topo) and give the finest level coordinates: random within +-range, or a
+ * fixed pattern of the slot with distinct positions when range == 0. Caller frees with mesh_free. */
 static int refined(mesh_Mesh *out, const mesh_Mesh *base, lift_Topology topo, int L, int32_t range,
                    unsigned long long *seed) {
   mesh_Hier h;
@@ -39,7 +39,8 @@ static int refined(mesh_Mesh *out, const mesh_Mesh *base, lift_Topology topo, in
   memcpy(out->faceIdx, f->idx, (size_t)f->start[f->rows] * 4);
   for (size_t i = 0; i < 3 * (size_t)out->nv; i++) {
     if (range) out->ipos[i] = (int32_t)(t_rand(seed) % (2 * (uint64_t)range + 1)) - range;
-    else out->ipos[i] = (int32_t)((i * 2654435761u) % 2001) - 1000;
+    else out->ipos[i] = i % 3 == 0 ? (int32_t)(i / 3) - (int32_t)(out->nv / 2) /* distinct positions */
+                                   : (int32_t)((i * 2654435761u) % 2001) - 1000;
   }
   mesh_freeHier(&h);
   return 0;
@@ -141,6 +142,40 @@ static void roundTrip(t_Counts *tc, const mesh_Mesh *m, int scheme, const char *
   }
 }
 
+/* Shuffle vertices and faces and rotate each face: the detection must undo it, keepOrder restore it. */
+static void shuffle(mesh_Mesh *m, unsigned long long *seed) {
+  uint32_t *perm = malloc((size_t)m->nv * 4), *inv = malloc((size_t)m->nv * 4);
+  for (uint32_t i = 0; i < m->nv; i++) perm[i] = i;
+  for (uint32_t i = m->nv - 1; i > 0; i--) {
+    uint32_t j = (uint32_t)(t_rand(seed) % (i + 1)), t = perm[i];
+    perm[i] = perm[j];
+    perm[j] = t;
+  }
+  int32_t *pos = malloc(12 * (size_t)m->nv);
+  for (uint32_t i = 0; i < m->nv; i++) {
+    inv[perm[i]] = i;
+    memcpy(pos + 3 * (size_t)i, m->ipos + 3 * (size_t)perm[i], 12);
+  }
+  memcpy(m->ipos, pos, 12 * (size_t)m->nv);
+  uint32_t *fs = malloc(4 * ((size_t)m->nf + 1)), *fi = malloc(4 * (size_t)m->faceStart[m->nf]), *fo = malloc(4 * (size_t)m->nf);
+  for (uint32_t j = 0; j < m->nf; j++) fo[j] = j;
+  for (uint32_t j = m->nf - 1; j > 0; j--) {
+    uint32_t k = (uint32_t)(t_rand(seed) % (j + 1)), t = fo[j];
+    fo[j] = fo[k];
+    fo[k] = t;
+  }
+  uint32_t c = 0;
+  for (uint32_t j = 0; j < m->nf; j++) {
+    uint32_t a = m->faceStart[fo[j]], deg = m->faceStart[fo[j] + 1] - a, r = (uint32_t)(t_rand(seed) % deg);
+    fs[j] = c;
+    for (uint32_t t = 0; t < deg; t++) fi[c++] = inv[m->faceIdx[a + (r + t) % deg]];
+  }
+  fs[m->nf] = c;
+  memcpy(m->faceStart, fs, 4 * ((size_t)m->nf + 1));
+  memcpy(m->faceIdx, fi, 4 * (size_t)c);
+  free(perm); free(inv); free(pos); free(fs); free(fi); free(fo);
+}
+
 static const int k_quadSchemes[] = {SL_SCHEME_LINEAR, SL_SCHEME_CUBIC, SL_SCHEME_QUINTIC, SL_SCHEME_CATMULL_CLARK,
                                     SL_SCHEME_INTERP_QUAD, SL_SCHEME_AUTO};
 static const int k_triSchemes[] = {SL_SCHEME_LOOP, SL_SCHEME_INTERP_TRI, SL_SCHEME_AUTO};
@@ -177,16 +212,19 @@ static void testRoundTrips(t_Counts *tc) {
       char what[96];
       snprintf(what, sizeof what, "base %d L=%d range %d", b, L, range);
       if (refined(&q, &base[b], LIFT_TOPO_QUAD, L, range, &seed) == 0) {
+        if (L == 2) shuffle(&q, &seed); /* arbitrary input order */
         for (size_t i = 0; i < sizeof k_quadSchemes / sizeof k_quadSchemes[0]; i++)
           if (available(&q, k_quadSchemes[i])) roundTrip(tc, &q, k_quadSchemes[i], what);
         mesh_free(&q);
       }
       if (refined(&t, &tri, LIFT_TOPO_TRI, L, range, &seed) == 0) {
+        if (L != 2) shuffle(&t, &seed);
         for (size_t i = 0; i < sizeof k_triSchemes / sizeof k_triSchemes[0]; i++)
           if (available(&t, k_triSchemes[i])) roundTrip(tc, &t, k_triSchemes[i], what);
         mesh_free(&t);
       }
       if (b != 2 && refined(&dmesh, &base[b], LIFT_TOPO_DUAL, L, range, &seed) == 0) {
+        if (L == 3) shuffle(&dmesh, &seed);
         for (size_t i = 0; i < sizeof k_dualSchemes / sizeof k_dualSchemes[0]; i++)
           if (available(&dmesh, k_dualSchemes[i])) roundTrip(tc, &dmesh, k_dualSchemes[i], what);
         mesh_free(&dmesh);
