@@ -279,11 +279,11 @@ int cmd_encode(int argc, char **argv) {
     else if (!strcmp(a, "--keep-order")) p.keepOrder = 1;
     else if (!strcmp(a, "--best")) p.best = 1;
     else if (!strcmp(a, "-q")) quiet = 1;
-    else if (a[0] == '-' && a[1]) { cli_fail("encode", "unknown or incomplete option '%s'", a); encodeUsage(stderr); return 2; }
+    else if (a[0] == '-' && a[1]) return cli_fail("encode", "unknown or incomplete option '%s' (see sublift encode --help)", a), 2;
     else if (!in) in = a;
     else return cli_fail("encode", "more than one input file"), 2;
   }
-  if (!in || !out) { encodeUsage(stderr); return 2; }
+  if (!in || !out) return cli_fail("encode", "need an input mesh and -o OUT.slift (see sublift encode --help)"), 2;
   if (bits && step > 0) return cli_fail("encode", "give --bits or --step, not both"), 2;
   mesh_Mesh m;
   if (loadMesh("encode", in, bits, step, &m)) return 1;
@@ -370,11 +370,11 @@ int cmd_decode(int argc, char **argv) {
     else if (!strcmp(a, "-o") && i + 1 < argc) out = argv[++i];
     else if (!strcmp(a, "--level") && i + 1 < argc) { if (parseInt("decode", a, argv[++i], 0, SL_MAX_LEVELS, &level)) return 2; }
     else if (!strcmp(a, "--int")) asInt = 1;
-    else if (a[0] == '-' && a[1]) { cli_fail("decode", "unknown or incomplete option '%s'", a); decodeUsage(stderr); return 2; }
+    else if (a[0] == '-' && a[1]) return cli_fail("decode", "unknown or incomplete option '%s' (see sublift decode --help)", a), 2;
     else if (!in) in = a;
     else return cli_fail("decode", "more than one input file"), 2;
   }
-  if (!in || !out) { decodeUsage(stderr); return 2; }
+  if (!in || !out) return cli_fail("decode", "need an input stream and -o OUT.{ply,obj,off} (see sublift decode --help)"), 2;
   uint8_t *buf;
   size_t n;
   char why[512];
