@@ -44,6 +44,12 @@ typedef struct {
 } mesh_Mesh;
 
 void mesh_free(mesh_Mesh *m);          /* frees arrays and zeroes *m; accepts a zeroed mesh */
+/* Write a formatted one-line reason into err (may be NULL) and return code: `return mesh_fail(err, ...)`. */
+int mesh_fail(mesh_Err *err, int code, const char *fmt, ...)
+#if defined(__GNUC__)
+  __attribute__((format(printf, 3, 4)))
+#endif
+  ;
 
 /* ---- file I/O (mesh_io.c) -------------------------------------------------------------------------
  * Readers take OBJ, PLY (ascii, binary little/big endian) and OFF. Integer PLY coordinates are kept

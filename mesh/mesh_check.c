@@ -8,15 +8,6 @@
 #include <string.h>
 #include "mesh.h"
 
-static int fail(mesh_Err *err, int code, const char *fmt, ...) {
-  if (err) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err->msg, sizeof err->msg, fmt, ap);
-    va_end(ap);
-  }
-  return code;
-}
 
 typedef struct {
   const mesh_Mesh *m;
@@ -59,7 +50,7 @@ static int topoBuild(Topo *t, const mesh_Mesh *m, mesh_Err *err) {
     free(bucket);
     free(keys);
     topoFree(t);
-    return fail(err, MESH_ERR_MEMORY, "out of memory (%u corners)", t->H);
+    return mesh_fail(err, MESH_ERR_MEMORY, "out of memory (%u corners)", t->H);
   }
   for (uint32_t f = 0; f < m->nf; f++)
     for (uint32_t h = m->faceStart[f]; h < m->faceStart[f + 1]; h++) t->faceOf[h] = f;
@@ -107,25 +98,25 @@ static uint32_t groupLen(const Topo *t, uint32_t i) {
 }
 
 static int checkFaces(const mesh_Mesh *m, int degrees, mesh_Err *err) {
-  if (!m || !m->faceStart || (m->nv && !m->ipos && !m->fpos)) return fail(err, MESH_ERR_PARAM, "mesh: missing arrays");
-  if (m->faceStart[0] != 0) return fail(err, MESH_ERR_INVALID, "faceStart[0] is not 0");
-  if (m->faceStart[m->nf] && !m->faceIdx) return fail(err, MESH_ERR_PARAM, "mesh: missing faceIdx");
+  if (!m || !m->faceStart || (m->nv && !m->ipos && !m->fpos)) return mesh_fail(err, MESH_ERR_PARAM, "mesh: missing arrays");
+  if (m->faceStart[0] != 0) return mesh_fail(err, MESH_ERR_INVALID, "faceStart[0] is not 0");
+  if (m->faceStart[m->nf] && !m->faceIdx) return mesh_fail(err, MESH_ERR_PARAM, "mesh: missing faceIdx");
   for (uint32_t f = 0; f < m->nf; f++) {
     uint32_t s = m->faceStart[f], e = m->faceStart[f + 1];
     /* faceStart[nf] is taken as the length of faceIdx */
-    if (e < s || e > m->faceStart[m->nf]) return fail(err, MESH_ERR_INVALID, "face %u: bad faceStart", f);
+    if (e < s || e > m->faceStart[m->nf]) return mesh_fail(err, MESH_ERR_INVALID, "face %u: bad faceStart", f);
     for (uint32_t j = s; j < e; j++)
       if (m->faceIdx[j] >= m->nv)
-        return fail(err, MESH_ERR_INVALID, "face %u: corner %u refers to vertex %u, but there are only %u vertices",
+        return mesh_fail(err, MESH_ERR_INVALID, "face %u: corner %u refers to vertex %u, but there are only %u vertices",
                     f, j - s, m->faceIdx[j], m->nv);
     if (!degrees) continue;
-    if (e - s < 3) return fail(err, MESH_ERR_INVALID, "face %u has %u corners (at least 3 needed)", f, e - s);
+    if (e - s < 3) return mesh_fail(err, MESH_ERR_INVALID, "face %u has %u corners (at least 3 needed)", f, e - s);
     if (e - s > MESH_MAX_FACE_DEGREE)
-      return fail(err, MESH_ERR_INVALID, "face %u has %u corners (limit %u)", f, e - s, MESH_MAX_FACE_DEGREE);
+      return mesh_fail(err, MESH_ERR_INVALID, "face %u has %u corners (limit %u)", f, e - s, MESH_MAX_FACE_DEGREE);
     for (uint32_t j = s; j < e; j++)
       for (uint32_t k = j + 1; k < e; k++)
         if (m->faceIdx[j] == m->faceIdx[k])
-          return fail(err, MESH_ERR_INVALID, "face %u uses vertex %u twice (corners %u and %u)", f, m->faceIdx[j], j - s, k - s);
+          return mesh_fail(err, MESH_ERR_INVALID, "face %u uses vertex %u twice (corners %u and %u)", f, m->faceIdx[j], j - s, k - s);
   }
   return 0;
 }
@@ -148,7 +139,7 @@ static int checkTopo(Topo *t, unsigned flags, mesh_Err *err) {
   for (uint32_t i = 0; i < t->H;) {
     uint32_t n = groupLen(t, i), h = t->order[i];
     if (n > 2)
-      return fail(err, MESH_ERR_INVALID, "non-manifold edge (%u,%u): used by %u faces (faces %u, %u, %u%s)",
+      return mesh_fail(err, MESH_ERR_INVALID, "non-manifold edge (%u,%u): used by %u faces (faces %u, %u, %u%s)",
                   heFrom(t, h), heTo(t, h), n, t->faceOf[h], t->faceOf[t->order[i + 1]], t->faceOf[t->order[i + 2]],
                   n > 3 ? ", ..." : "");
     i += n;
@@ -158,7 +149,7 @@ static int checkTopo(Topo *t, unsigned flags, mesh_Err *err) {
     if (n == 2) {
       uint32_t g = t->order[i + 1];
       if (heFrom(t, h) == heFrom(t, g))
-        return fail(err, MESH_ERR_INVALID,
+        return mesh_fail(err, MESH_ERR_INVALID,
                     "inconsistent orientation: edge %u->%u is used in the same direction by faces %u and %u",
                     heFrom(t, h), heTo(t, h), t->faceOf[h], t->faceOf[g]);
       t->twin[h] = g;
@@ -172,7 +163,7 @@ static int checkTopo(Topo *t, unsigned flags, mesh_Err *err) {
   if (!uf || !fans) {
     free(uf);
     free(fans);
-    return fail(err, MESH_ERR_MEMORY, "out of memory");
+    return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
   }
   for (uint32_t h = 0; h < t->H; h++) {
     uf[h] = h;
@@ -182,9 +173,9 @@ static int checkTopo(Topo *t, unsigned flags, mesh_Err *err) {
     if (t->twin[h] != LIFT_NONE && ufUnion(uf, h, heNext(t, t->twin[h]))) fans[heFrom(t, h)]--;
   int r = 0;
   for (uint32_t v = 0; v < m->nv && !r; v++) {
-    if (fans[v] > 1) r = fail(err, MESH_ERR_INVALID, "non-manifold vertex %u: its faces form %u separate fans", v, fans[v]);
+    if (fans[v] > 1) r = mesh_fail(err, MESH_ERR_INVALID, "non-manifold vertex %u: its faces form %u separate fans", v, fans[v]);
     else if (fans[v] == 0 && !(flags & MESH_ALLOW_UNREFERENCED))
-      r = fail(err, MESH_ERR_INVALID, "vertex %u is not used by any face", v);
+      r = mesh_fail(err, MESH_ERR_INVALID, "vertex %u is not used by any face", v);
   }
   free(uf);
   free(fans);
@@ -202,7 +193,7 @@ int mesh_validate(const mesh_Mesh *m, unsigned flags, mesh_Err *err) {
 }
 
 int mesh_stats(mesh_Stats *s, const mesh_Mesh *m, mesh_Err *err) {
-  if (!s) return fail(err, MESH_ERR_PARAM, "mesh_stats: NULL stats");
+  if (!s) return mesh_fail(err, MESH_ERR_PARAM, "mesh_stats: NULL stats");
   memset(s, 0, sizeof *s);
   int r = checkFaces(m, 0, err);
   if (r) return r;
@@ -239,7 +230,7 @@ int mesh_stats(mesh_Stats *s, const mesh_Mesh *m, mesh_Err *err) {
   /* per component (indexed by root vertex): V, E, F, boundary loops */
   int64_t *cv = calloc(m->nv ? m->nv : 1, 4 * sizeof *cv);
   if (!val || !comp || !bOut || !used || !cv) {
-    r = fail(err, MESH_ERR_MEMORY, "out of memory");
+    r = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
     goto done;
   }
   for (uint32_t v = 0; v < m->nv; v++) { comp[v] = v; bOut[v] = LIFT_NONE; }

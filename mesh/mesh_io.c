@@ -11,15 +11,6 @@
 #include <string.h>
 #include "mesh.h"
 
-static int fail(mesh_Err *err, int code, const char *fmt, ...) {
-  if (err) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err->msg, sizeof err->msg, fmt, ap);
-    va_end(ap);
-  }
-  return code;
-}
 
 void mesh_free(mesh_Mesh *m) {
   if (!m) return;
@@ -51,11 +42,11 @@ static void b_free(Build *b) {
 static int b_growV(Build *b, uint32_t need) {
   if (need <= b->capV) return 0;
   if (need > MESH_MAX_VERTICES)
-    return fail(b->err, MESH_ERR_LIMIT, "more than %u vertices", MESH_MAX_VERTICES);
+    return mesh_fail(b->err, MESH_ERR_LIMIT, "more than %u vertices", MESH_MAX_VERTICES);
   uint32_t cap = b->capV ? b->capV : 64;
   while (cap < need) cap = cap > MESH_MAX_VERTICES / 2 ? MESH_MAX_VERTICES : cap * 2;
   double *p = realloc(b->pos, (size_t)cap * 3 * sizeof *p);
-  if (!p) return fail(b->err, MESH_ERR_MEMORY, "out of memory (%u vertices)", cap);
+  if (!p) return mesh_fail(b->err, MESH_ERR_MEMORY, "out of memory (%u vertices)", cap);
   b->pos = p;
   b->capV = cap;
   return 0;
@@ -63,11 +54,11 @@ static int b_growV(Build *b, uint32_t need) {
 
 static int b_growF(Build *b, uint32_t need) {
   if (need <= b->capF) return 0;
-  if (need > MESH_MAX_FACES) return fail(b->err, MESH_ERR_LIMIT, "more than %u faces", MESH_MAX_FACES);
+  if (need > MESH_MAX_FACES) return mesh_fail(b->err, MESH_ERR_LIMIT, "more than %u faces", MESH_MAX_FACES);
   uint32_t cap = b->capF ? b->capF : 64;
   while (cap < need) cap = cap > MESH_MAX_FACES / 2 ? MESH_MAX_FACES : cap * 2;
   uint32_t *p = realloc(b->fs, ((size_t)cap + 1) * sizeof *p);
-  if (!p) return fail(b->err, MESH_ERR_MEMORY, "out of memory (%u faces)", cap);
+  if (!p) return mesh_fail(b->err, MESH_ERR_MEMORY, "out of memory (%u faces)", cap);
   if (!b->fs) p[0] = 0;
   b->fs = p;
   b->capF = cap;
@@ -91,14 +82,14 @@ static int b_beginFace(Build *b) {
 
 static int b_addCorner(Build *b, uint32_t v) {
   if (b->nc - b->fs[b->nf] >= MESH_MAX_FACE_DEGREE)
-    return fail(b->err, MESH_ERR_LIMIT, "face %u has more than %u corners", b->nf, MESH_MAX_FACE_DEGREE);
+    return mesh_fail(b->err, MESH_ERR_LIMIT, "face %u has more than %u corners", b->nf, MESH_MAX_FACE_DEGREE);
   if (b->nc >= b->capC) {
     if (b->nc >= MESH_MAX_CORNERS)
-      return fail(b->err, MESH_ERR_LIMIT, "more than %u face corners", MESH_MAX_CORNERS);
+      return mesh_fail(b->err, MESH_ERR_LIMIT, "more than %u face corners", MESH_MAX_CORNERS);
     uint32_t cap = b->capC ? b->capC : 256;
     while (cap <= b->nc) cap = cap > MESH_MAX_CORNERS / 2 ? MESH_MAX_CORNERS : cap * 2;
     uint32_t *p = realloc(b->fi, (size_t)cap * sizeof *p);
-    if (!p) return fail(b->err, MESH_ERR_MEMORY, "out of memory (%u corners)", cap);
+    if (!p) return mesh_fail(b->err, MESH_ERR_MEMORY, "out of memory (%u corners)", cap);
     b->fi = p;
     b->capC = cap;
   }
@@ -119,20 +110,20 @@ static int b_finish(Build *b, mesh_Mesh *m) {
   memset(m, 0, sizeof *m);
   if (b->nf == 0 && !b->fs) {
     b->fs = malloc(sizeof *b->fs);
-    if (!b->fs) return fail(b->err, MESH_ERR_MEMORY, "out of memory");
+    if (!b->fs) return mesh_fail(b->err, MESH_ERR_MEMORY, "out of memory");
     b->fs[0] = 0;
   }
   if (allInt) {
     int32_t *ip = malloc((n3 ? n3 : 1) * sizeof *ip);
-    if (!ip) return fail(b->err, MESH_ERR_MEMORY, "out of memory (%u vertices)", b->nv);
+    if (!ip) return mesh_fail(b->err, MESH_ERR_MEMORY, "out of memory (%u vertices)", b->nv);
     for (size_t i = 0; i < n3; i++) ip[i] = (int32_t)b->pos[i];
     free(b->pos);
     m->ipos = ip;
   } else {
     if (b->hasQuant)
-      return fail(b->err, MESH_ERR_FORMAT, "sublift quant comment on a mesh with non-integer coordinates");
+      return mesh_fail(b->err, MESH_ERR_FORMAT, "sublift quant comment on a mesh with non-integer coordinates");
     m->fpos = b->pos ? b->pos : malloc(sizeof(double));
-    if (!m->fpos) return fail(b->err, MESH_ERR_MEMORY, "out of memory");
+    if (!m->fpos) return mesh_fail(b->err, MESH_ERR_MEMORY, "out of memory");
   }
   b->pos = NULL;
   m->nv = b->nv;
@@ -142,7 +133,7 @@ static int b_finish(Build *b, mesh_Mesh *m) {
   b->fs = b->fi = NULL;
   if (!m->faceIdx) {
     mesh_free(m);
-    return fail(b->err, MESH_ERR_MEMORY, "out of memory");
+    return mesh_fail(b->err, MESH_ERR_MEMORY, "out of memory");
   }
   m->hasQuant = b->hasQuant;
   memcpy(m->origin, b->origin, sizeof m->origin);
@@ -231,21 +222,21 @@ static int readObj(Build *b, Span buf) {
   Span line, t;
   uint64_t ln = 0, records = 0;
   if (memchr(buf.p, 0, (size_t)(buf.end - buf.p)))
-    return fail(b->err, MESH_ERR_FORMAT, "OBJ: binary data in a text file");
+    return mesh_fail(b->err, MESH_ERR_FORMAT, "OBJ: binary data in a text file");
   while (nextLine(&buf, &line)) {
     ln++;
     if (!nextTok(&line, &t)) continue;
     if (*t.p != '#') records++;
     if (*t.p == '#') {
       Span rest = {t.p + 1, line.end};
-      if (parseQuant(rest, b) < 0) return fail(b->err, MESH_ERR_FORMAT, "line %llu: bad sublift quant comment", (unsigned long long)ln);
+      if (parseQuant(rest, b) < 0) return mesh_fail(b->err, MESH_ERR_FORMAT, "line %llu: bad sublift quant comment", (unsigned long long)ln);
       continue;
     }
     if (tokEq(t, "v")) {
       double xyz[3];
       for (int i = 0; i < 3; i++)
         if (!nextTok(&line, &t) || parseDouble(t, &xyz[i]))
-          return fail(b->err, MESH_ERR_FORMAT, "line %llu: vertex needs 3 numbers", (unsigned long long)ln);
+          return mesh_fail(b->err, MESH_ERR_FORMAT, "line %llu: vertex needs 3 numbers", (unsigned long long)ln);
       int r = b_addVertex(b, xyz);
       if (r) return r;
     } else if (tokEq(t, "f")) {
@@ -258,16 +249,16 @@ static int readObj(Build *b, Span buf) {
         if (slash) num.end = slash;
         long long v;
         if (parseInt(num, &v) || v == 0)
-          return fail(b->err, MESH_ERR_FORMAT, "line %llu: bad face index '%.*s'", (unsigned long long)ln,
+          return mesh_fail(b->err, MESH_ERR_FORMAT, "line %llu: bad face index '%.*s'", (unsigned long long)ln,
                       (int)(t.end - t.p > 40 ? 40 : t.end - t.p), t.p);
         if (v < 0) {
           if (-v > (long long)b->nv)
-            return fail(b->err, MESH_ERR_FORMAT, "line %llu: relative index %lld before the first vertex",
+            return mesh_fail(b->err, MESH_ERR_FORMAT, "line %llu: relative index %lld before the first vertex",
                         (unsigned long long)ln, v);
           v += b->nv;
         } else {
           if (v > (long long)MESH_MAX_VERTICES)
-            return fail(b->err, MESH_ERR_LIMIT, "line %llu: face index %lld beyond the vertex limit", (unsigned long long)ln, v);
+            return mesh_fail(b->err, MESH_ERR_LIMIT, "line %llu: face index %lld beyond the vertex limit", (unsigned long long)ln, v);
           v -= 1;
         }
         if ((r = b_addCorner(b, (uint32_t)v))) return r;
@@ -276,7 +267,7 @@ static int readObj(Build *b, Span buf) {
     }
     /* other records (vt, vn, g, o, s, usemtl, l, ...) carry nothing we keep */
   }
-  if (records && !b->nv && !b->nf) return fail(b->err, MESH_ERR_FORMAT, "OBJ: no vertex or face records (not a mesh file?)");
+  if (records && !b->nv && !b->nf) return mesh_fail(b->err, MESH_ERR_FORMAT, "OBJ: no vertex or face records (not a mesh file?)");
   return 0;
 }
 
@@ -317,55 +308,55 @@ static int readOff(Build *b, Span buf) {
   uint64_t ln = 0;
   int bad;
   if (!offLine(b, &buf, &line, &ln, &bad) || !nextTok(&line, &t) || !isOffKeyword(t))
-    return fail(b->err, MESH_ERR_FORMAT, bad ? "bad sublift quant comment" : "OFF: missing OFF keyword");
+    return mesh_fail(b->err, MESH_ERR_FORMAT, bad ? "bad sublift quant comment" : "OFF: missing OFF keyword");
   if (memchr(t.p, '4', (size_t)(t.end - t.p)) || memchr(t.p, 'n', (size_t)(t.end - t.p)))
-    return fail(b->err, MESH_ERR_FORMAT, "OFF: only 3-dimensional OFF is supported");
+    return mesh_fail(b->err, MESH_ERR_FORMAT, "OFF: only 3-dimensional OFF is supported");
   Span rest = line, probe = line;
   if (nextTok(&probe, &t)) { /* counts on the keyword line */
-    if (tokEq(t, "BINARY")) return fail(b->err, MESH_ERR_FORMAT, "OFF: binary OFF is not supported");
+    if (tokEq(t, "BINARY")) return mesh_fail(b->err, MESH_ERR_FORMAT, "OFF: binary OFF is not supported");
   } else if (!offLine(b, &buf, &rest, &ln, &bad)) {
-    return fail(b->err, MESH_ERR_FORMAT, bad ? "bad sublift quant comment" : "OFF: missing counts line");
+    return mesh_fail(b->err, MESH_ERR_FORMAT, bad ? "bad sublift quant comment" : "OFF: missing counts line");
   }
   long long nv, nf, ne = 0;
   if (!nextTok(&rest, &t) || parseInt(t, &nv) || !nextTok(&rest, &t) || parseInt(t, &nf) ||
       (nextTok(&rest, &t) && parseInt(t, &ne)) || nv < 0 || nf < 0)
-    return fail(b->err, MESH_ERR_FORMAT, "OFF line %llu: bad counts", (unsigned long long)ln);
-  if (nv > (long long)MESH_MAX_VERTICES) return fail(b->err, MESH_ERR_LIMIT, "OFF: %lld vertices exceed the limit", nv);
-  if (nf > (long long)MESH_MAX_FACES) return fail(b->err, MESH_ERR_LIMIT, "OFF: %lld faces exceed the limit", nf);
+    return mesh_fail(b->err, MESH_ERR_FORMAT, "OFF line %llu: bad counts", (unsigned long long)ln);
+  if (nv > (long long)MESH_MAX_VERTICES) return mesh_fail(b->err, MESH_ERR_LIMIT, "OFF: %lld vertices exceed the limit", nv);
+  if (nf > (long long)MESH_MAX_FACES) return mesh_fail(b->err, MESH_ERR_LIMIT, "OFF: %lld faces exceed the limit", nf);
   /* a vertex line takes >= 6 bytes ("0 0 0\n"), a face line >= 2 */
   long long left = (long long)(buf.end - buf.p);
   if (nv * 6 + nf * 2 > left + 2)
-    return fail(b->err, MESH_ERR_FORMAT, "OFF: truncated (%lld vertices and %lld faces do not fit in %lld bytes)", nv, nf, left);
+    return mesh_fail(b->err, MESH_ERR_FORMAT, "OFF: truncated (%lld vertices and %lld faces do not fit in %lld bytes)", nv, nf, left);
   int r;
   if ((r = b_growV(b, (uint32_t)nv))) return r;
   if (nf && (r = b_growF(b, (uint32_t)nf))) return r;
   for (long long i = 0; i < nv; i++) {
     if (!offLine(b, &buf, &line, &ln, &bad))
-      return fail(b->err, MESH_ERR_FORMAT, bad ? "bad sublift quant comment" : "OFF: truncated after %lld of %lld vertices", i, nv);
+      return mesh_fail(b->err, MESH_ERR_FORMAT, bad ? "bad sublift quant comment" : "OFF: truncated after %lld of %lld vertices", i, nv);
     double xyz[3];
     for (int c = 0; c < 3; c++)
       if (!nextTok(&line, &t) || parseDouble(t, &xyz[c]))
-        return fail(b->err, MESH_ERR_FORMAT, "OFF line %llu: vertex needs 3 numbers", (unsigned long long)ln);
+        return mesh_fail(b->err, MESH_ERR_FORMAT, "OFF line %llu: vertex needs 3 numbers", (unsigned long long)ln);
     if ((r = b_addVertex(b, xyz))) return r;
   }
   for (long long i = 0; i < nf; i++) {
     if (!offLine(b, &buf, &line, &ln, &bad))
-      return fail(b->err, MESH_ERR_FORMAT, bad ? "bad sublift quant comment" : "OFF: truncated after %lld of %lld faces", i, nf);
+      return mesh_fail(b->err, MESH_ERR_FORMAT, bad ? "bad sublift quant comment" : "OFF: truncated after %lld of %lld faces", i, nf);
     long long k, v;
     if (!nextTok(&line, &t) || parseInt(t, &k) || k < 0)
-      return fail(b->err, MESH_ERR_FORMAT, "OFF line %llu: bad face corner count", (unsigned long long)ln);
+      return mesh_fail(b->err, MESH_ERR_FORMAT, "OFF line %llu: bad face corner count", (unsigned long long)ln);
     if (k > (long long)MESH_MAX_FACE_DEGREE)
-      return fail(b->err, MESH_ERR_LIMIT, "OFF line %llu: face has %lld corners (limit %u)", (unsigned long long)ln, k, MESH_MAX_FACE_DEGREE);
+      return mesh_fail(b->err, MESH_ERR_LIMIT, "OFF line %llu: face has %lld corners (limit %u)", (unsigned long long)ln, k, MESH_MAX_FACE_DEGREE);
     if ((r = b_beginFace(b))) return r;
     for (long long j = 0; j < k; j++) {
       if (!nextTok(&line, &t) || parseInt(t, &v) || v < 0 || v > (long long)UINT32_MAX - 1)
-        return fail(b->err, MESH_ERR_FORMAT, "OFF line %llu: face needs %lld vertex indices", (unsigned long long)ln, k);
+        return mesh_fail(b->err, MESH_ERR_FORMAT, "OFF line %llu: face needs %lld vertex indices", (unsigned long long)ln, k);
       if ((r = b_addCorner(b, (uint32_t)v))) return r;
     }
     b_endFace(b); /* anything after the indices is a colour */
   }
   if (offLine(b, &buf, &line, &ln, &bad) || bad)
-    return fail(b->err, MESH_ERR_FORMAT, "OFF line %llu: data after %lld vertices and %lld faces", (unsigned long long)ln, nv, nf);
+    return mesh_fail(b->err, MESH_ERR_FORMAT, "OFF line %llu: data after %lld vertices and %lld faces", (unsigned long long)ln, nv, nf);
   return 0;
 }
 
@@ -428,55 +419,55 @@ static int plyHeader(Build *b, Span *buf, PHeader *h) {
   Span line, t;
   memset(h, 0, sizeof *h);
   h->format = -1;
-  if (!nextLine(buf, &line) || !tokEq(line, "ply")) return fail(b->err, MESH_ERR_FORMAT, "PLY: missing 'ply' magic");
+  if (!nextLine(buf, &line) || !tokEq(line, "ply")) return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: missing 'ply' magic");
   int haveEnd = 0;
   while (nextLine(buf, &line)) {
     if (!nextTok(&line, &t)) continue;
     if (tokEq(t, "end_header")) { haveEnd = 1; break; }
     if (tokEq(t, "comment")) {
-      if (parseQuant(line, b) < 0) return fail(b->err, MESH_ERR_FORMAT, "PLY: bad sublift quant comment");
+      if (parseQuant(line, b) < 0) return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: bad sublift quant comment");
     } else if (tokEq(t, "obj_info")) {
     } else if (tokEq(t, "format")) {
-      if (!nextTok(&line, &t)) return fail(b->err, MESH_ERR_FORMAT, "PLY: bad format line");
+      if (!nextTok(&line, &t)) return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: bad format line");
       if (tokEq(t, "ascii")) h->format = 0;
       else if (tokEq(t, "binary_little_endian")) h->format = 1;
       else if (tokEq(t, "binary_big_endian")) h->format = 2;
-      else return fail(b->err, MESH_ERR_FORMAT, "PLY: unknown format '%.*s'", (int)(t.end - t.p > 40 ? 40 : t.end - t.p), t.p);
-      if (!nextTok(&line, &t) || !tokEq(t, "1.0")) return fail(b->err, MESH_ERR_FORMAT, "PLY: unsupported version");
+      else return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: unknown format '%.*s'", (int)(t.end - t.p > 40 ? 40 : t.end - t.p), t.p);
+      if (!nextTok(&line, &t) || !tokEq(t, "1.0")) return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: unsupported version");
     } else if (tokEq(t, "element")) {
-      if (h->nelems == PLY_MAX_ELEMS) return fail(b->err, MESH_ERR_LIMIT, "PLY: more than %d elements", PLY_MAX_ELEMS);
+      if (h->nelems == PLY_MAX_ELEMS) return mesh_fail(b->err, MESH_ERR_LIMIT, "PLY: more than %d elements", PLY_MAX_ELEMS);
       PElem *e = &h->elems[h->nelems++];
       long long c;
       Span name;
       if (!nextTok(&line, &name) || !nextTok(&line, &t) || parseInt(t, &c) || c < 0 || nextTok(&line, &t))
-        return fail(b->err, MESH_ERR_FORMAT, "PLY: bad element line");
+        return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: bad element line");
       e->isVertex = tokEq(name, "vertex");
       e->isFace = tokEq(name, "face");
       for (int i = 0; i + 1 < h->nelems; i++)
         if ((e->isVertex && h->elems[i].isVertex) || (e->isFace && h->elems[i].isFace))
-          return fail(b->err, MESH_ERR_FORMAT, "PLY: duplicate element '%.*s'", (int)(name.end - name.p), name.p);
+          return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: duplicate element '%.*s'", (int)(name.end - name.p), name.p);
       if (e->isVertex && c > (long long)MESH_MAX_VERTICES)
-        return fail(b->err, MESH_ERR_LIMIT, "PLY: %lld vertices exceed the limit %u", c, MESH_MAX_VERTICES);
+        return mesh_fail(b->err, MESH_ERR_LIMIT, "PLY: %lld vertices exceed the limit %u", c, MESH_MAX_VERTICES);
       if (e->isFace && c > (long long)MESH_MAX_FACES)
-        return fail(b->err, MESH_ERR_LIMIT, "PLY: %lld faces exceed the limit %u", c, MESH_MAX_FACES);
-      if (c > (long long)UINT32_MAX) return fail(b->err, MESH_ERR_LIMIT, "PLY: element count %lld too large", c);
+        return mesh_fail(b->err, MESH_ERR_LIMIT, "PLY: %lld faces exceed the limit %u", c, MESH_MAX_FACES);
+      if (c > (long long)UINT32_MAX) return mesh_fail(b->err, MESH_ERR_LIMIT, "PLY: element count %lld too large", c);
       e->count = (uint64_t)c;
     } else if (tokEq(t, "property")) {
-      if (!h->nelems) return fail(b->err, MESH_ERR_FORMAT, "PLY: property before any element");
+      if (!h->nelems) return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: property before any element");
       PElem *e = &h->elems[h->nelems - 1];
-      if (e->nprops == PLY_MAX_PROPS) return fail(b->err, MESH_ERR_LIMIT, "PLY: more than %d properties", PLY_MAX_PROPS);
+      if (e->nprops == PLY_MAX_PROPS) return mesh_fail(b->err, MESH_ERR_LIMIT, "PLY: more than %d properties", PLY_MAX_PROPS);
       PProp *p = &e->props[e->nprops++];
       Span name;
-      if (!nextTok(&line, &t)) return fail(b->err, MESH_ERR_FORMAT, "PLY: bad property line");
+      if (!nextTok(&line, &t)) return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: bad property line");
       if (tokEq(t, "list")) {
         p->isList = 1;
         if (!nextTok(&line, &t) || plyType(t, &p->countType) || p->countType >= P_F32)
-          return fail(b->err, MESH_ERR_FORMAT, "PLY: bad list count type");
-        if (!nextTok(&line, &t) || plyType(t, &p->type)) return fail(b->err, MESH_ERR_FORMAT, "PLY: bad list item type");
+          return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: bad list count type");
+        if (!nextTok(&line, &t) || plyType(t, &p->type)) return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: bad list item type");
       } else if (plyType(t, &p->type)) {
-        return fail(b->err, MESH_ERR_FORMAT, "PLY: unknown property type '%.*s'", (int)(t.end - t.p > 40 ? 40 : t.end - t.p), t.p);
+        return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: unknown property type '%.*s'", (int)(t.end - t.p > 40 ? 40 : t.end - t.p), t.p);
       }
-      if (!nextTok(&line, &name) || nextTok(&line, &t)) return fail(b->err, MESH_ERR_FORMAT, "PLY: bad property line");
+      if (!nextTok(&line, &name) || nextTok(&line, &t)) return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: bad property line");
       p->role = ROLE_SKIP;
       if (e->isVertex && !p->isList) {
         if (tokEq(name, "x")) p->role = ROLE_X;
@@ -485,29 +476,29 @@ static int plyHeader(Build *b, Span *buf, PHeader *h) {
       }
       if (e->isFace && p->isList && (tokEq(name, "vertex_indices") || tokEq(name, "vertex_index"))) {
         for (int i = 0; i + 1 < e->nprops; i++)
-          if (e->props[i].role == ROLE_FACE) return fail(b->err, MESH_ERR_FORMAT, "PLY: two face index lists");
+          if (e->props[i].role == ROLE_FACE) return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: two face index lists");
         p->role = ROLE_FACE;
       }
       for (int i = 0; i + 1 < e->nprops; i++)
         if (p->role != ROLE_SKIP && e->props[i].role == p->role)
-          return fail(b->err, MESH_ERR_FORMAT, "PLY: duplicate vertex coordinate property");
+          return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: duplicate vertex coordinate property");
     } else {
-      return fail(b->err, MESH_ERR_FORMAT, "PLY: unknown header line '%.*s'", (int)(t.end - t.p > 40 ? 40 : t.end - t.p), t.p);
+      return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: unknown header line '%.*s'", (int)(t.end - t.p > 40 ? 40 : t.end - t.p), t.p);
     }
   }
-  if (!haveEnd) return fail(b->err, MESH_ERR_FORMAT, "PLY: truncated header (no end_header)");
-  if (h->format < 0) return fail(b->err, MESH_ERR_FORMAT, "PLY: missing format line");
+  if (!haveEnd) return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: truncated header (no end_header)");
+  if (h->format < 0) return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: missing format line");
   for (int i = 0; i < h->nelems; i++) {
     const PElem *e = &h->elems[i];
     if (e->isVertex) {
       int got = 0;
       for (int j = 0; j < e->nprops; j++) got |= e->props[j].role >= ROLE_X && e->props[j].role <= ROLE_Z ? 1 << e->props[j].role : 0;
-      if (got != 14) return fail(b->err, MESH_ERR_FORMAT, "PLY: vertex element lacks x, y or z");
+      if (got != 14) return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: vertex element lacks x, y or z");
     }
     if (e->isFace) {
       int got = 0;
       for (int j = 0; j < e->nprops; j++) got |= e->props[j].role == ROLE_FACE;
-      if (!got && e->count) return fail(b->err, MESH_ERR_FORMAT, "PLY: face element lacks vertex_indices");
+      if (!got && e->count) return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: face element lacks vertex_indices");
     }
   }
   return 0;
@@ -515,7 +506,7 @@ static int plyHeader(Build *b, Span *buf, PHeader *h) {
 
 static int readPly(Build *b, Span buf) {
   PHeader *h = malloc(sizeof *h);
-  if (!h) return fail(b->err, MESH_ERR_MEMORY, "out of memory");
+  if (!h) return mesh_fail(b->err, MESH_ERR_MEMORY, "out of memory");
   int r = plyHeader(b, &buf, h);
   if (r) { free(h); return r; }
   const unsigned char *p = (const unsigned char *)buf.p, *end = (const unsigned char *)buf.end;
@@ -529,7 +520,7 @@ static int readPly(Build *b, Span buf) {
   }
   if (need > left + (h->format ? 0 : 1)) {
     free(h);
-    return fail(b->err, MESH_ERR_FORMAT, "PLY: truncated (header counts need at least %llu data bytes, file has %llu)",
+    return mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: truncated (header counts need at least %llu data bytes, file has %llu)",
                 (unsigned long long)need, (unsigned long long)left);
   }
   int be = h->format == 2;
@@ -552,10 +543,10 @@ static int readPly(Build *b, Span buf) {
             v = plyBin(pp->countType, p, be);
             p += k_psize[pp->countType];
           } else if (!nextTok(&text, &tok) || plyText(pp->countType, tok, &v)) { r = -1; break; }
-          if (v < 0) { r = fail(b->err, MESH_ERR_FORMAT, "PLY: negative list count in element %llu", (unsigned long long)k); break; }
+          if (v < 0) { r = mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: negative list count in element %llu", (unsigned long long)k); break; }
           n = (uint64_t)v;
           if (pp->role == ROLE_FACE && n > MESH_MAX_FACE_DEGREE) {
-            r = fail(b->err, MESH_ERR_LIMIT, "PLY: face %llu has %llu corners (limit %u)", (unsigned long long)k,
+            r = mesh_fail(b->err, MESH_ERR_LIMIT, "PLY: face %llu has %llu corners (limit %u)", (unsigned long long)k,
                      (unsigned long long)n, MESH_MAX_FACE_DEGREE);
             break;
           }
@@ -567,15 +558,15 @@ static int readPly(Build *b, Span buf) {
             p += k_psize[pp->type];
           } else if (!nextTok(&text, &tok) || plyText(pp->type, tok, &v)) { r = -1; break; }
           if (pp->role >= ROLE_X && pp->role <= ROLE_Z) {
-            if (!isfinite(v)) { r = fail(b->err, MESH_ERR_FORMAT, "PLY: vertex %llu has a non-finite coordinate", (unsigned long long)k); break; }
+            if (!isfinite(v)) { r = mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: vertex %llu has a non-finite coordinate", (unsigned long long)k); break; }
             if (pp->type == P_U32 && v > 2147483647.0) {
-              r = fail(b->err, MESH_ERR_LIMIT, "PLY: vertex %llu: coordinate %.0f outside int32", (unsigned long long)k, v);
+              r = mesh_fail(b->err, MESH_ERR_LIMIT, "PLY: vertex %llu: coordinate %.0f outside int32", (unsigned long long)k, v);
               break;
             }
             xyz[pp->role - ROLE_X] = v;
           } else if (pp->role == ROLE_FACE) {
             if (!(v >= 0 && v <= 4294967294.0) || v != floor(v)) {
-              r = fail(b->err, MESH_ERR_FORMAT, "PLY: face %llu has a bad vertex index", (unsigned long long)k);
+              r = mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: face %llu has a bad vertex index", (unsigned long long)k);
               break;
             }
             if ((r = b_addCorner(b, (uint32_t)v))) break;
@@ -587,10 +578,10 @@ static int readPly(Build *b, Span buf) {
       if (e->isFace) b_endFace(b);
     }
   }
-  if (r == -1) r = fail(b->err, MESH_ERR_FORMAT, h->format ? "PLY: truncated binary data" : "PLY: truncated or malformed ascii data");
+  if (r == -1) r = mesh_fail(b->err, MESH_ERR_FORMAT, h->format ? "PLY: truncated binary data" : "PLY: truncated or malformed ascii data");
   if (!r) {
     if (h->format ? p != end : nextTok(&text, &tok))
-      r = fail(b->err, MESH_ERR_FORMAT, "PLY: data after the last element (counts do not match the file)");
+      r = mesh_fail(b->err, MESH_ERR_FORMAT, "PLY: data after the last element (counts do not match the file)");
   }
   free(h);
   return r;
@@ -621,7 +612,7 @@ mesh_Format mesh_sniffFormat(const void *data, size_t n) {
 }
 
 int mesh_readMem(mesh_Mesh *m, const void *data, size_t n, mesh_Format fmt, mesh_Err *err) {
-  if (!m || (!data && n)) return fail(err, MESH_ERR_PARAM, "mesh_readMem: NULL argument");
+  if (!m || (!data && n)) return mesh_fail(err, MESH_ERR_PARAM, "mesh_readMem: NULL argument");
   memset(m, 0, sizeof *m);
   Build b;
   memset(&b, 0, sizeof b);
@@ -633,7 +624,7 @@ int mesh_readMem(mesh_Mesh *m, const void *data, size_t n, mesh_Format fmt, mesh
     case MESH_FMT_OBJ: r = readObj(&b, buf); break;
     case MESH_FMT_PLY: r = readPly(&b, buf); break;
     case MESH_FMT_OFF: r = readOff(&b, buf); break;
-    default: r = fail(err, MESH_ERR_PARAM, "unknown mesh format %d", (int)fmt);
+    default: r = mesh_fail(err, MESH_ERR_PARAM, "unknown mesh format %d", (int)fmt);
   }
   if (!r) r = b_finish(&b, m);
   b_free(&b);
@@ -642,10 +633,10 @@ int mesh_readMem(mesh_Mesh *m, const void *data, size_t n, mesh_Format fmt, mesh
 }
 
 int mesh_read(mesh_Mesh *m, const char *path, mesh_Format fmt, mesh_Err *err) {
-  if (!m || !path) return fail(err, MESH_ERR_PARAM, "mesh_read: NULL argument");
+  if (!m || !path) return mesh_fail(err, MESH_ERR_PARAM, "mesh_read: NULL argument");
   memset(m, 0, sizeof *m);
   FILE *f = fopen(path, "rb");
-  if (!f) return fail(err, MESH_ERR_IO, "cannot open %s: %s", path, strerror(errno));
+  if (!f) return mesh_fail(err, MESH_ERR_IO, "cannot open %s: %s", path, strerror(errno));
   char *data = NULL;
   size_t n = 0, cap = 0;
   int r = 0;
@@ -653,14 +644,14 @@ int mesh_read(mesh_Mesh *m, const char *path, mesh_Format fmt, mesh_Err *err) {
     if (n == cap) {
       size_t nc = cap ? cap * 2 : 1 << 16;
       char *p = nc > cap ? realloc(data, nc) : NULL;
-      if (!p) { r = fail(err, MESH_ERR_MEMORY, "out of memory reading %s", path); break; }
+      if (!p) { r = mesh_fail(err, MESH_ERR_MEMORY, "out of memory reading %s", path); break; }
       data = p;
       cap = nc;
     }
     size_t got = fread(data + n, 1, cap - n, f);
     n += got;
     if (got == 0) {
-      if (ferror(f)) r = fail(err, MESH_ERR_IO, "cannot read %s", path);
+      if (ferror(f)) r = mesh_fail(err, MESH_ERR_IO, "cannot read %s", path);
       break;
     }
   }
@@ -735,7 +726,7 @@ int mesh_writeMem(const mesh_Mesh *m, const mesh_WriteOpts *opt, void **bufOut, 
   mesh_WriteOpts def = {MESH_FMT_PLY, MESH_PLY_BINARY_LE, 0};
   if (!opt) opt = &def;
   if (!m || !bufOut || !nOut || (!m->ipos && !m->fpos && m->nv) || !m->faceStart)
-    return fail(err, MESH_ERR_PARAM, "mesh_writeMem: bad arguments");
+    return mesh_fail(err, MESH_ERR_PARAM, "mesh_writeMem: bad arguments");
   *bufOut = NULL;
   *nOut = 0;
   mesh_Format fmt = opt->fmt == MESH_FMT_AUTO ? MESH_FMT_PLY : opt->fmt;
@@ -743,12 +734,12 @@ int mesh_writeMem(const mesh_Mesh *m, const mesh_WriteOpts *opt, void **bufOut, 
   int quantNote = m->ipos && m->hasQuant && !asFloat;
   uint32_t maxDeg = 0;
   for (uint32_t f = 0; f < m->nf; f++) {
-    if (m->faceStart[f + 1] < m->faceStart[f]) return fail(err, MESH_ERR_PARAM, "face %u: bad faceStart", f);
+    if (m->faceStart[f + 1] < m->faceStart[f]) return mesh_fail(err, MESH_ERR_PARAM, "face %u: bad faceStart", f);
     uint32_t d = m->faceStart[f + 1] - m->faceStart[f];
     if (d > maxDeg) maxDeg = d;
   }
   for (uint32_t i = 0; i < m->faceStart[m->nf]; i++)
-    if (m->faceIdx[i] > INT32_MAX) return fail(err, MESH_ERR_PARAM, "corner %u: index does not fit a PLY int", i);
+    if (m->faceIdx[i] > INT32_MAX) return mesh_fail(err, MESH_ERR_PARAM, "corner %u: index does not fit a PLY int", i);
   Out o = {0};
   if (fmt == MESH_FMT_PLY) {
     int be = opt->ply == MESH_PLY_BINARY_BE, ascii = opt->ply == MESH_PLY_ASCII;
@@ -806,11 +797,11 @@ int mesh_writeMem(const mesh_Mesh *m, const mesh_WriteOpts *opt, void **bufOut, 
       o_put(&o, "\n", 1);
     }
   } else {
-    return fail(err, MESH_ERR_PARAM, "unknown mesh format %d", (int)fmt);
+    return mesh_fail(err, MESH_ERR_PARAM, "unknown mesh format %d", (int)fmt);
   }
   if (o.oom) {
     free(o.p);
-    return fail(err, MESH_ERR_MEMORY, "out of memory writing mesh");
+    return mesh_fail(err, MESH_ERR_MEMORY, "out of memory writing mesh");
   }
   *bufOut = o.p;
   *nOut = o.n;
@@ -818,7 +809,7 @@ int mesh_writeMem(const mesh_Mesh *m, const mesh_WriteOpts *opt, void **bufOut, 
 }
 
 int mesh_write(const mesh_Mesh *m, const char *path, const mesh_WriteOpts *opt, mesh_Err *err) {
-  if (!path) return fail(err, MESH_ERR_PARAM, "mesh_write: NULL path");
+  if (!path) return mesh_fail(err, MESH_ERR_PARAM, "mesh_write: NULL path");
   mesh_WriteOpts o = {MESH_FMT_AUTO, MESH_PLY_BINARY_LE, 0};
   if (opt) o = *opt;
   if (o.fmt == MESH_FMT_AUTO) o.fmt = mesh_formatFromPath(path);
@@ -829,30 +820,30 @@ int mesh_write(const mesh_Mesh *m, const char *path, const mesh_WriteOpts *opt, 
   FILE *f = fopen(path, "wb");
   if (!f) {
     free(buf);
-    return fail(err, MESH_ERR_IO, "cannot create %s: %s", path, strerror(errno));
+    return mesh_fail(err, MESH_ERR_IO, "cannot create %s: %s", path, strerror(errno));
   }
   size_t put = fwrite(buf, 1, n, f);
   free(buf);
-  if (fclose(f) != 0 || put != n) return fail(err, MESH_ERR_IO, "cannot write %s", path);
+  if (fclose(f) != 0 || put != n) return mesh_fail(err, MESH_ERR_IO, "cannot write %s", path);
   return 0;
 }
 
 /* ---- quantization, copy ---------------------------------------------------------------------------- */
 int mesh_quantize(mesh_Mesh *m, int bits, double step, mesh_Err *err) {
-  if (!m) return fail(err, MESH_ERR_PARAM, "mesh_quantize: NULL mesh");
-  if (bits && step != 0) return fail(err, MESH_ERR_PARAM, "give either a bit count or a step, not both");
+  if (!m) return mesh_fail(err, MESH_ERR_PARAM, "mesh_quantize: NULL mesh");
+  if (bits && step != 0) return mesh_fail(err, MESH_ERR_PARAM, "give either a bit count or a step, not both");
   if (m->ipos) {
     if (!bits && step == 0) return 0;
-    return fail(err, MESH_ERR_PARAM, "coordinates are already integers; quantization applies to float input only");
+    return mesh_fail(err, MESH_ERR_PARAM, "coordinates are already integers; quantization applies to float input only");
   }
-  if (!bits && step == 0) return fail(err, MESH_ERR_PARAM, "float coordinates need quantization (--bits or --step)");
-  if (bits < 0 || bits > 24) return fail(err, MESH_ERR_PARAM, "bits must be in 1..24 (got %d)", bits);
-  if (!bits && !(step > 0 && isfinite(step))) return fail(err, MESH_ERR_PARAM, "step must be positive");
+  if (!bits && step == 0) return mesh_fail(err, MESH_ERR_PARAM, "float coordinates need quantization (--bits or --step)");
+  if (bits < 0 || bits > 24) return mesh_fail(err, MESH_ERR_PARAM, "bits must be in 1..24 (got %d)", bits);
+  if (!bits && !(step > 0 && isfinite(step))) return mesh_fail(err, MESH_ERR_PARAM, "step must be positive");
   size_t n3 = 3 * (size_t)m->nv;
   double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
   for (size_t i = 0; i < n3; i++) {
     double v = m->fpos[i];
-    if (!isfinite(v)) return fail(err, MESH_ERR_PARAM, "vertex %zu has a non-finite coordinate", i / 3);
+    if (!isfinite(v)) return mesh_fail(err, MESH_ERR_PARAM, "vertex %zu has a non-finite coordinate", i / 3);
     int c = (int)(i % 3);
     if (i < 3 || v < lo[c]) lo[c] = v;
     if (i < 3 || v > hi[c]) hi[c] = v;
@@ -865,18 +856,18 @@ int mesh_quantize(mesh_Mesh *m, int bits, double step, mesh_Err *err) {
       origin[c] = lo[c];
       if (hi[c] - lo[c] > ext) ext = hi[c] - lo[c];
     }
-    if (!isfinite(ext)) return fail(err, MESH_ERR_LIMIT, "bounding box extent overflows a double");
+    if (!isfinite(ext)) return mesh_fail(err, MESH_ERR_LIMIT, "bounding box extent overflows a double");
     maxI = (double)((1u << bits) - 1);
     step = ext > 0 ? ext / maxI : 1.0;
   }
   int32_t *ip = malloc((n3 ? n3 : 1) * sizeof *ip);
-  if (!ip) return fail(err, MESH_ERR_MEMORY, "out of memory");
+  if (!ip) return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
   for (size_t i = 0; i < n3; i++) {
     double q = floor((m->fpos[i] - origin[i % 3]) / step + 0.5);
     if (bits) q = q < 0 ? 0 : q > maxI ? maxI : q; /* only double rounding can push past the ends */
     else if (!(fabs(q) <= maxI)) {
       free(ip);
-      return fail(err, MESH_ERR_LIMIT, "vertex %zu: coordinate %.17g / step %.17g exceeds %d", i / 3, m->fpos[i], step, LIFT_MAX_COORD);
+      return mesh_fail(err, MESH_ERR_LIMIT, "vertex %zu: coordinate %.17g / step %.17g exceeds %d", i / 3, m->fpos[i], step, LIFT_MAX_COORD);
     }
     ip[i] = (int32_t)q;
   }
@@ -890,7 +881,7 @@ int mesh_quantize(mesh_Mesh *m, int bits, double step, mesh_Err *err) {
 }
 
 int mesh_copy(mesh_Mesh *dst, const mesh_Mesh *src, mesh_Err *err) {
-  if (!dst || !src || !src->faceStart) return fail(err, MESH_ERR_PARAM, "mesh_copy: bad arguments");
+  if (!dst || !src || !src->faceStart) return mesh_fail(err, MESH_ERR_PARAM, "mesh_copy: bad arguments");
   memset(dst, 0, sizeof *dst);
   size_t n3 = 3 * (size_t)src->nv, nc = src->faceStart[src->nf];
   *dst = *src;
@@ -902,7 +893,7 @@ int mesh_copy(mesh_Mesh *dst, const mesh_Mesh *src, mesh_Err *err) {
   else dst->fpos = malloc((n3 ? n3 : 1) * sizeof(double));
   if (!dst->faceStart || !dst->faceIdx || (!dst->ipos && !dst->fpos)) {
     mesh_free(dst);
-    return fail(err, MESH_ERR_MEMORY, "out of memory");
+    return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
   }
   memcpy(dst->faceStart, src->faceStart, ((size_t)src->nf + 1) * sizeof(uint32_t));
   if (nc) memcpy(dst->faceIdx, src->faceIdx, nc * sizeof(uint32_t));

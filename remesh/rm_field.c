@@ -7,15 +7,6 @@
 #include <string.h>
 #include "remesh.h"
 
-static int fail(mesh_Err *err, int code, const char *fmt, ...) {
-  if (err) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err->msg, sizeof err->msg, fmt, ap);
-    va_end(ap);
-  }
-  return code;
-}
 
 void rm_freeField(rm_Field *f) {
   if (!f) return;
@@ -58,19 +49,19 @@ static void gaussRelease(rm_Field *f) {
 
 int rm_gaussField(rm_Field *f, const rm_Gaussian *g, int n, mesh_Err *err) {
   memset(f, 0, sizeof *f);
-  if (n < 1 || n > RM_MAX_GAUSSIANS) return fail(err, MESH_ERR_PARAM, "need 1..%d Gaussians, got %d", RM_MAX_GAUSSIANS, n);
+  if (n < 1 || n > RM_MAX_GAUSSIANS) return mesh_fail(err, MESH_ERR_PARAM, "need 1..%d Gaussians, got %d", RM_MAX_GAUSSIANS, n);
   for (int i = 0; i < n; i++) {
     int ok = isfinite(g[i].c[0]) && isfinite(g[i].c[1]) && isfinite(g[i].c[2]) && isfinite(g[i].weight) &&
              isfinite(g[i].sigma) && g[i].sigma > 0 && fabs(g[i].c[0]) < 1e12 && fabs(g[i].c[1]) < 1e12 &&
              fabs(g[i].c[2]) < 1e12 && g[i].sigma < 1e12 && g[i].sigma > 1e-12;
-    if (!ok) return fail(err, MESH_ERR_PARAM, "Gaussian %d: centre, sigma (> 0) and weight must be finite", i + 1);
+    if (!ok) return mesh_fail(err, MESH_ERR_PARAM, "Gaussian %d: centre, sigma (> 0) and weight must be finite", i + 1);
   }
   GaussCtx *c = calloc(1, sizeof *c);
   double *t = malloc(sizeof(double) * 5 * (size_t)n);
   if (!c || !t) {
     free(c);
     free(t);
-    return fail(err, MESH_ERR_MEMORY, "out of memory");
+    return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
   }
   c->n = n;
   c->g = t;
@@ -98,7 +89,7 @@ int rm_readGaussians(const char *path, rm_Gaussian **out, int *nout, mesh_Err *e
   *out = NULL;
   *nout = 0;
   FILE *fp = fopen(path, "r");
-  if (!fp) return fail(err, MESH_ERR_IO, "cannot open '%s': %s", path, strerror(errno));
+  if (!fp) return mesh_fail(err, MESH_ERR_IO, "cannot open '%s': %s", path, strerror(errno));
   rm_Gaussian *g = NULL;
   int n = 0, cap = 0, lineNo = 0, rc = 0;
   char line[1024];
@@ -106,7 +97,7 @@ int rm_readGaussians(const char *path, rm_Gaussian **out, int *nout, mesh_Err *e
     lineNo++;
     size_t len = strlen(line);
     if (len == sizeof line - 1 && line[len - 1] != '\n' && !feof(fp)) {
-      rc = fail(err, MESH_ERR_FORMAT, "%s:%d: line too long", path, lineNo);
+      rc = mesh_fail(err, MESH_ERR_FORMAT, "%s:%d: line too long", path, lineNo);
       break;
     }
     char *hash = strchr(line, '#');
@@ -126,18 +117,18 @@ int rm_readGaussians(const char *path, rm_Gaussian **out, int *nout, mesh_Err *e
     }
     while (*s == ' ' || *s == '\t' || *s == '\r' || *s == '\n') s++;
     if (k != 5 || *s) {
-      rc = fail(err, MESH_ERR_FORMAT, "%s:%d: expected 'cx cy cz sigma weight'", path, lineNo);
+      rc = mesh_fail(err, MESH_ERR_FORMAT, "%s:%d: expected 'cx cy cz sigma weight'", path, lineNo);
       break;
     }
     if (n == RM_MAX_GAUSSIANS) {
-      rc = fail(err, MESH_ERR_LIMIT, "%s: more than %d Gaussians", path, RM_MAX_GAUSSIANS);
+      rc = mesh_fail(err, MESH_ERR_LIMIT, "%s: more than %d Gaussians", path, RM_MAX_GAUSSIANS);
       break;
     }
     if (n == cap) {
       int nc = cap ? 2 * cap : 16;
       rm_Gaussian *t = realloc(g, sizeof *g * (size_t)nc);
       if (!t) {
-        rc = fail(err, MESH_ERR_MEMORY, "out of memory");
+        rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
         break;
       }
       g = t;
@@ -150,9 +141,9 @@ int rm_readGaussians(const char *path, rm_Gaussian **out, int *nout, mesh_Err *e
     g[n].weight = v[4];
     n++;
   }
-  if (!rc && ferror(fp)) rc = fail(err, MESH_ERR_IO, "error reading '%s'", path);
+  if (!rc && ferror(fp)) rc = mesh_fail(err, MESH_ERR_IO, "error reading '%s'", path);
   fclose(fp);
-  if (!rc && n == 0) rc = fail(err, MESH_ERR_FORMAT, "%s: no Gaussians", path);
+  if (!rc && n == 0) rc = mesh_fail(err, MESH_ERR_FORMAT, "%s: no Gaussians", path);
   if (rc) {
     free(g);
     return rc;
@@ -257,8 +248,8 @@ int rm_preset(rm_Preset *p, const char *name, mesh_Err *err) {
     }
     return 0;
   }
-  return fail(err, MESH_ERR_PARAM, "unknown preset '%s' (known: %s)", name, rm_presetNames());
+  return mesh_fail(err, MESH_ERR_PARAM, "unknown preset '%s' (known: %s)", name, rm_presetNames());
 oom:
   rm_freePreset(p);
-  return fail(err, MESH_ERR_MEMORY, "out of memory");
+  return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
 }
