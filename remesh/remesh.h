@@ -120,6 +120,9 @@ typedef struct {
   double step;          /* > 0 (and bits == 0): fixed step, origin 0. Both 0: output stays float (fpos) */
   uint64_t maxVertices; /* refuse larger outputs (0 = MESH_MAX_VERTICES)                              */
   rm_ProjectOpts proj;  /* zeroed fields take defaults                                                */
+  int foldRepair;       /* > 0: project each level along the mesh normal (details stay normal offsets),
+                           then up to foldRepair rounds of local tangential smoothing around faces flipped
+                           against the gradient. 0 (default, the presets' path): gradient projection only */
   void (*progress)(void *ud, int level, int levels, uint32_t verts); /* after each level; may be NULL */
   void *progressUd;
 } rm_Options;

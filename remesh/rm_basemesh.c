@@ -17,7 +17,9 @@
  * h is searched so the quad count is near targetFaces (count ~ area / h^2). If every crossing comes from the
  * forced outside layer (F > iso on the whole domain), or none exists, there is no surface. Then vertices are
  * Newton-projected with rm_project and relaxed tangentially (better angles) three times; a vertex whose
- * projection fails or jumps more than 2h keeps its last on-surface position (initially its nearest crossing). For LIFT_TOPO_TRI each quad is split
+ * projection fails or jumps more than 2h keeps its last on-surface position (initially its nearest crossing).
+ * Nets are built at five spacings around the target's and the one with the fewest folds (faces flipped against
+ * the gradient, then corners turning the wrong way) is kept. For LIFT_TOPO_TRI each quad is split
  * along its shorter diagonal (the other one if that edge already exists). Components and genus are those
  * of the surface nets at the chosen h. Deterministic: no randomness, all loops in index order. */
 #include <math.h>
@@ -496,6 +498,79 @@ static int relaxAndProject(const rm_Field *f, double iso, double h, mesh_Mesh *m
   return 0;
 }
 
+/* Faces that will fold under subdivision: a corner whose turn (next - p) x (prev - p) does not point against
+ * grad F at p (outward faces are counter-clockwise seen from outside). bad[] gets 1 per such face. */
+static uint32_t markTangles(const mesh_Mesh *m, const double *grad, uint8_t *bad) {
+  uint32_t n = 0;
+  for (uint32_t fc = 0; fc < m->nf; fc++) {
+    const uint32_t s = m->faceStart[fc], d = m->faceStart[fc + 1] - s;
+    bad[fc] = 0;
+    for (uint32_t c = 0; c < d && !bad[fc]; c++) {
+      const double *p = m->fpos + 3 * m->faceIdx[s + c], *pn = m->fpos + 3 * m->faceIdx[s + (c + 1) % d],
+                   *pp = m->fpos + 3 * m->faceIdx[s + (c + d - 1) % d], *g = grad + 3 * m->faceIdx[s + c];
+      const double u[3] = {pn[0] - p[0], pn[1] - p[1], pn[2] - p[2]}, w[3] = {pp[0] - p[0], pp[1] - p[1], pp[2] - p[2]};
+      const double x[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+      if (x[0] * g[0] + x[1] * g[1] + x[2] * g[2] >= 0) bad[fc] = 1;
+    }
+    n += bad[fc];
+  }
+  return n;
+}
+
+/* Faces whose (Newell) normal has a positive dot product with grad F at the centroid, as rm_Report counts
+ * them: each such base face becomes 4^L flipped faces after L levels. */
+static uint32_t countFlips(const rm_Field *f, const mesh_Mesh *m) {
+  uint32_t n = 0;
+  for (uint32_t fc = 0; fc < m->nf; fc++) {
+    const uint32_t s = m->faceStart[fc], d = m->faceStart[fc + 1] - s;
+    double nr[3] = {0, 0, 0}, c[3] = {0, 0, 0}, v, g[3];
+    for (uint32_t j = 0; j < d; j++) {
+      const double *p = m->fpos + 3 * m->faceIdx[s + j], *pn = m->fpos + 3 * m->faceIdx[s + (j + 1) % d];
+      nr[0] += (p[1] - pn[1]) * (p[2] + pn[2]);
+      nr[1] += (p[2] - pn[2]) * (p[0] + pn[0]);
+      nr[2] += (p[0] - pn[0]) * (p[1] + pn[1]);
+      for (int k = 0; k < 3; k++) c[k] += p[k] / d;
+    }
+    n += f->eval(f, c, &v, g) == 0 && nr[0] * g[0] + nr[1] * g[1] + nr[2] * g[2] > 0;
+  }
+  return n;
+}
+
+/* Tangled faces of m (markTangles); UINT32_MAX when out of memory. */
+static uint32_t countTangles(const rm_Field *f, const mesh_Mesh *m) {
+  double *grad = malloc((size_t)m->nv * 3 * sizeof *grad + 1);
+  uint8_t *bad = malloc((size_t)m->nf + 1);
+  uint32_t n = UINT32_MAX;
+  if (grad && bad) {
+    for (uint32_t v = 0; v < m->nv; v++) {
+      double val, *g = grad + 3 * v;
+      if (f->eval(f, m->fpos + 3 * v, &val, g)) g[0] = g[1] = g[2] = 0;
+    }
+    n = markTangles(m, grad, bad);
+  }
+  free(grad);
+  free(bad);
+  return n;
+}
+
+/* Connected components of a mesh's vertices (faces join their corners). -1 when out of memory. */
+static long countComponents(const mesh_Mesh *m) {
+  uint32_t *par = malloc((size_t)m->nv * sizeof *par + 1);
+  if (!par) return -1;
+  for (uint32_t v = 0; v < m->nv; v++) par[v] = v;
+  for (uint32_t fc = 0; fc < m->nf; fc++)
+    for (uint32_t c = m->faceStart[fc] + 1; c < m->faceStart[fc + 1]; c++) {
+      uint32_t x = m->faceIdx[c - 1], y = m->faceIdx[c];
+      while (par[x] != x) x = par[x] = par[par[x]];
+      while (par[y] != y) y = par[y] = par[par[y]];
+      if (x != y) par[x < y ? y : x] = x < y ? x : y;
+    }
+  long n = 0;
+  for (uint32_t v = 0; v < m->nv; v++) n += par[v] == v;
+  free(par);
+  return n;
+}
+
 static int cmpPair(const void *a, const void *b) {
   const uint64_t *x = a, *y = b;
   if (x[0] != y[0]) return x[0] < y[0] ? -1 : 1;
@@ -615,39 +690,69 @@ int rm_autoBase(const rm_Field *f, double iso, int topo, int targetFaces, mesh_M
   }
   if (bestH == 0) return bmErr(err, MESH_ERR_INVALID, "no surface: F = iso does not cross the field's domain");
 
-  /* Build; a non-manifold net (a tunnel one cell thin) first gets its ambiguous squares decided the other
-   * way, then is retried with nearby spacings. */
+  /* Build at nearby spacings; a non-manifold net (a tunnel one cell thin) first gets its ambiguous squares
+   * decided the other way. Of the manifold nets with the topology of the first one (components, Euler
+   * characteristic), keep the one with the fewest flipped faces, then the fewest tangled corners (folds that
+   * subdivision carries to every level: a flipped base face is 4^L flipped faces), preferring the spacing
+   * nearest the target; a net without either ends the search. */
   static const double k_jitter[] = {1.0, 1.037, 0.963, 1.081, 0.927, 1.131, 0.889, 1.19};
-  for (size_t t = 0; t < sizeof k_jitter / sizeof k_jitter[0]; t++) {
+  const size_t nChoose = 5; /* spacings within +-8% (faces within ~+-15%) compete; the rest are fallbacks */
+  mesh_Mesh best;
+  memset(&best, 0, sizeof best);
+  uint64_t bestTangles = UINT64_MAX;
+  long refComp = -1, refChi = 0;
+  int have = 0;
+  for (size_t t = 0; t < sizeof k_jitter / sizeof k_jitter[0] && bestTangles > 0 && (t < nChoose || !have); t++) {
     const double hh = bestH * k_jitter[t];
     bm_Grid g;
     rc = gridSample(f, iso, hh, &g, err);
-    if (rc == MESH_ERR_LIMIT) continue;
-    if (rc) return rc;
+    if (rc == MESH_ERR_LIMIT) { rc = 0; continue; }
+    if (rc) break;
     if (g.nCross == 0) { gridFree(&g); continue; }
     bm_Flips fl = {NULL, 0, 0};
     double *anchor = NULL;
+    mesh_Mesh cand;
+    memset(&cand, 0, sizeof cand);
     for (int pass = 0; pass < 6; pass++) {
       size_t toggled = 0;
-      rc = buildNets(f, iso, &g, &fl, &toggled, base, &anchor, err);
+      rc = buildNets(f, iso, &g, &fl, &toggled, &cand, &anchor, err);
       if (rc != 1 || toggled == 0) break;
     }
     free(fl.id);
     gridFree(&g);
-    if (rc < 0) return rc;
-    if (rc == 0) {
-      rc = relaxAndProject(f, iso, hh, base, anchor, 3);
-      free(anchor);
-      if (rc) {
-        mesh_free(base);
-        return bmErr(err, MESH_ERR_MEMORY, "out of memory projecting the base mesh");
-      }
-      if (topo == LIFT_TOPO_TRI) {
-        rc = triangulateQuads(base, err);
-        if (rc) { mesh_free(base); return rc; }
-      }
-      return 0;
+    if (rc < 0) break;
+    if (rc) continue;
+    rc = relaxAndProject(f, iso, hh, &cand, anchor, 3);
+    free(anchor);
+    const long comp = rc ? -1 : countComponents(&cand), chi = (long)cand.nv - (long)cand.nf; /* quads: E = 2F */
+    const uint32_t corners = comp < 0 ? UINT32_MAX : countTangles(f, &cand);
+    if (corners == UINT32_MAX) {
+      mesh_free(&cand);
+      rc = bmErr(err, MESH_ERR_MEMORY, "out of memory projecting the base mesh");
+      break;
     }
+    const uint64_t tangles = (uint64_t)countFlips(f, &cand) << 32 | corners;
+    if (!have) { refComp = comp; refChi = chi; }
+    if ((!have || (comp == refComp && chi == refChi)) && tangles < bestTangles) {
+      mesh_free(&best);
+      best = cand;
+      bestTangles = tangles;
+      have = 1;
+    } else {
+      mesh_free(&cand);
+    }
+  }
+  if (rc < 0) {
+    mesh_free(&best);
+    return rc;
+  }
+  if (have) {
+    *base = best;
+    if (topo == LIFT_TOPO_TRI && (rc = triangulateQuads(base, err))) {
+      mesh_free(base);
+      return rc;
+    }
+    return 0;
   }
   return bmErr(err, MESH_ERR_INVALID, "base mesh cannot be made manifold (surface features thinner than the grid)");
 }

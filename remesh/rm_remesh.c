@@ -57,15 +57,149 @@ static void projectHints(const lift_Csr *F, const double *pos, uint32_t nv, floa
   }
 }
 
-/* Project n vertices; res[i] gets the residual (world units), returns the non-converged count. */
+/* Projection along the mesh normal d (normal offsets leave the parametrization alone): Newton on
+ * t -> F(p + t d) within |t| <= reach; 0 if it does not converge there (p unchanged). */
+static int projectAlong(const rm_Field *f, double iso, double tolAbs, double p[3], const double dir[3], double reach,
+                        double *res) {
+  double dn = sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]), t = 0;
+  if (!(dn > 0) || !isfinite(dn)) return 0;
+  const double d[3] = {dir[0] / dn, dir[1] / dn, dir[2] / dn};
+  for (int it = 0; it < 30; it++) {
+    double q[3] = {p[0] + t * d[0], p[1] + t * d[1], p[2] + t * d[2]}, v, g[3];
+    if (f->eval(f, q, &v, g) || !isfinite(v)) return 0;
+    double gn = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]), gd = g[0] * d[0] + g[1] * d[1] + g[2] * d[2];
+    if (gn > 0 && fabs(v - iso) / gn <= tolAbs) {
+      for (int k = 0; k < 3; k++) p[k] = q[k];
+      *res = fabs(v - iso) / gn;
+      return 1;
+    }
+    if (!(fabs(gd) > 0.3 * gn)) return 0; /* the normal runs nearly along the surface */
+    t -= (v - iso) / gd;
+    if (!(fabs(t) <= reach)) return 0;
+  }
+  return 0;
+}
+
+/* Project n vertices; res[i] gets the residual (world units), returns the non-converged count. alongNormal:
+ * first try the mesh normal within half the reach, then the gradient-based projection. */
 static uint32_t projectAll(const rm_Field *f, double iso, const rm_ProjectOpts *po, double *pos, size_t n,
-                           const float *nrm, const float *reach, double *res) {
+                           const float *nrm, const float *reach, double *res, int alongNormal) {
+  const double tolAbs = po->tol * (f->unit > 0 ? f->unit : 1.0);
   uint32_t bad = 0;
   for (size_t i = 0; i < n; i++) {
     double r, d[3] = {nrm[3 * i], nrm[3 * i + 1], nrm[3 * i + 2]};
+    if (alongNormal && projectAlong(f, iso, tolAbs, pos + 3 * i, d, 0.5 * reach[i], &r)) {
+      res[i] = r;
+      continue;
+    }
     if (!rm_projectNear(f, iso, po, pos + 3 * i, d, reach[i], &r)) bad++;
     res[i] = r;
   }
+  return bad;
+}
+
+/* One Jacobi step of tangential smoothing on one level (faces F): every vertex with only[i] != 0 moves to the
+ * mean of its edge neighbours within its tangent plane (mesh normal), then is projected along the normal
+ * (gradient fallback); one whose projection fails keeps its previous position. tmp: 3n doubles, rch: n doubles
+ * (scratch). Returns the non-converged count of the level. */
+static uint32_t smoothMarked(const rm_Field *f, double iso, const rm_ProjectOpts *po, const lift_Csr *F, double *pos,
+                             double *tmp, double *rch, size_t n, float *nrm, float *reach, double *res,
+                             const uint8_t *only) {
+  const double tolAbs = po->tol * (f->unit > 0 ? f->unit : 1.0);
+  uint32_t bad = 0;
+  projectHints(F, pos, (uint32_t)n, nrm, reach);
+  memset(tmp, 0, sizeof(double) * 3 * n);
+  /* neighbour sums: every directed face edge a->b adds b to a (closed manifold: each neighbour once) */
+  float *cnt = reach; /* reach is kept in rch: reuse it as the neighbour count */
+  for (size_t i = 0; i < n; i++) {
+    rch[i] = reach[i];
+    cnt[i] = 0;
+  }
+  for (uint32_t q = 0; q < F->rows; q++) {
+    uint32_t a = F->start[q], d = F->start[q + 1] - a;
+    for (uint32_t j = 0; j < d; j++) {
+      uint32_t u = F->idx[a + j], v = F->idx[a + (j + 1) % d];
+      for (int k = 0; k < 3; k++) tmp[3 * (size_t)u + k] += pos[3 * (size_t)v + k];
+      cnt[u] += 1;
+    }
+  }
+  for (size_t i = 0; i < n; i++) {
+    double *t = tmp + 3 * i, *p = pos + 3 * i, nv[3] = {nrm[3 * i], nrm[3 * i + 1], nrm[3 * i + 2]};
+    double nn = nv[0] * nv[0] + nv[1] * nv[1] + nv[2] * nv[2], dn = 0, dlt[3];
+    for (int k = 0; k < 3; k++) dlt[k] = cnt[i] > 0 ? t[k] / cnt[i] - p[k] : 0;
+    if (nn > 0) {
+      for (int k = 0; k < 3; k++) dn += dlt[k] * nv[k];
+      for (int k = 0; k < 3; k++) dlt[k] -= dn / nn * nv[k];
+    }
+    for (int k = 0; k < 3; k++) t[k] = p[k] + dlt[k];
+  }
+  for (size_t i = 0; i < n; i++) {
+    if (!only[i]) { /* not moved: keeps its residual */
+      bad += !(res[i] <= tolAbs);
+      continue;
+    }
+    double q[3] = {tmp[3 * i], tmp[3 * i + 1], tmp[3 * i + 2]}, d[3] = {nrm[3 * i], nrm[3 * i + 1], nrm[3 * i + 2]}, rr;
+    if (projectAlong(f, iso, tolAbs, q, d, 0.25 * rch[i], &rr) || rm_projectNear(f, iso, po, q, d, rch[i], &rr)) {
+      for (int k = 0; k < 3; k++) pos[3 * i + k] = q[k];
+      res[i] = rr;
+    } else {
+      double rp; /* keep the previous (projected) position; recompute its residual */
+      double v[3] = {pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]};
+      if (!rm_projectNear(f, iso, po, v, d, rch[i], &rp)) bad++;
+      for (int k = 0; k < 3; k++) pos[3 * i + k] = v[k];
+      res[i] = rp;
+    }
+  }
+  return bad;
+}
+
+/* Faces flipped against the gradient (Newell normal . grad F at the centroid > 0): their corners (mark 2) and
+ * the corners' neighbours (mark 1) are marked. Returns the flipped count. */
+static uint32_t markFolds(const rm_Field *f, const lift_Csr *F, const double *pos, size_t n, uint8_t *mark) {
+  uint32_t nf = 0;
+  memset(mark, 0, n);
+  for (int pass = 0; pass < 2; pass++)
+    for (uint32_t q = 0; q < F->rows; q++) {
+      uint32_t a = F->start[q], d = F->start[q + 1] - a;
+      int hit = 0;
+      if (pass == 0) {
+        double nr[3] = {0, 0, 0}, c[3] = {0, 0, 0}, v, g[3];
+        for (uint32_t j = 0; j < d; j++) {
+          const double *p = pos + 3 * (size_t)F->idx[a + j], *pn = pos + 3 * (size_t)F->idx[a + (j + 1) % d];
+          nr[0] += (p[1] - pn[1]) * (p[2] + pn[2]);
+          nr[1] += (p[2] - pn[2]) * (p[0] + pn[0]);
+          nr[2] += (p[0] - pn[0]) * (p[1] + pn[1]);
+          for (int k = 0; k < 3; k++) c[k] += p[k] / d;
+        }
+        hit = f->eval(f, c, &v, g) == 0 && nr[0] * g[0] + nr[1] * g[1] + nr[2] * g[2] > 0;
+        nf += (uint32_t)hit;
+        if (hit) for (uint32_t j = 0; j < d; j++) mark[F->idx[a + j]] = 2;
+      } else { /* grow: faces touching a corner of a flipped face */
+        for (uint32_t j = 0; j < d; j++) hit |= mark[F->idx[a + j]] == 2;
+        if (hit) for (uint32_t j = 0; j < d; j++) if (!mark[F->idx[a + j]]) mark[F->idx[a + j]] = 1;
+      }
+    }
+  return nf;
+}
+
+/* Fold repair of one level: up to `rounds` full tangential Laplacian steps of the vertices around faces flipped
+ * against the gradient (and their neighbours), until none is left. Smoothing every vertex instead was measured
+ * to cost bytes (tangential details) except on unsmoothed label fields. Returns the non-converged count. */
+static uint32_t repairFolds(const rm_Field *f, double iso, const rm_ProjectOpts *po, const lift_Csr *F, double *pos,
+                            double *tmp, size_t n, float *nrm, float *reach, double *res, int rounds, uint32_t bad) {
+  double *rch = malloc(sizeof(double) * (n + 1));
+  uint8_t *mark = malloc(n + 1);
+  if (!rch || !mark) { /* the repair is optional: the projected level is valid without it */
+    free(rch);
+    free(mark);
+    return bad;
+  }
+  for (int r = 0; r < rounds; r++) {
+    if (!markFolds(f, F, pos, n, mark)) break;
+    bad = smoothMarked(f, iso, po, F, pos, tmp, rch, n, nrm, reach, res, mark);
+  }
+  free(rch);
+  free(mark);
   return bad;
 }
 
@@ -210,7 +344,7 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
   if (o->proj.maxStep > 0) po.maxStep = o->proj.maxStep;
 
   projectHints(mesh_hierFaces(&h, 0), cur, b->nv, nrm, reach);
-  uint32_t bad = projectAll(f, o->iso, &po, cur, b->nv, nrm, reach, res);
+  uint32_t bad = projectAll(f, o->iso, &po, cur, b->nv, nrm, reach, res, 0);
   if (bad == b->nv) {
     rc = fail(err, MESH_ERR_INVALID, "no isosurface F = %g reachable from the base mesh (no vertex converged)", o->iso);
     goto done;
@@ -224,7 +358,10 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
   for (int k = 0; k < L; k++) {
     rm_subdivide(&h.lev[k], cur, nxt);
     projectHints(&h.lev[k].fineFaces, nxt, h.nVerts[k + 1], nrm, reach);
-    bad = projectAll(f, o->iso, &po, nxt, h.nVerts[k + 1], nrm, reach, res);
+    bad = projectAll(f, o->iso, &po, nxt, h.nVerts[k + 1], nrm, reach, res, o->foldRepair > 0);
+    if (o->foldRepair > 0)
+      bad = repairFolds(f, o->iso, &po, &h.lev[k].fineFaces, nxt, cur, h.nVerts[k + 1], nrm, reach, res,
+                        o->foldRepair, bad);
     double *t = cur;
     cur = nxt;
     nxt = t;

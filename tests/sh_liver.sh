@@ -1,7 +1,7 @@
 #!/bin/sh
 # sh_liver.sh -- issue 3 liver acceptance: CGAL's segmented CT liver (Debian libcgal-demo) remeshed at iso 0.5
-# into a closed manifold at 3 levels, >= 99.9% of vertices converged, max residual <= 0.05 voxel
-# (asserted by `t_volume --liver`), plus the CLI end to end. Skips (0 passed, 0 failed) only when the CGAL
+# into a closed manifold at 3 levels, >= 99.9% of vertices converged, max residual <= 0.05 voxel, <= 0.1% of
+# the faces folded (asserted by `t_volume --liver`, label smoothing 2 voxels as the CLI's default), plus the CLI end to end. Skips (0 passed, 0 failed) only when the CGAL
 # data is absent.
 root=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=${BUILD:-build/release}
@@ -33,7 +33,7 @@ if "$BUILD/tests/t_volume" --open "$liver" 2>&1 | grep -q 'built without zlib'; 
 fi
 
 # API-level acceptance at three sizes: t_volume prints its figures and "liver: N passed, N failed".
-for args in "1.0 500:3 500:4 2000:3"; do
+for args in "2.0 500:3 500:4 2000:3"; do
   out=$("$BUILD/tests/t_volume" --liver "$liver" $args 2>&1); rc=$?
   printf '%s\n' "$out" | grep -v ' passed, '
   if [ $rc -eq 0 ]; then ok; else bad "t_volume --liver $args"; printf '%s\n' "$out" | tail -3; fi

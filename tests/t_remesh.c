@@ -346,6 +346,65 @@ static void testPreset(t_Counts *tc, const char *name, lift_Topology topo, int L
   rm_freePreset(&p);
 }
 
+/* o.foldRepair: 0 is the preset path byte for byte; > 0 (projection along the mesh normal + fold repair per
+ * level) still lands every vertex on the surface, keeps the counts, flips nothing, keeps the smallest angle
+ * within 5% (five-blobs gains 5-11 degrees), and is deterministic. */
+static void testFoldRepair(t_Counts *tc, const char *name, lift_Topology topo) {
+  mesh_Err err;
+  rm_Preset p;
+  if (rm_preset(&p, name, &err)) {
+    CHECK(tc, 0);
+    return;
+  }
+  const int L = 3;
+  rm_Options o;
+  rm_defaultOptions(&o);
+  o.topo = topo;
+  o.levels = L;
+  o.iso = p.iso;
+  o.step = p.step;
+  CHECK(tc, o.foldRepair == 0);
+  mesh_Mesh m0, m1, m2, mp;
+  rm_Report r0, r1;
+  memset(&r1, 0, sizeof r1);
+  int rc0 = rm_remesh(&p.field, &p.base, &o, &m0, &r0, &err);
+  o.foldRepair = 10;
+  int rc1 = rm_remesh(&p.field, &p.base, &o, &m1, &r1, &err);
+  int rc2 = rm_remesh(&p.field, &p.base, &o, &m2, NULL, &err);
+  int rcp = rm_presetMesh(name, topo, L, &mp, NULL, &err);
+  CHECKF(tc, rc0 == 0 && rc1 == 0 && rc2 == 0 && rcp == 0, "%s topo %d: %s", name, (int)topo, err.msg);
+  if (rc0 == 0 && rc1 == 0 && rc2 == 0 && rcp == 0) {
+    void *b[4] = {NULL, NULL, NULL, NULL};
+    size_t n[4] = {0, 0, 0, 0};
+    const mesh_Mesh *ms[4] = {&m0, &mp, &m1, &m2};
+    int ok = 1;
+    for (int i = 0; i < 4; i++) ok &= mesh_writeMem(ms[i], NULL, &b[i], &n[i], &err) == 0;
+    CHECK(tc, ok);
+    CHECKF(tc, ok && n[0] == n[1] && !memcmp(b[0], b[1], n[0]), "%s topo %d: foldRepair 0 differs from the preset path",
+           name, (int)topo);
+    CHECKF(tc, ok && n[2] == n[3] && !memcmp(b[2], b[3], n[2]), "%s topo %d: foldRepair not deterministic", name,
+           (int)topo);
+    CHECKF(tc, ok && !(n[0] == n[2] && !memcmp(b[0], b[2], n[0])), "%s topo %d: foldRepair changed nothing", name,
+           (int)topo);
+    for (int i = 0; i < 4; i++) free(b[i]);
+    CHECK(tc, m1.nv == m0.nv && m1.nf == m0.nf && r1.ne == r0.ne && r1.genus == r0.genus &&
+                  r1.components == r0.components);
+    CHECK(tc, !memcmp(m1.faceIdx, m0.faceIdx, sizeof(uint32_t) * m0.faceStart[m0.nf]));
+    CHECKF(tc, r1.nonConverged == 0 && r1.maxRes <= 1e-9, "%s topo %d: foldRepair: %u not converged, max res %g", name,
+           (int)topo, r1.nonConverged, r1.maxRes);
+    CHECKF(tc, r1.flipped == 0 && r1.minAngle >= 0.95 * r0.minAngle && r1.minAngle > 25.0, "%s topo %d: foldRepair: flipped %u, min angle %.3f "
+           "(without %.3f)", name, (int)topo, r1.flipped, r1.minAngle, r0.minAngle);
+    CHECK(tc, mesh_validate(&m1, 0, &err) == 0);
+    printf("t_remesh: %s topo %d, %d levels: min angle %.2f -> %.2f deg with foldRepair\n", name, (int)topo, L,
+           r0.minAngle, r1.minAngle);
+  }
+  if (!rc0) mesh_free(&m0);
+  if (!rc1) mesh_free(&m1);
+  if (!rc2) mesh_free(&m2);
+  if (!rcp) mesh_free(&mp);
+  rm_freePreset(&p);
+}
+
 static void testPipelineErrors(t_Counts *tc) {
   mesh_Err err;
   rm_Preset p;
@@ -412,6 +471,8 @@ int main(void) {
   mesh_free(&m);
   CHECK(&tc, rm_presetMesh("five-blobs", LIFT_TOPO_QUAD, 5, &m, NULL, &err) == 0 && m.nv == 14338);
   mesh_free(&m);
+  for (int i = 0; i < 2; i++)
+    for (int t = 0; t < 3; t++) testFoldRepair(&tc, names[i], topos[t]);
   testPipelineErrors(&tc);
   rmdir(g_dir);
   return t_report("t_remesh", &tc);

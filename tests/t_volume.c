@@ -782,8 +782,9 @@ static double seconds(void) {
 }
 
 /* Liver acceptance: label field (signed distance, `smooth` voxels), automatic quad base of about
- * faces[i] faces, levels[i] Catmull-Clark levels; asserts a closed manifold at >= 3 levels, >= 99.9% of the
- * vertices converged and max residual <= 0.05 voxel, and prints the figures. */
+ * faces[i] faces, levels[i] Catmull-Clark levels with fold repair; asserts a closed manifold at
+ * >= 3 levels, >= 99.9% of the vertices converged, max residual <= 0.05 voxel and at most 0.1% of the faces
+ * flipped, and prints the figures. */
 static int liver(const char *path, double smooth, int n, const int *faces, const int *levels) {
   t_Counts tc = {0, 0};
   mesh_Err err;
@@ -808,6 +809,7 @@ static int liver(const char *path, double smooth, int n, const int *faces, const
     o.topo = LIFT_TOPO_QUAD;
     o.levels = levels[i];
     o.iso = 0.5;
+    o.foldRepair = 10; /* as `sublift remesh` does for automatic bases */
     rm_Report rep;
     t0 = seconds();
     r = rm_remesh(&f, &base, &o, &out, &rep, &err);
@@ -821,6 +823,9 @@ static int liver(const char *path, double smooth, int n, const int *faces, const
       CHECK(&tc, levels[i] >= 3);
       CHECKF(&tc, rep.nonConverged * 1000.0 <= out.nv, "%u of %u vertices not converged", rep.nonConverged, out.nv);
       CHECKF(&tc, rep.maxRes <= 0.05, "max residual %g voxel", rep.maxRes);
+      /* folds become large wavelet details at every level: at most 0.1% of the faces (was 1.1% before the
+       * base choice and the fold repair) */
+      CHECKF(&tc, rep.flipped * 1000.0 <= out.nf, "%u of %u faces flipped against the gradient", rep.flipped, out.nf);
       printf("liver: base %u V / %u F (%.2f s), %d levels -> %u V / %u F (%.2f s), %d component(s), genus %ld\n",
              base.nv, base.nf, tBase, levels[i], out.nv, out.nf, tRemesh, comp, genus);
       printf("liver:   not converged %u (%.4f%%), residual max %.3g rms %.3g voxel, min angle %.2f deg, "
@@ -851,7 +856,7 @@ int main(int argc, char **argv) {
       for (int i = 4; i < argc && n < 8; i++)
         if (sscanf(argv[i], "%d:%d", &faces[n], &levels[n]) == 2) n++;
     }
-    return liver(argv[2], argc > 3 ? atof(argv[3]) : 1.0, n, faces, levels);
+    return liver(argv[2], argc > 3 ? atof(argv[3]) : 2.0, n, faces, levels);
   }
   t_Counts tc = {0, 0};
   const char *tmp = getenv("TMPDIR");

@@ -30,7 +30,7 @@ static void usage(FILE *f) {
           "  --trilinear            trilinear instead of tricubic volume sampling\n"
           "  --labels               the volume is a segmentation: remesh the signed distance to the\n"
           "                         boundary between voxels above and below --iso (smooth, converges)\n"
-          "  --smooth S             Gaussian pre-smoothing of volumes, in voxels (default 0)\n"
+          "  --smooth S             Gaussian pre-smoothing of volumes, in voxels (default 0; 2 with --labels)\n"
           "  -o FILE                output: binary PLY, int32 coordinates, quantization in a comment\n"
           "The quality report goes to stdout, progress (runs over a second) to stderr. Outputs over %u vertices\n"
           "are refused. Nothing is written when more than 1%% of the vertices fail to project.\n",
@@ -99,7 +99,7 @@ int cmd_remesh(int argc, char **argv) {
   const char *preset = NULL, *gauss = NULL, *volume = NULL, *raw = NULL, *out = NULL, *dimsArg = NULL,
              *typeArg = NULL, *spacingArg = NULL;
   double iso = 0, step = 0, smooth = 0;
-  int haveIso = 0, trilinear = 0, labels = 0, bits = 0, levels = -1, baseFaces = -1;
+  int haveIso = 0, haveSmooth = 0, trilinear = 0, labels = 0, bits = 0, levels = -1, baseFaces = -1;
   lift_Topology topo = LIFT_TOPO_QUAD;
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
@@ -150,6 +150,7 @@ int cmd_remesh(int argc, char **argv) {
       if (!parseDouble(v, &step) || !(step > 0)) return usageError("--step must be positive, not", v);
     } else if (!strcmp(a, "--smooth")) {
       if (!parseDouble(v, &smooth) || smooth < 0 || smooth > 100) return usageError("bad --smooth", v);
+      haveSmooth = 1;
     } else return usageError("unknown option", a);
   }
   int sources = !!preset + !!gauss + !!volume + !!raw;
@@ -230,12 +231,14 @@ int cmd_remesh(int argc, char **argv) {
       }
       if (rc) goto done;
       int interp = trilinear ? RM_INTERP_TRILINEAR : RM_INTERP_TRICUBIC;
+      if (labels && !haveSmooth) smooth = 2.0; /* smooths the label staircase: much smaller wavelet details */
       rc = labels ? rm_labelField(vol, iso, interp, smooth, &field, &err)
                   : rm_volumeField(vol, interp, smooth, &field, &err);
       if (rc) goto done;
       o.levels = levels >= 0 ? levels : 3;
     }
     if (!bits && !(step > 0)) bits = 16;
+    o.foldRepair = 10; /* automatic bases: normal projection + fold repair (presets keep their exact output) */
     if ((rc = rm_autoBase(&field, o.iso, topo, baseFaces > 0 ? baseFaces : 0, &base, &err))) goto done;
     if (nowSec() - prog.t0 > 1.0) {
       fprintf(stderr, "sublift remesh: base mesh %u vertices, %u faces, %.1f s\n", base.nv, base.nf,
