@@ -244,14 +244,20 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
       }
     }
     if (corners != nh || next != nv) { rc = SL_ERR_CORRUPT; goto done; }
-    int64_t prev[3] = {0, 0, 0};
-    for (uint32_t s = 0; s < nv; s++)
+    fs[nf] = corners;
+    sl_BasePred bp; /* indices are < next <= nv by construction */
+    if (sl_buildBasePred(&bp, nv, nf, fs, fx) != SL_OK) { rc = SL_ERR_MEMORY; goto done; }
+    for (uint32_t s = 0; s < nv && rc == SL_OK; s++) {
+      int32_t pred[3];
+      sl_basePredict(&bp, s, coef, pred);
       for (int a = 0; a < 3; a++) {
-        int64_t x = prev[a] + ent_decSInt(&e, &bm.coord[a]);
-        if (x > DEC_MAX_COEF || x < -DEC_MAX_COEF) { rc = SL_ERR_CORRUPT; goto done; }
+        int64_t x = (int64_t)pred[a] + ent_decSInt(&e, &bm.coord[a]);
+        if (x > DEC_MAX_COEF || x < -DEC_MAX_COEF) { rc = SL_ERR_CORRUPT; break; }
         coef[3 * (size_t)s + a] = (int32_t)x;
-        prev[a] = x;
       }
+    }
+    sl_freeBasePred(&bp);
+    if (rc != SL_OK) goto done;
     if ((rc = dec_finish(&e, n)) != SL_OK) goto done;
   }
   fs[nf] = corners;

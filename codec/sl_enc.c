@@ -111,13 +111,15 @@ static size_t code_base(const mesh_Hier *h, const int32_t *coef, uint8_t *buf, s
       else ent_encUInt(&e, &bm.oldIndex, next - 1 - v);
     }
   }
-  int32_t prev[3] = {0, 0, 0};
-  for (uint32_t s = 0; s < h->nVerts[0]; s++)
-    for (int a = 0; a < 3; a++) {
-      int32_t x = coef[3 * (size_t)s + a];
-      ent_encSInt(&e, &bm.coord[a], (int32_t)((int64_t)x - prev[a])); /* |x| <= 2^30: no overflow */
-      prev[a] = x;
-    }
+  sl_BasePred bp;
+  if (sl_buildBasePred(&bp, h->nVerts[0], f->rows, f->start, f->idx) != SL_OK) return 0;
+  for (uint32_t s = 0; s < h->nVerts[0]; s++) {
+    int32_t pred[3];
+    sl_basePredict(&bp, s, coef, pred);
+    for (int a = 0; a < 3; a++) /* |coef|, |pred| <= 2^30: no overflow */
+      ent_encSInt(&e, &bm.coord[a], (int32_t)((int64_t)coef[3 * (size_t)s + a] - pred[a]));
+  }
+  sl_freeBasePred(&bp);
   size_t n;
   return ent_encFinish(&e, &n) == ENT_OK ? n : 0;
 }

@@ -42,7 +42,9 @@ int sl_topologyOfScheme(int scheme);     /* SL_TOPO_* of a scheme id, 0 if unkno
 #define SL_CTX_COARSE 3   /* buckets of the coarser-level neighbour magnitude                      */
 #define SL_CTX_COUNT (SL_CTX_LEVELS * SL_CTX_TYPES * SL_CTX_SAME * SL_CTX_COARSE)
 
-/* Per level: for each detail slot, the neighbours whose coefficients the decoder knows before it. */
+/* Per level: for each detail slot, the neighbours whose coefficients the decoder knows before it (the encoder's
+ * explicit lists; the decoder gets the same sums from running totals, sl_dec.c decode_coded: a change to the
+ * neighbour rules must be made in both, tests/t_codec.c round trips catch a mismatch). */
 typedef struct {
   uint32_t first, end;        /* detail slots [first, end) of this level                           */
   uint32_t typeSplit;         /* slots >= typeSplit are of type 1 (quad face points)               */
@@ -62,7 +64,7 @@ static inline uint32_t sl_bitlen(uint32_t x) { return x ? 32u - (uint32_t)__buil
 
 /* min(bitlength(min(floor(2 sum / n), 2^24 - 1)), maxBucket), 0 for an empty list (maxBucket < 24).
  * Without a division: with q = floor(2 sum / n) and d = bitlength(2 sum) - bitlength(n), bitlength(q) is d + 1
- * if 2 sum >= n * 2^d, else d (tests/t_slctx.c checks this against the definition). */
+ * if 2 sum >= n * 2^d, else d (tests/t_fastpath.c checks this against the definition). */
 static inline uint32_t sl_bucket(uint64_t sum, uint32_t n, uint32_t maxBucket) {
   uint64_t t = 2 * sum;
   if (n == 0 || t < n) return 0;
@@ -130,5 +132,15 @@ typedef struct {
   ent_Bit isNew;
 } sl_BaseModels;
 void sl_initBaseModels(sl_BaseModels *bm);
+
+/* ---- base coefficient prediction (sl_base.c, FORMAT.md#base_block) --------------------------------- */
+typedef struct {
+  uint32_t nv;
+  uint32_t *pstart, *par;  /* CSR: parallelograms (a, b, c) of vertex s, all < s: predict a + c - b    */
+  uint32_t *nstart, *nbr;  /* CSR: face neighbours of s below s                                        */
+} sl_BasePred;
+int sl_buildBasePred(sl_BasePred *bp, uint32_t nv, uint32_t nf, const uint32_t *faceStart, const uint32_t *faceIdx);
+void sl_freeBasePred(sl_BasePred *bp);
+void sl_basePredict(const sl_BasePred *bp, uint32_t s, const int32_t *coef, int32_t pred[3]);
 
 #endif

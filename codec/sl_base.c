@@ -1,0 +1,93 @@
+/* sl_base.c -- prediction of the base coefficients from base vertices decoded before them
+ * (FORMAT.md#base_block). Shared by the encoder and the decoder. */
+#include <stdlib.h>
+#include <string.h>
+#include "sl_internal.h"
+
+void sl_freeBasePred(sl_BasePred *bp) {
+  free(bp->pstart);
+  free(bp->par);
+  free(bp->nstart);
+  free(bp->nbr);
+  memset(bp, 0, sizeof *bp);
+}
+
+/* Parallelograms: quad faces in which vertex s has its two face neighbours a, c and the opposite corner b
+ * all below s (prediction a + c - b). Neighbours: face neighbours below s (once per face shared with s).
+ * Two passes over the faces: count, then fill through cursors. */
+int sl_buildBasePred(sl_BasePred *bp, uint32_t nv, uint32_t nf, const uint32_t *fs, const uint32_t *fx) {
+  memset(bp, 0, sizeof *bp);
+  bp->nv = nv;
+  bp->pstart = calloc((size_t)nv + 1, sizeof *bp->pstart);
+  bp->nstart = calloc((size_t)nv + 1, sizeof *bp->nstart);
+  uint32_t *pcur = NULL, *ncur = NULL;
+  if (!bp->pstart || !bp->nstart) goto oom;
+  for (int pass = 0; pass < 2; pass++) {
+    for (uint32_t f = 0; f < nf; f++) {
+      uint32_t a0 = fs[f], n = fs[f + 1] - a0;
+      for (uint32_t k = 0; k < n; k++) {
+        uint32_t s = fx[a0 + k], prev = fx[a0 + (k + n - 1) % n], next = fx[a0 + (k + 1) % n];
+        uint32_t opp = n == 4 ? fx[a0 + (k + 2) % 4] : LIFT_NONE;
+        int para = n == 4 && prev < s && next < s && opp < s;
+        if (pass == 0) {
+          bp->nstart[s + 1] += (prev < s) + (next < s);
+          bp->pstart[s + 1] += para;
+          continue;
+        }
+        if (prev < s) bp->nbr[ncur[s]++] = prev;
+        if (next < s) bp->nbr[ncur[s]++] = next;
+        if (para) {
+          uint32_t *t = bp->par + 3 * (size_t)pcur[s]++;
+          t[0] = prev;
+          t[1] = opp;
+          t[2] = next;
+        }
+      }
+    }
+    if (pass == 0) {
+      for (uint32_t v = 0; v < nv; v++) {
+        bp->pstart[v + 1] += bp->pstart[v];
+        bp->nstart[v + 1] += bp->nstart[v];
+      }
+      bp->par = malloc(3 * (size_t)bp->pstart[nv] * sizeof *bp->par + 1);
+      bp->nbr = malloc((size_t)bp->nstart[nv] * sizeof *bp->nbr + 1);
+      pcur = malloc(((size_t)nv + 1) * sizeof *pcur);
+      ncur = malloc(((size_t)nv + 1) * sizeof *ncur);
+      if (!bp->par || !bp->nbr || !pcur || !ncur) goto oom;
+      memcpy(pcur, bp->pstart, ((size_t)nv + 1) * sizeof *pcur);
+      memcpy(ncur, bp->nstart, ((size_t)nv + 1) * sizeof *ncur);
+    }
+  }
+  free(pcur);
+  free(ncur);
+  return SL_OK;
+oom:
+  free(pcur);
+  free(ncur);
+  sl_freeBasePred(bp);
+  return SL_ERR_MEMORY;
+}
+
+static int32_t floor_mean(int64_t sum, int64_t n) {
+  int64_t t = 2 * sum + n, d = 2 * n, q = t / d; /* floor(sum / n + 1/2) */
+  return (int32_t)(q - ((t % d != 0) & (t < 0)));
+}
+
+void sl_basePredict(const sl_BasePred *bp, uint32_t s, const int32_t *coef, int32_t pred[3]) {
+  uint32_t p0 = bp->pstart[s], p1 = bp->pstart[s + 1], n0 = bp->nstart[s], n1 = bp->nstart[s + 1];
+  for (int a = 0; a < 3; a++) {
+    int64_t sum = 0;
+    if (p1 > p0) {
+      for (uint32_t k = p0; k < p1; k++) {
+        const uint32_t *t = bp->par + 3 * (size_t)k;
+        sum += (int64_t)coef[3 * (size_t)t[0] + a] + coef[3 * (size_t)t[2] + a] - coef[3 * (size_t)t[1] + a];
+      }
+      pred[a] = floor_mean(sum, p1 - p0);
+    } else if (n1 > n0) {
+      for (uint32_t k = n0; k < n1; k++) sum += coef[3 * (size_t)bp->nbr[k] + a];
+      pred[a] = floor_mean(sum, n1 - n0);
+    } else {
+      pred[a] = s ? coef[3 * (size_t)(s - 1) + a] : 0;
+    }
+  }
+}
