@@ -12,7 +12,7 @@ CC      ?= cc
 CXX     ?= c++
 
 WARN    := -Wall -Wextra -Wshadow -Wcast-qual -Wstrict-prototypes -Wvla -Wno-unused-parameter
-INC     := -Icodec -Ientropy -Ilift -Imesh -Iremesh
+INC     := -Icodec -Ientropy -Ilift -Imesh -Iremesh -Inet
 CFLAGS  := $(XDEF) -std=c11 -g $(WARN) -ffp-contract=off $(INC) $(EXTRA_CFLAGS)
 CXXFLAGS:= -std=c++17 -g -Wall -Wextra -ffp-contract=off $(INC) $(EXTRA_CFLAGS)
 LDLIBS  := -lm
@@ -43,8 +43,10 @@ HAVE_DRACO    := $(shell test -d /usr/include/draco && echo 1)
 
 LIB_SRC    := $(wildcard entropy/*.c lift/*.c mesh/*.c codec/*.c)
 REMESH_SRC := $(wildcard remesh/*.c)
+NET_SRC    := $(wildcard net/*.c)
 LIB        := $(BUILD)/libsublift.a
 REMESH_LIB := $(BUILD)/libslremesh.a
+NET_LIB    := $(BUILD)/libslnet.a
 CLI        := $(BUILD)/sublift
 
 TESTS      := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/t_*.c))
@@ -64,10 +66,13 @@ $(LIB): $(LIB_SRC:%.c=$(BUILD)/%.o)
 $(REMESH_LIB): $(REMESH_SRC:%.c=$(BUILD)/%.o)
 	@rm -f $@
 	ar rcs $@ $^
-$(CLI): $(patsubst %.c,$(BUILD)/%.o,$(wildcard tools/*.c)) $(REMESH_LIB) $(LIB)
+$(NET_LIB): $(NET_SRC:%.c=$(BUILD)/%.o)
+	@rm -f $@
+	ar rcs $@ $^
+$(CLI): $(patsubst %.c,$(BUILD)/%.o,$(wildcard tools/*.c)) $(NET_LIB) $(REMESH_LIB) $(LIB)
 	$(CC) $(LDFLAGS) $^ $(LDLIBS) -o $@
 
-$(BUILD)/tests/%: $(BUILD)/tests/%.o $(REMESH_LIB) $(LIB)
+$(BUILD)/tests/%: $(BUILD)/tests/%.o $(NET_LIB) $(REMESH_LIB) $(LIB)
 	$(CC) $(LDFLAGS) $^ $(LDLIBS) -o $@
 $(BUILD)/tests/tx_%: $(BUILD)/tests/tx_%.o $(REMESH_LIB) $(LIB)
 	$(CXX) $(LDFLAGS) $^ -lOpenMeshTools -lOpenMeshCore $(LDLIBS) -o $@

@@ -507,7 +507,9 @@ int mesh_buildHier(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, ui
   memcpy(bs, faceStart, ((size_t)nf + 1) * sizeof *bs);
   memcpy(bi, faceIdx, (size_t)faceStart[nf] * sizeof *bi);
 
-  /* Edges and rings of each coarse mesh are scratch: they live in a temporary store, freed per level. */
+  /* Edges and corner tables of each coarse mesh are scratch: they live in a temporary store, freed per level
+   * (so are the dual's rings; the primal levels keep theirs). From level 1 on, the edges come from corner
+   * twins derived from the previous step (fine_twins) instead of hashing. */
   hier_Coarse c = {nv, nf, faceStart[nf], bs, bi, 0, NULL, NULL, NULL, NULL, 0, NULL};
   uint32_t *twin = NULL; /* corner twins of c when it is a quad or triangle split (levels >= 1) */
   for (int k = 0; k < levels || k == 0; k++) {

@@ -16,6 +16,8 @@ int cmd_encode(int argc, char **argv);
 int cmd_decode(int argc, char **argv);
 int cmd_verify(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
+int cmd_serve(int argc, char **argv); /* cmd_net.c */
+int cmd_fetch(int argc, char **argv); /* cmd_net.c */
 int cmd_infoStream(const char *path); /* `sublift info` for .slift streams (cmd_codec.c) */
 
 /* Print "sublift CMD: message" to stderr; returns 1 (for `return cli_fail(...)`). */

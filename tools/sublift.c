@@ -10,6 +10,8 @@ static const cli_Command k_commands[] = {
   {"encode", "compress a mesh with subdivision connectivity to a .slift stream", cmd_encode},
   {"decode", "decompress a .slift stream (optionally only up to a level)", cmd_decode},
   {"verify", "check that a stream decodes to exactly a given mesh", cmd_verify},
+  {"serve", "serve a .slift stream over TCP to progressive clients", cmd_serve},
+  {"fetch", "receive a stream from `sublift serve`, decoding each level as it arrives", cmd_fetch},
   {"demo", "the main job: remesh a built-in isosurface, encode, decode, verify, print sizes", cmd_demo},
 };
 
