@@ -5,7 +5,8 @@
  *
  * Output: CSV rows on stdout in bx_draco's schema:
  *   codec,mesh,V,F,scheme,level,bytes,enc_ms,dec_ms,enc_kib,dec_kib,verified
- * level is the number of refinement levels the encoder found. Schemes the mesh does not admit
+ * level is the number of refinement levels the encoder found. --best adds the encoder's exhaustive
+ * search (sl_cParams.best), which is slow. Schemes the mesh does not admit
  * (SL_ERR_TOPOLOGY / SL_ERR_PARAM) are skipped (with a note on stderr under -v). */
 #include "bench_util.h" /* first: it defines _GNU_SOURCE (qsort_r, fork) */
 
@@ -116,7 +117,8 @@ static const char *bc_verify(bc_Job *j, const int32_t *refPos, const bc_Soup *re
 
 typedef struct { const char *name; int scheme, best; } bc_Variant;
 
-static int bc_benchMesh(const char *name, const bn_Mesh *in, int runs, double budget, int mem, int verbose) {
+static int bc_benchMesh(const char *name, const bn_Mesh *in, int runs, double budget, int mem, int verbose,
+                        int withBest) {
   uint32_t maxDeg = 3;
   for (uint32_t f = 0; f < in->nf; f++)
     if (in->faceStart[f + 1] - in->faceStart[f] > maxDeg) maxDeg = in->faceStart[f + 1] - in->faceStart[f];
@@ -147,6 +149,7 @@ static int bc_benchMesh(const char *name, const bn_Mesh *in, int runs, double bu
   if (!j.dst) { fprintf(stderr, "b_codec: %s: out of memory\n", name); bad = 1; goto done; }
   for (size_t v = 0; v < sizeof k_variants / sizeof k_variants[0]; v++) {
     const bc_Variant *var = &k_variants[v];
+    if (var->best && !withBest) continue;
     sl_defaultCParams(&j.cp);
     j.cp.scheme = var->scheme;
     j.cp.best = var->best;
@@ -185,7 +188,7 @@ done:
 }
 
 int main(int argc, char **argv) {
-  int runs = 10, mem = 1, header = 1, verbose = 0, i = 1;
+  int runs = 10, mem = 1, header = 1, verbose = 0, withBest = 0, i = 1;
   double budget = 1.0;
   for (; i < argc && argv[i][0] == '-'; i++) {
     if (!strcmp(argv[i], "-n") && i + 1 < argc) runs = atoi(argv[++i]) > 0 ? atoi(argv[i]) : 1;
@@ -193,10 +196,11 @@ int main(int argc, char **argv) {
     else if (!strcmp(argv[i], "--no-mem")) mem = 0;
     else if (!strcmp(argv[i], "--no-header")) header = 0;
     else if (!strcmp(argv[i], "-v")) verbose = 1;
+    else if (!strcmp(argv[i], "--best")) withBest = 1;
     else break;
   }
   if (i == argc) {
-    fprintf(stderr, "usage: b_codec [-n RUNS] [-t SECONDS] [--no-mem] [--no-header] [-v] [NAME=]mesh.ply ...\n");
+    fprintf(stderr, "usage: b_codec [-n RUNS] [-t SECONDS] [--no-mem] [--no-header] [-v] [--best] [NAME=]mesh.ply ...\n");
     return 2;
   }
   if (header) printf("codec,mesh,V,F,scheme,level,bytes,enc_ms,dec_ms,enc_kib,dec_kib,verified\n");
@@ -215,7 +219,7 @@ int main(int argc, char **argv) {
     }
     bn_Mesh m;
     if (bn_readPly(path, &m, err, sizeof err)) { fprintf(stderr, "b_codec: %s\n", err); bad++; continue; }
-    bad += bc_benchMesh(name, &m, runs, budget, mem, verbose);
+    bad += bc_benchMesh(name, &m, runs, budget, mem, verbose, withBest);
     bn_free(&m);
   }
   return bad ? 1 : 0;

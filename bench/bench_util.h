@@ -303,12 +303,14 @@ static inline long bn_peakKiB(int (*fn)(void *ctx), void *ctx) {
   return d;
 }
 
-/* Best-of-N timing after one warm-up call: at most maxRuns timed calls, stopping early once budget
- * seconds have been spent (at least one timed call). Returns the best time in ms, or -1 if fn failed. */
+/* Best-of-N timing after one warm-up call: at most maxRuns timed calls, stopping once budget seconds
+ * have been spent -- but not before min(maxRuns, 5) calls (the minimum filters out a loaded machine's
+ * slow slices) unless those would take more than 5 budgets (slow calls: one timed run is enough).
+ * Returns the best time in ms, or -1 if fn failed. */
 static inline double bn_bestMs(int (*fn)(void *ctx), void *ctx, int maxRuns, double budget) {
   if (fn(ctx)) return -1;
   double best = 1e300, spent = 0;
-  for (int i = 0; i < maxRuns && (i == 0 || spent < budget); i++) {
+  for (int i = 0; i < maxRuns && (i == 0 || spent < budget || (i < 5 && spent < 5 * budget)); i++) {
     double t0 = bn_now();
     if (fn(ctx)) return -1;
     double dt = bn_now() - t0;

@@ -346,7 +346,11 @@ int benchMesh(const char *name, const bn_Mesh &m, const Opts &o) {
   int bad = 0;
   for (int mode = 0; mode < (ref.hasPolygons && o.poly ? 2 : 1); mode++) {
     const bool polygons = mode == 1;
+    const char *scheme = polygons ? "edgebreaker-poly" : "edgebreaker";
     std::unique_ptr<draco::Mesh> dm = buildMesh(m, polygons);
+    // Pass 1: size and verify every requested level.
+    size_t bytes[11] = {0};
+    int ok[11] = {0}, smallest = -1;
     for (int cl = 0; cl <= 10; cl++) {
       if (!o.levels[cl]) continue;
       Job j;
@@ -354,26 +358,29 @@ int benchMesh(const char *name, const bn_Mesh &m, const Opts &o) {
       j.level = cl;
       if (encodeOnce(&j)) { fprintf(stderr, "bx_draco: %s: Draco encode failed at -cl %d\n", name, cl); bad++; continue; }
       j.data = j.out.data();
-      j.size = j.out.size();
-      std::string why;
-      if (decodeOnce(&j)) why = "Draco decode failed";
-      else why = verify(*j.decoded, ref, polygons);
-      j.decoded.reset();
-      const char *scheme = polygons ? "edgebreaker-poly" : "edgebreaker";
+      j.size = bytes[cl] = j.out.size();
+      const std::string why = decodeOnce(&j) ? "Draco decode failed" : verify(*j.decoded, ref, polygons);
       if (!why.empty()) {
         fprintf(stderr, "bx_draco: %s: %s -cl %d: not lossless: %s\n", name, scheme, cl, why.c_str());
-        printf("draco,%s,%u,%u,%s,%d,%zu,,,,,0\n", name, m.nv, m.nf, scheme, cl, j.size);
         bad++;
         continue;
       }
-      if (!o.timed[cl]) {  // size only
-        printf("draco,%s,%u,%u,%s,%d,%zu,,,,,1\n", name, m.nv, m.nf, scheme, cl, j.size);
+      ok[cl] = 1;
+      if (smallest < 0 || bytes[cl] < bytes[smallest]) smallest = cl;
+    }
+    // Pass 2: time and measure the requested levels and the smallest encoding.
+    for (int cl = 0; cl <= 10; cl++) {
+      if (!o.levels[cl] || !bytes[cl]) continue;
+      if (!ok[cl] || (!o.timed[cl] && cl != smallest)) {
+        printf("draco,%s,%u,%u,%s,%d,%zu,,,,,%d\n", name, m.nv, m.nf, scheme, cl, bytes[cl], ok[cl]);
         continue;
       }
-      // Time encoding into a scratch job so the verified buffer stays untouched for decoding.
-      Job je;
-      je.mesh = dm.get();
-      je.level = cl;
+      Job j, je;  // j: the stream to decode; je: scratch for encoder timing
+      j.mesh = je.mesh = dm.get();
+      j.level = je.level = cl;
+      if (encodeOnce(&j)) { bad++; continue; }
+      j.data = j.out.data();
+      j.size = j.out.size();
       const double encMs = bn_bestMs(encodeOnce, &je, o.runs, o.budget);
       const double decMs = bn_bestMs(decodeOnce, &j, o.runs, o.budget);
       j.decoded.reset();
@@ -501,6 +508,14 @@ int selfTest(void) {
   check(roundTrip(c, rq, true, 10).empty(), "rotated quad accepted as polygon");
   check(!roundTrip(c, rq, false, 10).empty(), "rotated quad changes the triangulation");
   check(!roundTrip(t, rq, true, 10).empty(), "triangles are not quads");
+  // Two vertices at one position: the verifier falls back to matching value indices.
+  bn_Mesh d = cubeMesh(6, true);
+  std::copy(d.pos + 3 * 5, d.pos + 3 * 5 + 3, d.pos + 3 * 9);
+  const Reference rd = makeReference(d);
+  check(!rd.distinct && rq.distinct, "coincident vertices detected");
+  check(roundTrip(d, rd, false, 10).empty(), "coincident vertices round trip (triangles)");
+  check(!roundTrip(t, rd, false, 10).empty(), "coincident vertex reference rejects the original");
+  bn_free(&d);
   // PLY write/read round trip.
   char path[] = "/tmp/bx_draco_selftest_XXXXXX";
   const int fd = mkstemp(path);
@@ -532,7 +547,7 @@ void usage(FILE *f) {
           "       bx_draco --check-drc FILE.drc [NAME=]mesh.ply   verify a draco_encoder output\n"
           "       bx_draco --selftest\n"
           "options: -n RUNS (timed runs, default 10)  -t SECONDS (time budget per measurement, default 1)\n"
-          "         -l LIST (levels, e.g. 0-10 or 0,7,10)  -T LIST (levels to time and measure; others: size only)\n"
+          "         -l LIST (levels, e.g. 0-10 or 0,7,10)  -T LIST (levels to time, besides the smallest; others: size only)\n"
           "         --no-poly  --no-mem  --no-header\n");
 }
 

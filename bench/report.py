@@ -3,7 +3,8 @@
 
 usage: report.py RUN_DIR OUT_DIR
 RUN_DIR holds meta.csv (per mesh: sizes of the raw PLY, gzip -9, xz -9, draco_encoder -cl 10),
-rows.csv (per codec/scheme/level, from bx_draco and b_codec), env.txt and notes.txt.
+rows.csv (per codec/scheme/level, from bx_draco and b_codec), env.txt, notes.txt, and extra-NAME.md
+(Markdown printed by the other bench programs, appended verbatim).
 Only verified rows (the codec reproduced the mesh exactly) enter the comparisons.
 "Draco best" is the smallest verified Draco encoding of the mesh at any level in either mode
 (triangulated, or with polygons preserved). Python 3 standard library only.
@@ -233,6 +234,13 @@ def main():
             label(d) if d else "—", d["bytes"] if d else "", fmt(derived(d, m, d)["bpv"], "%.2f") if d else "",
             fmt(derived(s, m, d, g["dtimed"])["ratio"], "%.3f") if s and d else "", fmt(s["dec_ms"], "%.2f") if s else "",
             fmt(g["dtimed"]["dec_ms"], "%.2f") if g["dtimed"] else "", fmt(derived(s, m, d, g["dtimed"])["speed"], "%.2f×") if s and d else "", cli))
+    cmp = [derived(per_mesh[m]["sub"], m, per_mesh[m]["dbest"], per_mesh[m]["dtimed"]) for m in meshes
+           if per_mesh[m]["sub"] and per_mesh[m]["dbest"]]
+    smaller = sum(1 for d in cmp if d["ratio"] is not None and d["ratio"] < 1)
+    faster = sum(1 for d in cmp if d["speed"] is not None and d["speed"] > 1)
+    L += ["", "sublift (best scheme) is smaller than Draco best on %d of %d meshes and decodes faster on %d of %d. "
+          "Meshes without a sublift row: no scheme applied or none reproduced the mesh (see below)."
+          % (smaller, len(cmp), faster, len(cmp))]
     L += ["", "## All schemes", ""]
     L += ["| mesh | V | F | codec / scheme | bytes | bits/V | ratio | enc ms | dec ms | dec M vert/s | peak MiB enc / dec | decode speed | raw | gzip | xz |",
           "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
@@ -263,6 +271,10 @@ def main():
                 L.append("| %s | %s | %s |" % (m, "polygons" if mode.endswith("poly") else "triangles", " | ".join(
                     ("%d" % by[i]["bytes"] if by[i]["verified"] == 1 else "FAIL") if i in by else "" for i in range(11))))
     L += ["", "![bits per vertex and decode time](bench.svg)", ""]
+    for fn in sorted(os.listdir(run)):
+        if fn.startswith("extra-") and fn.endswith(".md"):
+            body = open(os.path.join(run, fn)).read().strip()
+            L += ["## bench/%s.c" % fn[len("extra-"):-3], "", body if body else "(no output)", ""]
     with open(os.path.join(outdir, "bench.md"), "w") as f:
         f.write("\n".join(L) + "\n")
     svg_report(meshes, meta, per_mesh, os.path.join(outdir, "bench.svg"))

@@ -4,11 +4,13 @@
 #
 # Environment: BUILD (build dir holding bench/b_codec and bench/bx_draco; default build/release),
 #   SUBLIFT (the CLI, default $BUILD/sublift), LARGE=1, RUNS (max timed runs per figure, default 20),
-#   BUDGET (seconds of timed runs per figure, default 0.5), OUT (default bench/results).
+#   BUDGET (seconds of timed runs per figure, default 0.5), OUT (default bench/results), BEST=1 (also
+#   time sublift's exhaustive encoder search, sl_cParams.best: slow).
 # Steps: generate the corpus into corpus/gen/bench/ (git-ignored; regenerated when the command or the
 # generator binary changes), then per mesh: raw/gzip -9/xz -9 sizes of the binary PLY, draco_encoder -cl 10
 # (decoded and checked by bx_draco), Draco in process at levels 0..10 (timed at 0, 7, 10), sublift in process for every
-# applicable scheme; finally bench/report.py writes bench.md, bench.csv and bench.svg into $OUT.
+# applicable scheme; then every other bench program ($BUILD/bench/b_*, Markdown on stdout, LARGE passed
+# on); finally bench/report.py writes bench.md, bench.csv and bench.svg into $OUT.
 # A corpus mesh whose generator fails is skipped with a note. The exit status is non-zero if any codec
 # failed to reproduce a mesh exactly (the report is still written and marks it).
 set -u
@@ -26,7 +28,7 @@ BX=$BUILD/bench/bx_draco
 BC=$BUILD/bench/b_codec
 OMGEN=$BUILD/corpus/om_gen
 mkdir -p "$gen" "$tmp"
-rm -f "$tmp"/*.csv "$tmp"/*.drc "$tmp"/notes.txt
+rm -f "$tmp"/*.csv "$tmp"/*.drc "$tmp"/notes.txt "$tmp"/extra-*
 status=0
 note() { echo "bench: $*" >&2; echo "$*" >> "$tmp/notes.txt"; }
 t_start=$(date +%s)
@@ -95,8 +97,12 @@ done
 mk two-blobs-quad-6 "$S" remesh --preset two-blobs --levels 6
 mk two-blobs-quad-7 "$S" remesh --preset two-blobs --levels 7
 if [ -f "$liver" ]; then
-  mk liver-quad-3 "$S" remesh "$liver" --topology quad --levels 3
-  mk liver-tri-3 "$S" remesh "$liver" --topology tri --levels 3
+  # a segmentation: remesh the label field (signed distance, smoothed 2 voxels); 16 and 12 bits
+  mk liver-quad-3 "$S" remesh "$liver" --labels --topology quad --levels 3
+  mk liver-quad-3-b12 "$S" remesh "$liver" --labels --topology quad --levels 3 --bits 12
+  mk liver-quad-3-b2000 "$S" remesh "$liver" --labels --topology quad --levels 3 --base-faces 2000 --bits 12
+  mk liver-tri-3 "$S" remesh "$liver" --labels --topology tri --levels 3
+  mk liver-dual-3 "$S" remesh "$liver" --labels --topology dual --levels 3 --bits 12
 fi
 M=corpus/data/meshes
 mk_om elephant-loop-2 loop 2 "$M/elephant.off"
@@ -108,8 +114,8 @@ if [ "$LARGE" = 1 ]; then
   mk five-blobs-quad-8 "$S" remesh --preset five-blobs --levels 8
   mk two-blobs-tri-8 "$S" remesh --preset two-blobs --topology tri --levels 8
   if [ -f "$liver" ]; then
-    mk liver-quad-5 "$S" remesh "$liver" --topology quad --levels 5
-    mk liver-tri-5 "$S" remesh "$liver" --topology tri --levels 5
+    mk liver-quad-5 "$S" remesh "$liver" --labels --topology quad --levels 5 --bits 12
+    mk liver-tri-5 "$S" remesh "$liver" --labels --topology tri --levels 5 --bits 12
   fi
   mk_om elephant-loop-4 loop 4 "$M/elephant.off"
   mk_om cow-cc-4 cc 4 "$M/cow.off"
@@ -118,6 +124,7 @@ fi
 # ---- measurements -----------------------------------------------------------------------------------
 echo "mesh,path,V,F,raw,gzip,xz,cli_bytes,cli_verified" > "$tmp/meta.csv"
 dh=--no-header; sh=--no-header
+best=; [ "${BEST:-0}" = 1 ] && best=--best
 echo "codec,mesh,V,F,scheme,level,bytes,enc_ms,dec_ms,enc_kib,dec_kib,verified" > "$tmp/rows.csv"
 while read -r name ply; do
   # V and F from the PLY header.
@@ -139,14 +146,27 @@ while read -r name ply; do
   # Big meshes get fewer Draco levels and runs, to keep `make bench` within minutes.
   lv=0-10; tl=0,7,10; n=$RUNS
   if [ "${V:-0}" -gt 100000 ]; then lv=0,7,10; tl=7,10; n=3; fi
+  if [ "${V:-0}" -gt 500000 ]; then n=1; fi
   echo "bench: $name ($V vertices)" >&2
   if [ $have_draco = 1 ]; then
     "$BX" $dh -n "$n" -t "$BUDGET" -l "$lv" -T "$tl" "$name=$ply" >> "$tmp/rows.csv" || status=1
   fi
   if [ -x "$BC" ]; then
-    "$BC" $sh -n "$n" -t "$BUDGET" "$name=$ply" >> "$tmp/rows.csv" || status=1
+    "$BC" $sh $best -n "$n" -t "$BUDGET" "$name=$ply" >> "$tmp/rows.csv" || status=1
   fi
 done < "$tmp/corpus.txt"
+
+# ---- the other benchmark programs (bench/b_*.c print their own Markdown; appended to bench.md) ------
+for b in "$BUILD"/bench/b_*; do
+  case $b in *.o | *.d | */b_codec) continue ;; esac
+  [ -x "$b" ] || continue
+  n=$(basename "$b")
+  echo "bench: $n" >&2
+  if ! LARGE=$LARGE "$b" > "$tmp/extra-$n.md" 2> "$tmp/extra-$n.err"; then
+    note "$n failed: $(tail -n 1 "$tmp/extra-$n.err")"
+    status=1
+  fi
+done
 
 # ---- report -----------------------------------------------------------------------------------------
 {
@@ -154,7 +174,7 @@ done < "$tmp/corpus.txt"
   echo "host: $(uname -srm), $(grep -m1 'model name' /proc/cpuinfo 2> /dev/null | sed 's/.*: //'), $(nproc 2> /dev/null) cpus"
   echo "draco: $(dpkg-query -W -f '${Version}' libdraco-dev 2> /dev/null || echo unknown)"
   echo "compiler: $(${CC:-cc} --version 2> /dev/null | head -n 1)"
-  echo "runs: best of up to $RUNS timed runs (after one warm-up) within ${BUDGET} s per figure; 3 runs above 100k vertices"
+  echo "runs: best of up to $RUNS timed runs (after one warm-up) within ${BUDGET} s per figure, at least 5; 3 runs above 100k vertices, 1 above 500k"
   echo "elapsed: $(($(date +%s) - t_start)) s"
 } > "$tmp/env.txt"
 python3 bench/report.py "$tmp" "$OUT" || status=1
