@@ -73,16 +73,41 @@ static size_t code_level(const sl_LevelCtx *c, int levelClass, const int32_t *co
   return ent_encFinish(&e, &n) == ENT_OK ? n + 1 : 0;
 }
 
-/* Choose the predictor byte by trial coding: the weight of type 0 first, then of type 1. cm is left as
- * it was. */
+/* Sum of |residual| of the slots of one type for every prediction weight q/8: a cheap stand-in for the
+ * coded size, used to narrow the trial coding. */
+static void residual_l1(const sl_LevelCtx *c, const int32_t *coef, int type, double l1[SL_PRED_MAX + 1]) {
+  for (int q = 0; q <= SL_PRED_MAX; q++) l1[q] = 0;
+  uint32_t s0 = type ? c->typeSplit : c->first, s1 = type ? c->end : c->typeSplit;
+  for (uint32_t s = s0; s < s1; s++) {
+    uint32_t i = s - c->first, k0 = c->sameStart[i], k1 = c->sameStart[i + 1];
+    if (k1 == k0) continue;
+    for (int a = 0; a < 3; a++) {
+      int64_t sum = 0, x = coef[3 * (size_t)s + a], d = 8 * (int64_t)(k1 - k0);
+      for (uint32_t k = k0; k < k1; k++) sum += coef[3 * (size_t)c->same[k] + a];
+      for (int q = 0; q <= SL_PRED_MAX; q++) {
+        int64_t t = sum * q + d / 2, p = t / d - ((t % d != 0) & (t < 0)), r = x - p;
+        l1[q] += (double)(r < 0 ? -r : r);
+      }
+    }
+  }
+}
+
+/* Choose the predictor byte: per type, the L1-best weight and its two neighbours are trial coded (type 0
+ * first, then type 1 with type 0 fixed); the smallest coding wins. cm is left as it was. */
 static int choose_pred(const sl_LevelCtx *c, int levelClass, const int32_t *coef, const sl_CoefModels *cm,
                        sl_CoefModels *trial, uint8_t *buf, size_t cap) {
   int best = 0;
   size_t bestN = SIZE_MAX;
   int types = c->typeSplit < c->end ? 2 : 1;
   for (int t = 0; t < types; t++) {
+    double l1[SL_PRED_MAX + 1];
+    residual_l1(c, coef, t, l1);
+    int qBest = 0;
+    for (int q = 1; q <= SL_PRED_MAX; q++)
+      if (l1[q] < l1[qBest]) qBest = q;
     int base = best;
-    for (int q = 0; q <= SL_PRED_MAX; q++) {
+    for (int q = qBest - 1; q <= qBest + 1; q++) {
+      if (q < 0 || q > SL_PRED_MAX) continue;
       int pred = (base & ~(15 << (4 * t))) | (q << (4 * t));
       memcpy(trial, cm, sizeof *trial);
       size_t n = code_level(c, levelClass, coef, trial, pred, buf, cap);
