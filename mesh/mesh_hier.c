@@ -52,15 +52,6 @@ static void store_free(hier_Store *s) {
   free(s);
 }
 
-static int fail(mesh_Err *err, int code, const char *fmt, ...) {
-  if (err) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err->msg, sizeof err->msg, fmt, ap);
-    va_end(ap);
-  }
-  return code;
-}
 
 /* The coarse mesh of one step plus everything derived from it while building the step. */
 typedef struct {
@@ -109,7 +100,7 @@ static int build_edges(hier_Coarse *c, hier_Store *s, mesh_Err *err) {
   while (cap < 2 * (size_t)nh) cap *= 2;
   uint32_t *table = store_zalloc(s, cap, sizeof(uint32_t)); /* edge id + 1, 0 = empty */
   if (!c->cornerFace || !c->cornerEdge || !c->edgeV || !c->edgeHe || !table)
-    return fail(err, MESH_ERR_MEMORY, "out of memory building edges");
+    return mesh_fail(err, MESH_ERR_MEMORY, "out of memory building edges");
   for (uint32_t f = 0; f < c->nf; f++)
     for (uint32_t k = c->fs[f]; k < c->fs[f + 1]; k++) c->cornerFace[k] = f;
   uint32_t ne = 0;
@@ -130,10 +121,10 @@ static int build_edges(hier_Coarse *c, hier_Store *s, mesh_Err *err) {
       uint32_t e = t - 1, ea = c->edgeV[2 * e], eb = c->edgeV[2 * e + 1];
       if ((ea == a && eb == b) || (ea == b && eb == a)) {
         if (ea == a)
-          return fail(err, MESH_ERR_INVALID, "edge (%u,%u) is used twice in the same direction "
+          return mesh_fail(err, MESH_ERR_INVALID, "edge (%u,%u) is used twice in the same direction "
                       "(inconsistent orientation or non-manifold)", a, b);
         if (c->edgeHe[2 * e + 1] != LIFT_NONE)
-          return fail(err, MESH_ERR_INVALID, "edge (%u,%u) has more than two faces", a, b);
+          return mesh_fail(err, MESH_ERR_INVALID, "edge (%u,%u) has more than two faces", a, b);
         c->edgeHe[2 * e + 1] = k;
         c->cornerEdge[k] = e;
         break;
@@ -187,7 +178,7 @@ static int edges_from_twins(hier_Coarse *c, hier_Store *s, const uint32_t *twin,
   c->edgeV = store_alloc(s, 2 * (size_t)nh, sizeof(uint32_t));
   c->edgeHe = store_alloc(s, 2 * (size_t)nh, sizeof(uint32_t));
   if (!c->cornerFace || !c->cornerEdge || !c->edgeV || !c->edgeHe)
-    return fail(err, MESH_ERR_MEMORY, "out of memory building edges");
+    return mesh_fail(err, MESH_ERR_MEMORY, "out of memory building edges");
   for (uint32_t f = 0; f < c->nf; f++)
     for (uint32_t k = c->fs[f]; k < c->fs[f + 1]; k++) c->cornerFace[k] = f;
   for (uint32_t k = 0; k < nh; k++) {
@@ -228,7 +219,7 @@ static int build_rings(const hier_Coarse *c, hier_Store *s, hier_Store *keep, ui
   r->fstart = store_alloc(keep, (size_t)nv + 1, sizeof(uint32_t));
   r->boundary = store_alloc(keep, nv, 1);
   if (!firstCorner || !cornerCount || !bstart || !r->start || !r->fstart || !r->boundary)
-    return fail(err, MESH_ERR_MEMORY, "out of memory building rings");
+    return mesh_fail(err, MESH_ERR_MEMORY, "out of memory building rings");
   for (uint32_t v = 0; v < nv; v++) firstCorner[v] = bstart[v] = LIFT_NONE;
   for (uint32_t k = 0; k < nh; k++) {
     uint32_t v = c->fi[k], e = c->cornerEdge[k];
@@ -236,14 +227,14 @@ static int build_rings(const hier_Coarse *c, hier_Store *s, hier_Store *keep, ui
     cornerCount[v]++;
     if (c->edgeHe[2 * e + 1] == LIFT_NONE) {
       if (bstart[v] != LIFT_NONE)
-        return fail(err, MESH_ERR_INVALID, "vertex %u is non-manifold (several boundary fans)", v);
+        return mesh_fail(err, MESH_ERR_INVALID, "vertex %u is non-manifold (several boundary fans)", v);
       bstart[v] = k;
     }
   }
   uint32_t edges = 0, faces = 0;
   for (uint32_t v = 0; v < nv; v++) {
     if (firstCorner[v] == LIFT_NONE)
-      return fail(err, MESH_ERR_INVALID, "vertex %u is not used by any face", v);
+      return mesh_fail(err, MESH_ERR_INVALID, "vertex %u is not used by any face", v);
     r->boundary[v] = bstart[v] != LIFT_NONE;
     r->start[v] = edges;
     r->fstart[v] = faces;
@@ -257,13 +248,13 @@ static int build_rings(const hier_Coarse *c, hier_Store *s, hier_Store *keep, ui
   r->face = store_alloc(keep, faces, sizeof(uint32_t));
   r->corner = store_alloc(s, faces, sizeof(uint32_t));
   if (!r->edge || !r->vert || !r->face || !r->corner)
-    return fail(err, MESH_ERR_MEMORY, "out of memory building rings");
+    return mesh_fail(err, MESH_ERR_MEMORY, "out of memory building rings");
   for (uint32_t v = 0; v < nv; v++) {
     uint32_t k0 = r->boundary[v] ? bstart[v] : firstCorner[v], k = k0;
     uint32_t ne = r->start[v], nf = r->fstart[v], nfEnd = r->fstart[v + 1];
     for (;;) {
       if (nf == nfEnd)
-        return fail(err, MESH_ERR_INVALID, "vertex %u is non-manifold (its faces form several fans)", v);
+        return mesh_fail(err, MESH_ERR_INVALID, "vertex %u is non-manifold (its faces form several fans)", v);
       r->edge[ne] = edgeBase + c->cornerEdge[k];
       r->vert[ne++] = c->fi[next_corner(c, k)];
       r->face[nf] = faceBase + c->cornerFace[k];
@@ -280,7 +271,7 @@ static int build_rings(const hier_Coarse *c, hier_Store *s, hier_Store *keep, ui
       if (k == k0) break;
     }
     if (nf != nfEnd || ne != r->start[v + 1])
-      return fail(err, MESH_ERR_INVALID, "vertex %u is non-manifold (its faces form several fans)", v);
+      return mesh_fail(err, MESH_ERR_INVALID, "vertex %u is non-manifold (its faces form several fans)", v);
   }
   return MESH_OK;
 }
@@ -330,11 +321,11 @@ static int build_level(mesh_Hier *h, int k, const hier_Coarse *c, const hier_Rin
       lv->faceEdges = fe;
     }
   }
-  if (!ok) return fail(err, MESH_ERR_MEMORY, "out of memory building level %d", k);
+  if (!ok) return mesh_fail(err, MESH_ERR_MEMORY, "out of memory building level %d", k);
 
   if (h->topo == LIFT_TOPO_QUAD) {
     uint32_t *efc = store_alloc(s, 2 * (size_t)ne, sizeof(uint32_t));
-    if (!efc) return fail(err, MESH_ERR_MEMORY, "out of memory");
+    if (!efc) return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
     for (uint32_t e = 0; e < ne; e++) {
       efc[2 * e] = nv + ne + c->cornerFace[c->edgeHe[2 * e]];
       uint32_t o = c->edgeHe[2 * e + 1];
@@ -343,7 +334,7 @@ static int build_level(mesh_Hier *h, int k, const hier_Coarse *c, const hier_Rin
     lv->edgeFaces = efc;
     lv->nFine = nv + ne + nf;
     if (!csr_alloc(s, &lv->fineFaces, nh, 4 * (uint64_t)nh, &st, &ix))
-      return fail(err, MESH_ERR_MEMORY, "out of memory");
+      return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
     for (uint32_t q = 0; q <= nh; q++) st[q] = 4 * q;
     for (uint32_t kk = 0; kk < nh; kk++) {
       uint32_t *o = ix + 4 * (size_t)kk;
@@ -354,7 +345,7 @@ static int build_level(mesh_Hier *h, int k, const hier_Coarse *c, const hier_Rin
     }
   } else if (h->topo == LIFT_TOPO_TRI) {
     uint32_t *w = store_alloc(s, 2 * (size_t)ne, sizeof(uint32_t));
-    if (!w) return fail(err, MESH_ERR_MEMORY, "out of memory");
+    if (!w) return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
     for (uint32_t e = 0; e < ne; e++)
       for (int side = 0; side < 2; side++) {
         uint32_t he = c->edgeHe[2 * e + side];
@@ -363,7 +354,7 @@ static int build_level(mesh_Hier *h, int k, const hier_Coarse *c, const hier_Rin
     lv->edgeWings = w;
     lv->nFine = nv + ne;
     if (!csr_alloc(s, &lv->fineFaces, 4 * nf, 12 * (uint64_t)nf, &st, &ix))
-      return fail(err, MESH_ERR_MEMORY, "out of memory");
+      return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
     for (uint32_t q = 0; q <= 4 * nf; q++) st[q] = 3 * q;
     for (uint32_t f = 0; f < nf; f++) {
       const uint32_t *cv = c->fi + 3 * (size_t)f;
@@ -374,7 +365,7 @@ static int build_level(mesh_Hier *h, int k, const hier_Coarse *c, const hier_Rin
     }
   } else { /* dual */
     uint32_t *slot = store_alloc(s, nh, sizeof(uint32_t));
-    if (!slot) return fail(err, MESH_ERR_MEMORY, "out of memory");
+    if (!slot) return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
     for (uint32_t kk = 0; kk < nh; kk++) slot[kk] = LIFT_NONE;
     for (uint32_t v = 0; v < nv; v++) slot[r->corner[r->fstart[v]]] = v;
     uint32_t next = nv;
@@ -392,7 +383,7 @@ static int build_level(mesh_Hier *h, int k, const hier_Coarse *c, const hier_Rin
     uint32_t nFaces = nf + ne + nv;
     uint64_t entries = (uint64_t)nh + 4 * (uint64_t)ne + r->fstart[nv];
     okd = okd && csr_alloc(s, &lv->fineFaces, nFaces, entries, &st, &ix);
-    if (!okd) return fail(err, MESH_ERR_MEMORY, "out of memory");
+    if (!okd) return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
     uint32_t q = 0, pos = 0;
     for (uint32_t f = 0; f < nf; f++) {
       st[q++] = pos;
@@ -433,7 +424,7 @@ static int predict_counts(mesh_Hier *h, uint32_t nv, uint32_t ne, uint32_t nf, u
     else { V2 = H; E2 = 2 * H; F2 = F + E + V; H2 = 2 * H + 4 * E; }
     V = V2; E = E2; F = F2; H = H2;
     if (V > maxVertices || V > MESH_MAX_VERTICES || H > UINT32_MAX / 4)
-      return fail(err, MESH_ERR_LIMIT, "level %u would have more vertices than the limit (%u)",
+      return mesh_fail(err, MESH_ERR_LIMIT, "level %u would have more vertices than the limit (%u)",
                   (unsigned)(k + 1), (unsigned)(maxVertices < MESH_MAX_VERTICES ? maxVertices : MESH_MAX_VERTICES));
     h->nVerts[k + 1] = (uint32_t)V;
     h->nFaces[k + 1] = (uint32_t)F;
@@ -470,33 +461,33 @@ void mesh_freeHier(mesh_Hier *h) {
 
 int mesh_buildHier(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, uint32_t nf,
                    const uint32_t *faceStart, const uint32_t *faceIdx, uint64_t maxVertices, mesh_Err *err) {
-  if (!h) return fail(err, MESH_ERR_PARAM, "no hierarchy given");
+  if (!h) return mesh_fail(err, MESH_ERR_PARAM, "no hierarchy given");
   memset(h, 0, sizeof *h);
   if (topo != LIFT_TOPO_QUAD && topo != LIFT_TOPO_TRI && topo != LIFT_TOPO_DUAL)
-    return fail(err, MESH_ERR_PARAM, "unknown topology %d", (int)topo);
+    return mesh_fail(err, MESH_ERR_PARAM, "unknown topology %d", (int)topo);
   if (levels < 0 || levels > MESH_MAX_LEVELS)
-    return fail(err, MESH_ERR_PARAM, "level count %u outside 0..%u", (unsigned)levels, MESH_MAX_LEVELS);
+    return mesh_fail(err, MESH_ERR_PARAM, "level count %u outside 0..%u", (unsigned)levels, MESH_MAX_LEVELS);
   if (!faceStart || (!faceIdx && nf) || nv == 0 || nf == 0)
-    return fail(err, MESH_ERR_PARAM, "empty base mesh (%u vertices, %u faces)", nv, nf);
+    return mesh_fail(err, MESH_ERR_PARAM, "empty base mesh (%u vertices, %u faces)", nv, nf);
   if (nv > MESH_MAX_VERTICES || faceStart[0] != 0)
-    return fail(err, MESH_ERR_LIMIT, "base mesh too large or malformed (%u vertices)", nv);
+    return mesh_fail(err, MESH_ERR_LIMIT, "base mesh too large or malformed (%u vertices)", nv);
   for (uint32_t f = 0; f < nf; f++) {
     uint32_t a = faceStart[f], b = faceStart[f + 1];
     if (b < a || b - a < 3 || b - a > MESH_MAX_FACE_DEGREE)
-      return fail(err, MESH_ERR_INVALID, "face %u has %u corners", f, b >= a ? b - a : 0);
+      return mesh_fail(err, MESH_ERR_INVALID, "face %u has %u corners", f, b >= a ? b - a : 0);
     if (topo == LIFT_TOPO_TRI && b - a != 3)
-      return fail(err, MESH_ERR_INVALID, "face %u has %u corners; the triangle topology needs triangles", f, b - a);
+      return mesh_fail(err, MESH_ERR_INVALID, "face %u has %u corners; the triangle topology needs triangles", f, b - a);
     for (uint32_t i = a; i < b; i++) {
-      if (faceIdx[i] >= nv) return fail(err, MESH_ERR_INVALID, "face %u: vertex index %u out of range", f, faceIdx[i]);
+      if (faceIdx[i] >= nv) return mesh_fail(err, MESH_ERR_INVALID, "face %u: vertex index %u out of range", f, faceIdx[i]);
       for (uint32_t j = a; j < i; j++)
-        if (faceIdx[j] == faceIdx[i]) return fail(err, MESH_ERR_INVALID, "face %u repeats vertex %u", f, faceIdx[i]);
+        if (faceIdx[j] == faceIdx[i]) return mesh_fail(err, MESH_ERR_INVALID, "face %u repeats vertex %u", f, faceIdx[i]);
     }
   }
   if ((uint64_t)faceStart[nf] > UINT32_MAX / 4)
-    return fail(err, MESH_ERR_LIMIT, "base mesh too large (%u corners)", faceStart[nf]);
+    return mesh_fail(err, MESH_ERR_LIMIT, "base mesh too large (%u corners)", faceStart[nf]);
 
   hier_Store *s = calloc(1, sizeof *s);
-  if (!s) return fail(err, MESH_ERR_MEMORY, "out of memory");
+  if (!s) return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
   h->priv = s;
   h->topo = topo;
   h->levels = levels;
@@ -522,7 +513,7 @@ int mesh_buildHier(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, ui
       if (topo == LIFT_TOPO_DUAL)
         for (uint32_t e = 0; e < c.ne && rc >= 0; e++)
           if (c.edgeHe[2 * e + 1] == LIFT_NONE)
-            rc = fail(err, MESH_ERR_INVALID, "edge (%u,%u) is on a boundary; the dual topology needs a closed mesh",
+            rc = mesh_fail(err, MESH_ERR_INVALID, "edge (%u,%u) is on a boundary; the dual topology needs a closed mesh",
                       c.edgeV[2 * e], c.edgeV[2 * e + 1]);
       if (rc >= 0) rc = predict_counts(h, nv, c.ne, nf, c.nh, maxVertices ? maxVertices : UINT64_MAX, err);
     }
@@ -535,7 +526,7 @@ int mesh_buildHier(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, ui
     if (rc >= 0 && k < levels) rc = build_level(h, k, &c, &r, s, err);
     uint32_t *nextTwin = NULL;
     if (rc >= 0 && k + 1 < levels && topo != LIFT_TOPO_DUAL && !(nextTwin = fine_twins(&c, topo)))
-      rc = fail(err, MESH_ERR_MEMORY, "out of memory");
+      rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
     store_free(tmp);
     free(twin);
     twin = nextTwin;
@@ -550,7 +541,7 @@ int mesh_buildHier(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, ui
   return MESH_OK;
 
 fail_mem:
-  rc = fail(err, MESH_ERR_MEMORY, "out of memory");
+  rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
 fail_rc:
   mesh_freeHier(h);
   return rc;

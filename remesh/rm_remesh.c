@@ -10,15 +10,6 @@
 #include <time.h>
 #include "remesh.h"
 
-static int fail(mesh_Err *err, int code, const char *fmt, ...) {
-  if (err) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err->msg, sizeof err->msg, fmt, ap);
-    va_end(ap);
-  }
-  return code;
-}
 
 static double nowSeconds(void) {
   struct timespec ts;
@@ -297,16 +288,16 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
   memset(out, 0, sizeof *out);
   rm_Report rep;
   memset(&rep, 0, sizeof rep);
-  if (!f || !f->eval || !base || !o) return fail(err, MESH_ERR_PARAM, "missing field, base mesh or options");
+  if (!f || !f->eval || !base || !o) return mesh_fail(err, MESH_ERR_PARAM, "missing field, base mesh or options");
   if (o->topo != LIFT_TOPO_QUAD && o->topo != LIFT_TOPO_TRI && o->topo != LIFT_TOPO_DUAL)
-    return fail(err, MESH_ERR_PARAM, "unknown topology %d", (int)o->topo);
+    return mesh_fail(err, MESH_ERR_PARAM, "unknown topology %d", (int)o->topo);
   if (o->levels < 0 || o->levels > MESH_MAX_LEVELS)
-    return fail(err, MESH_ERR_PARAM, "levels must be 0..%d", MESH_MAX_LEVELS);
-  if (o->bits < 0 || o->bits > 24) return fail(err, MESH_ERR_PARAM, "bits must be 1..24");
-  if (!(o->step >= 0) || !isfinite(o->step)) return fail(err, MESH_ERR_PARAM, "step must be positive");
-  if (!isfinite(o->iso)) return fail(err, MESH_ERR_PARAM, "iso value must be finite");
+    return mesh_fail(err, MESH_ERR_PARAM, "levels must be 0..%d", MESH_MAX_LEVELS);
+  if (o->bits < 0 || o->bits > 24) return mesh_fail(err, MESH_ERR_PARAM, "bits must be 1..24");
+  if (!(o->step >= 0) || !isfinite(o->step)) return mesh_fail(err, MESH_ERR_PARAM, "step must be positive");
+  if (!isfinite(o->iso)) return mesh_fail(err, MESH_ERR_PARAM, "iso value must be finite");
   if (!base->nv || !base->nf || (!base->fpos && !base->ipos))
-    return fail(err, MESH_ERR_PARAM, "empty base mesh");
+    return mesh_fail(err, MESH_ERR_PARAM, "empty base mesh");
 
   mesh_Mesh tri;
   memset(&tri, 0, sizeof tri);
@@ -330,7 +321,7 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
   double *res = malloc(sizeof(double) * ((size_t)nFine + 1));
   float *nrm = malloc(sizeof(float) * 3 * ((size_t)nFine + 1)), *reach = malloc(sizeof(float) * ((size_t)nFine + 1));
   if (!cur || !nxt || !res || !nrm || !reach) {
-    rc = fail(err, MESH_ERR_MEMORY, "out of memory (%u vertices)", nFine);
+    rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory (%u vertices)", nFine);
     goto done;
   }
   for (uint32_t i = 0; i < b->nv; i++)
@@ -346,7 +337,7 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
   projectHints(mesh_hierFaces(&h, 0), cur, b->nv, nrm, reach);
   uint32_t bad = projectAll(f, o->iso, &po, cur, b->nv, nrm, reach, res, 0);
   if (bad == b->nv) {
-    rc = fail(err, MESH_ERR_INVALID, "no isosurface F = %g reachable from the base mesh (no vertex converged)", o->iso);
+    rc = mesh_fail(err, MESH_ERR_INVALID, "no isosurface F = %g reachable from the base mesh (no vertex converged)", o->iso);
     goto done;
   }
   rep.levels = L;
@@ -378,7 +369,7 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
   rep.maxRes = mx;
   rep.rmsRes = sqrt(sum2 / nFine);
   if ((rc = quality(f, &h, cur, &rep))) {
-    rc = fail(err, rc, "out of memory");
+    rc = mesh_fail(err, rc, "out of memory");
     goto done;
   }
 
@@ -389,7 +380,7 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
   out->faceStart = malloc(sizeof(uint32_t) * ((size_t)F->rows + 1));
   out->faceIdx = malloc(sizeof(uint32_t) * ((size_t)F->start[F->rows] + 1));
   if (!out->faceStart || !out->faceIdx) {
-    rc = fail(err, MESH_ERR_MEMORY, "out of memory");
+    rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
     goto done;
   }
   memcpy(out->faceStart, F->start, sizeof(uint32_t) * ((size_t)F->rows + 1));
@@ -411,7 +402,7 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
     }
     out->ipos = malloc(sizeof(int32_t) * 3 * ((size_t)nFine + 1));
     if (!out->ipos) {
-      rc = fail(err, MESH_ERR_MEMORY, "out of memory");
+      rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
       goto done;
     }
     double mq = 0;
@@ -420,7 +411,7 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
       for (int k = 0; k < 3; k++) {
         double t = floor((cur[3 * i + k] - origin[k]) / step + 0.5);
         if (!(fabs(t) <= (double)LIFT_MAX_COORD)) {
-          rc = fail(err, MESH_ERR_LIMIT, "quantized coordinate %.0f exceeds +-%d: use a larger step", t,
+          rc = mesh_fail(err, MESH_ERR_LIMIT, "quantized coordinate %.0f exceeds +-%d: use a larger step", t,
                     LIFT_MAX_COORD);
           goto done;
         }
@@ -496,20 +487,20 @@ int rm_writePly(const char *path, const mesh_Mesh *m, mesh_Err *err) {
   char *tmp = malloc(plen + 5);
   if (!tmp) {
     free(buf);
-    return fail(err, MESH_ERR_MEMORY, "out of memory");
+    return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
   }
   memcpy(tmp, path, plen);
   memcpy(tmp + plen, ".tmp", 5);
   FILE *fp = fopen(tmp, "wb");
   if (!fp) {
-    rc = fail(err, MESH_ERR_IO, "cannot create '%s': %s", tmp, strerror(errno));
+    rc = mesh_fail(err, MESH_ERR_IO, "cannot create '%s': %s", tmp, strerror(errno));
   } else {
     int ok = fwrite(buf, 1, n, fp) == n;
     ok &= fflush(fp) == 0;
     ok &= fclose(fp) == 0;
-    if (!ok) rc = fail(err, MESH_ERR_IO, "error writing '%s'", tmp);
+    if (!ok) rc = mesh_fail(err, MESH_ERR_IO, "error writing '%s'", tmp);
     else if (rename(tmp, path))
-      rc = fail(err, MESH_ERR_IO, "cannot rename '%s' to '%s': %s", tmp, path, strerror(errno));
+      rc = mesh_fail(err, MESH_ERR_IO, "cannot rename '%s' to '%s': %s", tmp, path, strerror(errno));
     if (rc) remove(tmp);
   }
   free(tmp);

@@ -43,16 +43,6 @@ struct rm_Volume {
   float *data; /* dim[0]*dim[1]*dim[2], x fastest */
 };
 
-static int volErr(mesh_Err *err, int code, const char *fmt, ...) {
-  if (err) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err->msg, sizeof err->msg, fmt, ap);
-    va_end(ap);
-  }
-  return code;
-}
-
 /* ---- byte sources: stdio or zlib -------------------------------------------------------------------- */
 typedef struct {
   FILE *f;
@@ -67,26 +57,26 @@ static int srcOpen(vol_Src *s, const char *path, mesh_Err *err) {
   memset(s, 0, sizeof *s);
   s->plainSize = -1;
   FILE *f = fopen(path, "rb");
-  if (!f) return volErr(err, MESH_ERR_IO, "cannot open %s: %s", path, strerror(errno));
+  if (!f) return mesh_fail(err, MESH_ERR_IO, "cannot open %s: %s", path, strerror(errno));
   unsigned char magic[2] = {0, 0};
   size_t got = fread(magic, 1, 2, f);
   if (got == 2 && magic[0] == 0x1f && magic[1] == 0x8b) {
     fclose(f);
 #ifdef SL_HAVE_ZLIB
     s->gz = gzopen(path, "rb");
-    if (!s->gz) return volErr(err, MESH_ERR_IO, "cannot open %s: %s", path, strerror(errno));
+    if (!s->gz) return mesh_fail(err, MESH_ERR_IO, "cannot open %s: %s", path, strerror(errno));
     gzbuffer(s->gz, 1 << 17);
     s->isGz = 1;
     return 0;
 #else
-    return volErr(err, MESH_ERR_FORMAT, "%s is gzip-compressed but sublift was built without zlib", path);
+    return mesh_fail(err, MESH_ERR_FORMAT, "%s is gzip-compressed but sublift was built without zlib", path);
 #endif
   }
-  if (fseek(f, 0, SEEK_END) != 0) { fclose(f); return volErr(err, MESH_ERR_IO, "cannot seek in %s", path); }
+  if (fseek(f, 0, SEEK_END) != 0) { fclose(f); return mesh_fail(err, MESH_ERR_IO, "cannot seek in %s", path); }
   long sz = ftell(f);
   if (sz < 0 || fseek(f, 0, SEEK_SET) != 0) {
     fclose(f);
-    return volErr(err, MESH_ERR_IO, "cannot seek in %s", path);
+    return mesh_fail(err, MESH_ERR_IO, "cannot seek in %s", path);
   }
   s->f = f;
   s->plainSize = sz;
@@ -165,35 +155,35 @@ static int readVoxels(vol_Src *s, const char *path, uint64_t nvox, vol_Type t, i
   const size_t tb = typeBytes(t);
   enum { CHUNK = 1 << 20 };
   unsigned char *buf = malloc((size_t)CHUNK * tb + 1);
-  if (!buf) return volErr(err, MESH_ERR_MEMORY, "out of memory reading %s", path);
+  if (!buf) return mesh_fail(err, MESH_ERR_MEMORY, "out of memory reading %s", path);
   float *data = NULL;
   uint64_t cap = 0, have = 0;
   int rc = 0;
   while (have < nvox) {
     size_t want = (nvox - have) > CHUNK ? CHUNK : (size_t)(nvox - have);
     long long got = srcRead(s, buf, want * tb);
-    if (got < 0) { rc = volErr(err, MESH_ERR_IO, "read error in %s", path); break; }
+    if (got < 0) { rc = mesh_fail(err, MESH_ERR_IO, "read error in %s", path); break; }
     size_t nv = (size_t)got / tb;
     if (have + nv > cap) {
       uint64_t nc = cap ? cap * 2 : (uint64_t)CHUNK;
       if (nc > nvox) nc = nvox;
       if (nc < have + nv) nc = have + nv;
       float *nd = realloc(data, (size_t)nc * sizeof *data);
-      if (!nd) { rc = volErr(err, MESH_ERR_MEMORY, "out of memory reading %s", path); break; }
+      if (!nd) { rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory reading %s", path); break; }
       data = nd;
       cap = nc;
     }
     for (size_t i = 0; i < nv; i++) data[have + i] = decodeVoxel(buf + i * tb, t, bigEndian);
     have += nv;
     if ((size_t)got < want * tb) {
-      rc = volErr(err, MESH_ERR_FORMAT, "%s is truncated: %llu of %llu voxels present", path,
+      rc = mesh_fail(err, MESH_ERR_FORMAT, "%s is truncated: %llu of %llu voxels present", path,
                   (unsigned long long)have, (unsigned long long)nvox);
       break;
     }
   }
   if (rc == 0) { /* reject trailing data: a sign of wrong dimensions or type */
     long long extra = srcRead(s, buf, 1);
-    if (extra != 0) rc = volErr(err, MESH_ERR_FORMAT, "%s has more data than its dimensions say", path);
+    if (extra != 0) rc = mesh_fail(err, MESH_ERR_FORMAT, "%s has more data than its dimensions say", path);
   }
   free(buf);
   if (rc) { free(data); return rc; }
@@ -203,7 +193,7 @@ static int readVoxels(vol_Src *s, const char *path, uint64_t nvox, vol_Type t, i
 
 static int newVolume(rm_Volume **vol, const uint32_t dims[3], const double sp[3], float *data, mesh_Err *err) {
   rm_Volume *v = calloc(1, sizeof *v);
-  if (!v) { free(data); return volErr(err, MESH_ERR_MEMORY, "out of memory"); }
+  if (!v) { free(data); return mesh_fail(err, MESH_ERR_MEMORY, "out of memory"); }
   for (int a = 0; a < 3; a++) { v->dim[a] = dims[a]; v->spacing[a] = sp[a]; }
   v->data = data;
   *vol = v;
@@ -214,14 +204,14 @@ static int checkGeometry(const char *path, const uint32_t dims[3], const double 
                          mesh_Err *err) {
   for (int a = 0; a < 3; a++) {
     if (dims[a] == 0 || dims[a] > RM_MAX_DIM)
-      return volErr(err, MESH_ERR_LIMIT, "%s: dimension out of range (1..1048576)", path);
+      return mesh_fail(err, MESH_ERR_LIMIT, "%s: dimension out of range (1..1048576)", path);
     if (!(sp[a] > 0) || !isfinite(sp[a]) || sp[a] > 1e12)
-      return volErr(err, MESH_ERR_FORMAT, "%s: voxel spacing must be positive and finite", path);
+      return mesh_fail(err, MESH_ERR_FORMAT, "%s: voxel spacing must be positive and finite", path);
   }
   uint64_t n = (uint64_t)dims[0] * dims[1] * dims[2];
-  if (n > RM_MAX_VOXELS) return volErr(err, MESH_ERR_LIMIT, "%s: more than 2^30 voxels", path);
+  if (n > RM_MAX_VOXELS) return mesh_fail(err, MESH_ERR_LIMIT, "%s: more than 2^30 voxels", path);
   if (dims[0] < 2 || dims[1] < 2 || dims[2] < 2)
-    return volErr(err, MESH_ERR_FORMAT, "%s: a volume needs at least 2 voxels along each axis", path);
+    return mesh_fail(err, MESH_ERR_FORMAT, "%s: a volume needs at least 2 voxels along each axis", path);
   *nvox = n;
   return 0;
 }
@@ -232,7 +222,7 @@ static int checkPlainSize(const vol_Src *s, const char *path, long long header, 
   if (s->plainSize < 0) return 0;
   unsigned long long need = (unsigned long long)header + nvox * tb;
   if ((unsigned long long)s->plainSize != need) {
-    return volErr(err, MESH_ERR_FORMAT, "%s has %lld bytes, its header and dimensions say %llu", path,
+    return mesh_fail(err, MESH_ERR_FORMAT, "%s has %lld bytes, its header and dimensions say %llu", path,
                   s->plainSize, need);
   }
   return 0;
@@ -262,31 +252,31 @@ static int parseDouble(const char *s, double *out) {
 }
 
 int rm_openInr(const char *path, rm_Volume **vol, mesh_Err *err) {
-  if (!path || !vol) return volErr(err, MESH_ERR_PARAM, "rm_openInr: NULL argument");
+  if (!path || !vol) return mesh_fail(err, MESH_ERR_PARAM, "rm_openInr: NULL argument");
   *vol = NULL;
   vol_Src s;
   int rc = srcOpen(&s, path, err);
   if (rc) return rc;
   char *hdr = malloc(RM_INR_MAX_HEADER + 1);
-  if (!hdr) { srcClose(&s); return volErr(err, MESH_ERR_MEMORY, "out of memory"); }
+  if (!hdr) { srcClose(&s); return mesh_fail(err, MESH_ERR_MEMORY, "out of memory"); }
   /* The header is normally a multiple of 256 bytes ending in "##}\n"; some writers end it earlier, so the
    * data starts right after the first "\n##}\n" (seeking back over what was read beyond it). */
   size_t len = 0, hdrEnd = 0;
   while (!rc && !hdrEnd && len < RM_INR_MAX_HEADER) {
     long long got = srcRead(&s, hdr + len, 256);
-    if (got < 0) { rc = volErr(err, MESH_ERR_IO, "read error in %s", path); break; }
+    if (got < 0) { rc = mesh_fail(err, MESH_ERR_IO, "read error in %s", path); break; }
     len += (size_t)got;
     if (len >= 13 && memcmp(hdr, "#INRIMAGE-4#{", 13) != 0) {
-      rc = volErr(err, MESH_ERR_FORMAT, "%s: not an INRIMAGE-4 file (no #INRIMAGE-4#{ magic)", path);
+      rc = mesh_fail(err, MESH_ERR_FORMAT, "%s: not an INRIMAGE-4 file (no #INRIMAGE-4#{ magic)", path);
       break;
     }
     for (size_t i = 13; i + 5 <= len; i++)
       if (!memcmp(hdr + i, "\n##}\n", 5)) { hdrEnd = i + 5; break; }
-    if (!hdrEnd && got < 256) rc = volErr(err, MESH_ERR_FORMAT, "%s: truncated INRIMAGE header", path);
+    if (!hdrEnd && got < 256) rc = mesh_fail(err, MESH_ERR_FORMAT, "%s: truncated INRIMAGE header", path);
   }
-  if (!rc && !hdrEnd) rc = volErr(err, MESH_ERR_FORMAT, "%s: INRIMAGE header has no ##} terminator", path);
+  if (!rc && !hdrEnd) rc = mesh_fail(err, MESH_ERR_FORMAT, "%s: INRIMAGE header has no ##} terminator", path);
   if (!rc && hdrEnd < len && srcSeek(&s, (long long)hdrEnd))
-    rc = volErr(err, MESH_ERR_IO, "cannot seek in %s", path);
+    rc = mesh_fail(err, MESH_ERR_IO, "cannot seek in %s", path);
   if (!rc) len = hdrEnd;
   uint32_t dims[3] = {0, 0, 0}, vdim = 1, pixbits = 0;
   double sp[3] = {1, 1, 1};
@@ -316,19 +306,19 @@ int rm_openInr(const char *path, rm_Volume **vol, mesh_Err *err) {
           if (!strncmp(val, "unsigned fixed", 14)) kind = 0;
           else if (!strncmp(val, "signed fixed", 12)) kind = 1;
           else if (!strncmp(val, "float", 5)) kind = 2;
-          else rc = volErr(err, MESH_ERR_FORMAT, "%s: unsupported INRIMAGE TYPE=%s", path, val);
+          else rc = mesh_fail(err, MESH_ERR_FORMAT, "%s: unsupported INRIMAGE TYPE=%s", path, val);
         } else if (!strcmp(key, "PIXSIZE")) {
           char *end;
           long b = strtol(val, &end, 10);
           if (end == val || (b != 8 && b != 16 && b != 32 && b != 64) || strncmp(end, " bits", 5) != 0)
-            rc = volErr(err, MESH_ERR_FORMAT, "%s: unsupported PIXSIZE=%s", path, val);
+            rc = mesh_fail(err, MESH_ERR_FORMAT, "%s: unsupported PIXSIZE=%s", path, val);
           else pixbits = (uint32_t)b;
         } else if (!strcmp(key, "CPU")) {
           if (!strcmp(val, "decm") || !strcmp(val, "alpha") || !strcmp(val, "pc")) big = 0;
           else if (!strcmp(val, "sun") || !strcmp(val, "sgi") || !strcmp(val, "hp")) big = 1;
-          else rc = volErr(err, MESH_ERR_FORMAT, "%s: unknown CPU=%s (byte order)", path, val);
+          else rc = mesh_fail(err, MESH_ERR_FORMAT, "%s: unknown CPU=%s (byte order)", path, val);
         }
-        if (bad) rc = volErr(err, MESH_ERR_FORMAT, "%s: bad value for %s in INRIMAGE header", path, key);
+        if (bad) rc = mesh_fail(err, MESH_ERR_FORMAT, "%s: bad value for %s in INRIMAGE header", path, key);
       }
       line = nl ? nl + 1 : NULL;
     }
@@ -336,15 +326,15 @@ int rm_openInr(const char *path, rm_Volume **vol, mesh_Err *err) {
   vol_Type t = VT_U8;
   if (!rc) {
     if (!dims[0] || !dims[1] || !dims[2])
-      rc = volErr(err, MESH_ERR_FORMAT, "%s: INRIMAGE header lacks XDIM/YDIM/ZDIM", path);
+      rc = mesh_fail(err, MESH_ERR_FORMAT, "%s: INRIMAGE header lacks XDIM/YDIM/ZDIM", path);
     else if (vdim != 1)
-      rc = volErr(err, MESH_ERR_FORMAT, "%s: only scalar volumes (VDIM=1) are supported", path);
+      rc = mesh_fail(err, MESH_ERR_FORMAT, "%s: only scalar volumes (VDIM=1) are supported", path);
     else if (kind < 0 || !pixbits)
-      rc = volErr(err, MESH_ERR_FORMAT, "%s: INRIMAGE header lacks TYPE or PIXSIZE", path);
+      rc = mesh_fail(err, MESH_ERR_FORMAT, "%s: INRIMAGE header lacks TYPE or PIXSIZE", path);
     else if (kind == 0 && pixbits <= 32) t = pixbits == 8 ? VT_U8 : pixbits == 16 ? VT_U16 : VT_U32;
     else if (kind == 1 && pixbits <= 32) t = pixbits == 8 ? VT_S8 : pixbits == 16 ? VT_S16 : VT_S32;
     else if (kind == 2 && pixbits >= 32) t = pixbits == 32 ? VT_F32 : VT_F64;
-    else rc = volErr(err, MESH_ERR_FORMAT, "%s: unsupported TYPE/PIXSIZE combination", path);
+    else rc = mesh_fail(err, MESH_ERR_FORMAT, "%s: unsupported TYPE/PIXSIZE combination", path);
   }
   free(hdr);
   uint64_t nvox = 0;
@@ -359,14 +349,14 @@ int rm_openInr(const char *path, rm_Volume **vol, mesh_Err *err) {
 
 int rm_openRaw(const char *path, const uint32_t dims[3], rm_VoxelType type, const double spacing[3],
                rm_Volume **vol, mesh_Err *err) {
-  if (!path || !vol || !dims) return volErr(err, MESH_ERR_PARAM, "rm_openRaw: NULL argument");
+  if (!path || !vol || !dims) return mesh_fail(err, MESH_ERR_PARAM, "rm_openRaw: NULL argument");
   *vol = NULL;
   vol_Type t;
   switch (type) {
   case RM_VOX_UINT8: t = VT_U8; break;
   case RM_VOX_UINT16: t = VT_U16; break;
   case RM_VOX_FLOAT32: t = VT_F32; break;
-  default: return volErr(err, MESH_ERR_PARAM, "%s: unknown voxel type (uint8, uint16, float32)", path);
+  default: return mesh_fail(err, MESH_ERR_PARAM, "%s: unknown voxel type (uint8, uint16, float32)", path);
   }
   const double one[3] = {1, 1, 1};
   const double *sp = spacing ? spacing : one;
@@ -541,7 +531,7 @@ static int smoothCopy(const rm_Volume *vol, const float *src, double sigma, floa
   const size_t n = (size_t)vol->dim[0] * vol->dim[1] * vol->dim[2];
   int r = (int)ceil(4 * sigma);
   if (r < 1) r = 1;
-  if (r > 64) return volErr(err, MESH_ERR_PARAM, "smoothing width too large (at most 16 voxels)");
+  if (r > 64) return mesh_fail(err, MESH_ERR_PARAM, "smoothing width too large (at most 16 voxels)");
   double w[129], sum = 0;
   for (int k = -r; k <= r; k++) sum += w[k + r] = exp(-0.5 * k * k / (sigma * sigma));
   for (int k = 0; k <= 2 * r; k++) w[k] /= sum;
@@ -551,7 +541,7 @@ static int smoothCopy(const rm_Volume *vol, const float *src, double sigma, floa
     free(a);
     free(b);
     free(acc);
-    return volErr(err, MESH_ERR_MEMORY, "out of memory smoothing the volume");
+    return mesh_fail(err, MESH_ERR_MEMORY, "out of memory smoothing the volume");
   }
   blurAxis(src, a, vol->dim, 0, w, r, acc);
   blurAxis(a, b, vol->dim, 1, w, r, acc);
@@ -568,7 +558,7 @@ static int makeField(const rm_Volume *vol, int interp, const float *data, float 
   vol_Ctx *c = calloc(1, sizeof *c);
   if (!c) {
     free(owned);
-    return volErr(err, MESH_ERR_MEMORY, "out of memory");
+    return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
   }
   c->data = data;
   c->owned = owned;
@@ -589,12 +579,12 @@ static int makeField(const rm_Volume *vol, int interp, const float *data, float 
 }
 
 static int checkFieldArgs(const rm_Volume *vol, int interp, double smooth, rm_Field *f, mesh_Err *err) {
-  if (!vol || !f) return volErr(err, MESH_ERR_PARAM, "volume field: NULL argument");
+  if (!vol || !f) return mesh_fail(err, MESH_ERR_PARAM, "volume field: NULL argument");
   memset(f, 0, sizeof *f);
   if (interp != RM_INTERP_TRICUBIC && interp != RM_INTERP_TRILINEAR)
-    return volErr(err, MESH_ERR_PARAM, "volume field: unknown interpolation");
+    return mesh_fail(err, MESH_ERR_PARAM, "volume field: unknown interpolation");
   if (!(smooth >= 0) || !isfinite(smooth) || smooth > 16)
-    return volErr(err, MESH_ERR_PARAM, "volume field: smoothing width must be 0..16 voxels");
+    return mesh_fail(err, MESH_ERR_PARAM, "volume field: smoothing width must be 0..16 voxels");
   return 0;
 }
 
@@ -678,7 +668,7 @@ static int edt3d(const rm_Volume *vol, const uint8_t *in, int want, float *dist)
 int rm_labelField(const rm_Volume *vol, double iso, int interp, double smooth, rm_Field *f, mesh_Err *err) {
   int rc = checkFieldArgs(vol, interp, smooth, f, err);
   if (rc) return rc;
-  if (!isfinite(iso)) return volErr(err, MESH_ERR_PARAM, "label field: iso value must be finite");
+  if (!isfinite(iso)) return mesh_fail(err, MESH_ERR_PARAM, "label field: iso value must be finite");
   const size_t n = (size_t)vol->dim[0] * vol->dim[1] * vol->dim[2];
   uint8_t *in = malloc(n);
   float *dOut = malloc(n * sizeof *dOut), *dIn = malloc(n * sizeof *dIn);
@@ -686,14 +676,14 @@ int rm_labelField(const rm_Volume *vol, double iso, int interp, double smooth, r
     free(in);
     free(dOut);
     free(dIn);
-    return volErr(err, MESH_ERR_MEMORY, "out of memory for the distance transform");
+    return mesh_fail(err, MESH_ERR_MEMORY, "out of memory for the distance transform");
   }
   for (size_t i = 0; i < n; i++) in[i] = vol->data[i] > iso;
   if (edt3d(vol, in, 0, dOut) || edt3d(vol, in, 1, dIn)) {
     free(in);
     free(dOut);
     free(dIn);
-    return volErr(err, MESH_ERR_MEMORY, "out of memory for the distance transform");
+    return mesh_fail(err, MESH_ERR_MEMORY, "out of memory for the distance transform");
   }
   /* all-inside or all-outside volumes have no second class: cap distances at the diagonal */
   double diag = 0;

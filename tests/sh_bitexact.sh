@@ -7,7 +7,7 @@ out=${TMPDIR:-/tmp}/sl_bitexact.$$
 mkdir -p "$out" || exit 1
 trap 'rm -rf "$out"' EXIT
 passed=0; failed=0
-src="tests/bitexact_dump.c lift/*.c mesh/mesh_hier.c"
+src="tests/bitexact_dump.c lift/*.c mesh/mesh_hier.c mesh/mesh_err.c"
 flags="-std=c11 -ffp-contract=off -Ilift -Imesh -Itests"
 second=clang
 command -v clang >/dev/null 2>&1 || { echo "bitexact: clang not found, comparing gcc -O0 with gcc -O2"; second=gcc; }

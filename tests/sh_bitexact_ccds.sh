@@ -11,7 +11,7 @@ flags="-std=c11 -ffp-contract=off -DT_NO_REMESH -Ilift -Imesh -Itests"
 second=clang
 command -v clang >/dev/null 2>&1 || { echo "bitexact_ccds: clang not found, comparing gcc -O0 with gcc -O2"; second=gcc; }
 for t in t_lift_cc t_lift_ds; do
-  src="tests/$t.c lift/*.c mesh/mesh_hier.c"
+  src="tests/$t.c lift/*.c mesh/mesh_hier.c mesh/mesh_err.c"
   if gcc $flags -O0 $src -lm -o "$out/$t.a" && $second $flags -O2 $src -lm -o "$out/$t.b"; then
     a=$("$out/$t.a" --dump); ra=$?
     b=$("$out/$t.b" --dump); rb=$?
