@@ -278,9 +278,15 @@ def main():
     with open(os.path.join(outdir, "bench.md"), "w") as f:
         f.write("\n".join(L) + "\n")
     svg_report(meshes, meta, per_mesh, os.path.join(outdir, "bench.svg"))
-    bad = sum(len(g["bad"]) for g in per_mesh.values()) + sum(1 for m in meshes if meta[m].get("cli_verified") == "0")
+    # A sublift encoding that does not reproduce its mesh is a failure of this project; Draco's are reported
+    # (marked NOT LOSSLESS in the tables, excluded from "Draco best") but do not fail the run.
+    bad = sum(1 for g in per_mesh.values() for r in g["bad"] if r["codec"] == "sublift")
+    dbad = sum(1 for g in per_mesh.values() for r in g["bad"] if r["codec"] != "sublift") + \
+        sum(1 for m in meshes if meta[m].get("cli_verified") == "0")
+    if dbad:
+        print("report.py: %d Draco encodings did not reproduce their mesh (marked in the tables)" % dbad, file=sys.stderr)
     if bad:
-        print("report.py: %d encodings did not reproduce their mesh" % bad, file=sys.stderr)
+        print("report.py: %d sublift encodings did not reproduce their mesh" % bad, file=sys.stderr)
     return 1 if bad else 0
 
 

@@ -137,7 +137,7 @@ while read -r name ply; do
   if [ $have_draco = 1 ] && command -v draco_encoder > /dev/null 2>&1; then
     if draco_encoder -i "$ply" -o "$tmp/$name.drc" -cl 10 > "$tmp/$name.cli.log" 2>&1; then
       cli=$(wc -c < "$tmp/$name.drc" | tr -d ' ')
-      if "$BX" --no-header --check-drc "$tmp/$name.drc" "$name=$ply" > /dev/null; then cliok=1; else cliok=0; status=1; fi
+      if "$BX" --no-header --check-drc "$tmp/$name.drc" "$name=$ply" > /dev/null; then cliok=1; else cliok=0; fi  # reported as NOT lossless in the table
     else
       note "$name: draco_encoder failed: $(tail -n 1 "$tmp/$name.cli.log")"
     fi
@@ -149,7 +149,7 @@ while read -r name ply; do
   if [ "${V:-0}" -gt 500000 ]; then n=1; fi
   echo "bench: $name ($V vertices)" >&2
   if [ $have_draco = 1 ]; then
-    "$BX" $dh -n "$n" -t "$BUDGET" -l "$lv" -T "$tl" "$name=$ply" >> "$tmp/rows.csv" || status=1
+    "$BX" $dh -n "$n" -t "$BUDGET" -l "$lv" -T "$tl" "$name=$ply" >> "$tmp/rows.csv" || note "bx_draco reported errors for $name (see the tables)"
   fi
   if [ -x "$BC" ]; then
     "$BC" $sh $best -n "$n" -t "$BUDGET" "$name=$ply" >> "$tmp/rows.csv" || status=1
