@@ -4,6 +4,9 @@
 #ifndef CLI_H
 #define CLI_H
 
+#include "mesh.h"
+#include "sublift.h"
+
 typedef struct {
   const char *name;
   const char *summary;
@@ -19,6 +22,11 @@ int cmd_demo(int argc, char **argv);
 int cmd_serve(int argc, char **argv); /* cmd_net.c */
 int cmd_fetch(int argc, char **argv); /* cmd_net.c */
 int cmd_infoStream(const char *path); /* `sublift info` for .slift streams (cmd_codec.c) */
+
+/* Views between the codec's sl_Mesh and mesh/'s mesh_Mesh (cli_mesh.c). cli_viewMesh points s at m's
+ * arrays (m keeps them); cli_takeMesh moves s's library-allocated arrays into m (free with mesh_free). */
+void cli_viewMesh(sl_Mesh *s, const mesh_Mesh *m);
+void cli_takeMesh(mesh_Mesh *m, sl_Mesh *s);
 
 /* Print "sublift CMD: message" to stderr; returns 1 (for `return cli_fail(...)`). */
 int cli_fail(const char *cmd, const char *fmt, ...);

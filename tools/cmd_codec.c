@@ -67,17 +67,6 @@ static int writeFile(const char *path, const void *buf, size_t n, char *why, siz
   return 0;
 }
 
-static void toSl(sl_Mesh *s, const mesh_Mesh *m) {
-  memset(s, 0, sizeof *s);
-  s->vertexCount = m->nv;
-  s->pos = m->ipos;
-  s->faceCount = m->nf;
-  s->faceStart = m->faceStart;
-  s->faceIndex = m->faceIdx;
-  s->hasQuant = m->hasQuant;
-  memcpy(s->origin, m->origin, sizeof s->origin);
-  s->step = m->step;
-}
 
 static double seconds(void) {
   struct timespec t;
@@ -288,7 +277,7 @@ int cmd_encode(int argc, char **argv) {
   mesh_Mesh m;
   if (loadMesh("encode", in, bits, step, &m)) return 1;
   sl_Mesh s;
-  toSl(&s, &m);
+  cli_viewMesh(&s, &m);
   void *buf = NULL;
   size_t n = 0;
   sl_encodeInfo info;
@@ -400,14 +389,7 @@ int cmd_decode(int argc, char **argv) {
       free(buf);
       return cli_fail("decode", "%s: %s", in, sl_errorName(rc));
     }
-    m.nv = s.vertexCount;
-    m.nf = s.faceCount;
-    m.ipos = s.pos;
-    m.faceStart = s.faceStart;
-    m.faceIdx = s.faceIndex;
-    m.hasQuant = s.hasQuant;
-    memcpy(m.origin, s.origin, sizeof m.origin);
-    m.step = s.step;
+    cli_takeMesh(&m, &s);
   }
   free(buf);
   mesh_WriteOpts wo;
@@ -461,7 +443,7 @@ int cmd_verify(int argc, char **argv) {
     }
   }
   sl_Mesh s;
-  toSl(&s, &m);
+  cli_viewMesh(&s, &m);
   rc = sameMesh(&s, &dec, fi.keepOrder, why, sizeof why);
   if (!rc) printf("OK: %u vertices and %u faces match exactly%s\n", m.nv, m.nf, fi.keepOrder ? " (same order)" : "");
   mesh_free(&m);
@@ -533,7 +515,7 @@ int cmd_demo(int argc, char **argv) {
   printf("sublift demo: %s isosurface, %s topology, %d levels: %u vertices, %u faces (remeshed in %.0f ms)\n",
          preset, topoName(topo), levels, m.nv, m.nf, 1e3 * (t1 - t0));
   sl_Mesh s;
-  toSl(&s, &m);
+  cli_viewMesh(&s, &m);
   sl_cParams p;
   sl_defaultCParams(&p);
   p.scheme = scheme;

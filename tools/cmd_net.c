@@ -213,14 +213,7 @@ int cmd_fetch(int argc, char **argv) {
       free(r.data);
       return cli_fail("fetch", "%s: %s", where, sl_errorName(rc));
     }
-    m.nv = s.vertexCount;
-    m.nf = s.faceCount;
-    m.ipos = s.pos;
-    m.faceStart = s.faceStart;
-    m.faceIdx = s.faceIndex;
-    m.hasQuant = s.hasQuant;
-    memcpy(m.origin, s.origin, sizeof m.origin);
-    m.step = s.step;
+    cli_takeMesh(&m, &s);
   }
   free(r.data);
   mesh_WriteOpts wo;
