@@ -13,7 +13,7 @@ CXX     ?= c++
 
 WARN    := -Wall -Wextra -Wshadow -Wcast-qual -Wstrict-prototypes -Wvla -Wno-unused-parameter
 INC     := -Icodec -Ientropy -Ilift -Imesh -Iremesh -Inet
-CFLAGS  := $(XDEF) -std=c11 -g $(WARN) -ffp-contract=off $(INC) $(EXTRA_CFLAGS)
+CFLAGS  := -std=c11 -g $(WARN) -ffp-contract=off $(INC) $(EXTRA_CFLAGS)
 CXXFLAGS:= -std=c++17 -g -Wall -Wextra -ffp-contract=off $(INC) $(EXTRA_CFLAGS)
 LDLIBS  := -lm
 

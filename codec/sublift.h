@@ -112,7 +112,10 @@ int sl_compressAlloc(void **dst, size_t *dstSize, const sl_Mesh *m, const sl_cPa
 
 /* ---- decoding ------------------------------------------------------------------------------------- */
 typedef struct {
-  uint64_t maxVertices;     /* reject streams whose finest level exceeds this (default 2^26)    */
+  uint64_t maxVertices;     /* reject streams whose finest level exceeds this (default 2^26).
+                               Decoding needs about 200 bytes per finest-level vertex, so this also
+                               bounds what a hostile stream can make the decoder allocate: lower it
+                               for untrusted input when the meshes you expect are smaller.         */
 } sl_dParams;
 void sl_defaultDParams(sl_dParams *p);
 
