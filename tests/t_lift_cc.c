@@ -22,6 +22,7 @@
 
 /* ---- base meshes -------------------------------------------------------------------------------- */
 #include "t_polygen.h"
+#include "t_liftcase.h"
 static void g_grid(g_Mesh *m, int a, int b) {
   memset(m, 0, sizeof *m);
   m->name = "open grid";
@@ -124,33 +125,9 @@ static void o_subdivide(const lift_Level *lv, const lift_Csr *F, const double *X
 }
 
 /* ---- helpers ------------------------------------------------------------------------------------- */
-typedef struct {
-  mesh_Hier h;
-  lift_Plan *plan;
-  uint32_t nFine;
-} t_Setup;
 
 static int setup(t_Setup *s, const g_Mesh *m, int L, lift_Scheme scheme) {
-  mesh_Err err = {{0}};
-  memset(s, 0, sizeof *s);
-  if (mesh_buildHier(&s->h, LIFT_TOPO_QUAD, L, m->nv, m->nf, m->start, m->idx, 1u << 22, &err)) {
-    fprintf(stderr, "%s L=%d: %s\n", m->name, L, err.msg);
-    return -1;
-  }
-  lift_Scheme sch[MESH_MAX_LEVELS];
-  for (int k = 0; k < L; k++) sch[k] = scheme;
-  int rc = lift_planCreate(&s->plan, s->h.lev, L, sch);
-  if (rc) {
-    fprintf(stderr, "%s L=%d: planCreate %d\n", m->name, L, rc);
-    mesh_freeHier(&s->h);
-    return rc;
-  }
-  s->nFine = s->h.nVerts[L];
-  return 0;
-}
-static void teardown(t_Setup *s) {
-  lift_planFree(s->plan);
-  mesh_freeHier(&s->h);
+  return lt_setup(s, m, L, LIFT_TOPO_QUAD, scheme);
 }
 
 /* Float positions of every level by the oracle (averaging rule at valence 3 = our scheme). */
@@ -166,63 +143,8 @@ static double *refineAll(const t_Setup *s, const g_Mesh *m) {
   return X;
 }
 
-/* smooth closed-ish data: positions pushed to a bumpy sphere around the centroid, scaled, quantized */
-static void smoothData(const double *X, uint32_t n, double scale, int32_t *out) {
-  double cen[3] = {0, 0, 0};
-  for (uint32_t i = 0; i < n; i++)
-    for (int c = 0; c < 3; c++) cen[c] += X[3 * i + c] / n;
-  for (uint32_t i = 0; i < n; i++) {
-    double d[3], r = 0;
-    for (int c = 0; c < 3; c++) d[c] = X[3 * i + c] - cen[c], r += d[c] * d[c];
-    r = sqrt(r);
-    double u[3] = {d[0] / r, d[1] / r, d[2] / r};
-    double rr = 1 + 0.2 * sin(3 * u[0]) * cos(2 * u[1]) + 0.1 * sin(5 * u[2]);
-    for (int c = 0; c < 3; c++) out[3 * i + c] = (int32_t)floor(scale * rr * u[c] + 0.5);
-  }
-}
 
-static int roundTrip(const t_Setup *s, const int32_t *in, int32_t *maxAbs) {
-  size_t n = 3 * (size_t)s->nFine;
-  int32_t *x = malloc(n * sizeof *x);
-  memcpy(x, in, n * sizeof *x);
-  int rc = lift_analyze(s->plan, x);
-  if (rc) {
-    free(x);
-    return rc;
-  }
-  for (size_t i = 0; i < n; i++) {
-    int32_t a = x[i] < 0 ? -x[i] : x[i];
-    if (a > *maxAbs) *maxAbs = a;
-  }
-  lift_synthesize(s->plan, x, s->h.levels);
-  int same = memcmp(x, in, n * sizeof *x) == 0;
-  free(x);
-  return same ? 0 : 1;
-}
 
-/* order-0 entropy in bits of a band of integers (per axis, adaptive-free ideal) */
-static double entropy0(const int32_t *v, size_t n, size_t stride) {
-  if (!n) return 0;
-  int32_t lo = v[0], hi = v[0];
-  for (size_t i = 0; i < n; i++) lo = v[i * stride] < lo ? v[i * stride] : lo, hi = v[i * stride] > hi ? v[i * stride] : hi;
-  size_t span = (size_t)((int64_t)hi - lo + 1);
-  uint32_t *h = calloc(span, sizeof *h);
-  for (size_t i = 0; i < n; i++) h[v[i * stride] - lo]++;
-  double bits = 0;
-  for (size_t i = 0; i < span; i++)
-    if (h[i]) bits -= h[i] * log2((double)h[i] / (double)n);
-  free(h);
-  return bits;
-}
-/* bits/vertex: order-0 entropy per level band (base, then each level's details) and axis */
-static double bitsPerVertex(const t_Setup *s, const int32_t *coef) {
-  double bits = 0;
-  for (int k = 0; k <= s->h.levels; k++) {
-    uint32_t a = k ? s->h.nVerts[k - 1] : 0, b = s->h.nVerts[k];
-    for (int c = 0; c < 3; c++) bits += entropy0(coef + 3 * (size_t)a + c, b - a, 3);
-  }
-  return bits / s->nFine;
-}
 
 /* Worst-case input: the analysis is linear up to rounding, so the input that maximizes coefficient i
  * is sign(M_ij) * 2^24, M from impulse responses. Its result must fit (and invert exactly). */
