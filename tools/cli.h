@@ -28,6 +28,10 @@ int cmd_infoStream(const char *path); /* `sublift info` for .slift streams (cmd_
 void cli_viewMesh(sl_Mesh *s, const mesh_Mesh *m);
 void cli_takeMesh(mesh_Mesh *m, sl_Mesh *s);
 
+/* Option values: on a bad value print "sublift CMD: OPT needs ..." and return 1, else 0. */
+int cli_parseNum(const char *cmd, const char *opt, const char *s, double lo, double hi, double *out);
+int cli_parseInt(const char *cmd, const char *opt, const char *s, int lo, int hi, int *out);
+
 /* Print "sublift CMD: message" to stderr; returns 1 (for `return cli_fail(...)`). */
 int cli_fail(const char *cmd, const char *fmt, ...);
 

@@ -1,4 +1,6 @@
-/* cli_mesh.c -- conversions between the codec's sl_Mesh and mesh/'s mesh_Mesh for the commands. */
+/* cli_mesh.c -- helpers shared by the commands: sl_Mesh <-> mesh_Mesh, option values. */
+#include <errno.h>
+#include <stdlib.h>
 #include <string.h>
 #include "cli.h"
 
@@ -25,4 +27,24 @@ void cli_takeMesh(mesh_Mesh *m, sl_Mesh *s) {
   memcpy(m->origin, s->origin, sizeof m->origin);
   m->step = s->step;
   memset(s, 0, sizeof *s);
+}
+
+int cli_parseNum(const char *cmd, const char *opt, const char *s, double lo, double hi, double *out) {
+  char *end;
+  errno = 0;
+  double v = strtod(s, &end);
+  if (!*s || *end || errno || !(v >= lo && v <= hi))
+    return cli_fail(cmd, "%s needs a number in %g..%g, got '%s'", opt, lo, hi, s);
+  *out = v;
+  return 0;
+}
+
+int cli_parseInt(const char *cmd, const char *opt, const char *s, int lo, int hi, int *out) {
+  char *end;
+  errno = 0;
+  long v = strtol(s, &end, 10);
+  if (!*s || *end || errno || v < lo || v > hi)
+    return cli_fail(cmd, "%s needs an integer in %d..%d, got '%s'", opt, lo, hi, s);
+  *out = (int)v;
+  return 0;
 }

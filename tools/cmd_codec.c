@@ -222,13 +222,6 @@ static int parseTopo(const char *cmd, const char *s, int *out) {
   else return cli_fail(cmd, "unknown topology '%s' (quad, tri, dual, any)", s);
   return 0;
 }
-static int parseInt(const char *cmd, const char *opt, const char *s, int lo, int hi, int *out) {
-  char *end;
-  long v = strtol(s, &end, 10);
-  if (!*s || *end || v < lo || v > hi) return cli_fail(cmd, "%s needs an integer in %d..%d, got '%s'", opt, lo, hi, s);
-  *out = (int)v;
-  return 0;
-}
 
 /* ---- encode ------------------------------------------------------------------------------------------ */
 static void encodeUsage(FILE *f) {
@@ -258,8 +251,8 @@ int cmd_encode(int argc, char **argv) {
     else if (!strcmp(a, "-o") && more) out = argv[++i];
     else if (!strcmp(a, "--scheme") && more) { if (parseScheme("encode", argv[++i], &p.scheme)) return 2; }
     else if (!strcmp(a, "--topology") && more) { if (parseTopo("encode", argv[++i], &p.topology)) return 2; }
-    else if (!strcmp(a, "--levels") && more) { if (parseInt("encode", a, argv[++i], 1, SL_MAX_LEVELS, &p.maxLevels)) return 2; }
-    else if (!strcmp(a, "--bits") && more) { if (parseInt("encode", a, argv[++i], 1, 24, &bits)) return 2; }
+    else if (!strcmp(a, "--levels") && more) { if (cli_parseInt("encode", a, argv[++i], 1, SL_MAX_LEVELS, &p.maxLevels)) return 2; }
+    else if (!strcmp(a, "--bits") && more) { if (cli_parseInt("encode", a, argv[++i], 1, 24, &bits)) return 2; }
     else if (!strcmp(a, "--step") && more) {
       char *end;
       step = strtod(argv[++i], &end);
@@ -357,7 +350,7 @@ int cmd_decode(int argc, char **argv) {
     const char *a = argv[i];
     if (!strcmp(a, "--help") || !strcmp(a, "-h")) { decodeUsage(stdout); return 0; }
     else if (!strcmp(a, "-o") && i + 1 < argc) out = argv[++i];
-    else if (!strcmp(a, "--level") && i + 1 < argc) { if (parseInt("decode", a, argv[++i], 0, SL_MAX_LEVELS, &level)) return 2; }
+    else if (!strcmp(a, "--level") && i + 1 < argc) { if (cli_parseInt("decode", a, argv[++i], 0, SL_MAX_LEVELS, &level)) return 2; }
     else if (!strcmp(a, "--int")) asInt = 1;
     else if (a[0] == '-' && a[1]) return cli_fail("decode", "unknown or incomplete option '%s' (see sublift decode --help)", a), 2;
     else if (!in) in = a;
@@ -496,7 +489,7 @@ int cmd_demo(int argc, char **argv) {
              "verify every coordinate and face, and print the sizes. -o DIR keeps mesh and stream there.\n");
       return 0;
     } else if (!strcmp(a, "--preset") && i + 1 < argc) preset = argv[++i];
-    else if (!strcmp(a, "--levels") && i + 1 < argc) { if (parseInt("demo", a, argv[++i], 1, 8, &levels)) return 2; }
+    else if (!strcmp(a, "--levels") && i + 1 < argc) { if (cli_parseInt("demo", a, argv[++i], 1, 8, &levels)) return 2; }
     else if (!strcmp(a, "--scheme") && i + 1 < argc) { if (parseScheme("demo", argv[++i], &scheme)) return 2; }
     else if (!strcmp(a, "-o") && i + 1 < argc) keep = argv[++i];
     else return cli_fail("demo", "unknown or incomplete option '%s'", a), 2;

@@ -15,22 +15,6 @@
 #define NET_MAX_FILE ((size_t)1 << 30)
 #define NET_DEFAULT_PORT 7373
 
-static int parseNum(const char *cmd, const char *opt, const char *s, double lo, double hi, double *out) {
-  char *end;
-  errno = 0;
-  double v = strtod(s, &end);
-  if (!*s || *end || errno || !(v >= lo && v <= hi))
-    return cli_fail(cmd, "%s needs a number in %g..%g, got '%s'", opt, lo, hi, s);
-  *out = v;
-  return 0;
-}
-static int parseInt(const char *cmd, const char *opt, const char *s, int lo, int hi, int *out) {
-  double v;
-  if (parseNum(cmd, opt, s, lo, hi, &v)) return 1;
-  if (v != (double)(int)v) return cli_fail(cmd, "%s needs an integer, got '%s'", opt, s);
-  *out = (int)v;
-  return 0;
-}
 
 /* Whole file into memory, its size checked first. */
 static int slurp(const char *path, uint8_t **buf, size_t *n, char *why, size_t cap) {
@@ -77,11 +61,11 @@ int cmd_serve(int argc, char **argv) {
     const char *a = argv[i];
     int more = i + 1 < argc;
     if (!strcmp(a, "--help") || !strcmp(a, "-h")) { serveUsage(stdout); return 0; }
-    else if (!strcmp(a, "--port") && more) { if (parseInt("serve", a, argv[++i], 0, 65535, &port)) return 2; }
+    else if (!strcmp(a, "--port") && more) { if (cli_parseInt("serve", a, argv[++i], 0, 65535, &port)) return 2; }
     else if (!strcmp(a, "--host") && more) host = argv[++i];
-    else if (!strcmp(a, "--rate") && more) { if (parseNum("serve", a, argv[++i], 1, 1e12, &o.rate)) return 2; }
+    else if (!strcmp(a, "--rate") && more) { if (cli_parseNum("serve", a, argv[++i], 1, 1e12, &o.rate)) return 2; }
     else if (!strcmp(a, "--once")) o.maxServed = 1;
-    else if (!strcmp(a, "--max-clients") && more) { if (parseInt("serve", a, argv[++i], 1, 1024, &o.maxClients)) return 2; }
+    else if (!strcmp(a, "--max-clients") && more) { if (cli_parseInt("serve", a, argv[++i], 1, 1024, &o.maxClients)) return 2; }
     else if (a[0] == '-' && a[1]) { cli_fail("serve", "unknown or incomplete option '%s'", a); serveUsage(stderr); return 2; }
     else if (!in) in = a;
     else return cli_fail("serve", "more than one input file"), 2;
@@ -164,10 +148,10 @@ int cmd_fetch(int argc, char **argv) {
     int more = i + 1 < argc;
     if (!strcmp(a, "--help") || !strcmp(a, "-h")) { fetchUsage(stdout); return 0; }
     else if (!strcmp(a, "-o") && more) out = argv[++i];
-    else if (!strcmp(a, "--level") && more) { if (parseInt("fetch", a, argv[++i], 0, SL_MAX_LEVELS, &level)) return 2; }
+    else if (!strcmp(a, "--level") && more) { if (cli_parseInt("fetch", a, argv[++i], 0, SL_MAX_LEVELS, &level)) return 2; }
     else if (!strcmp(a, "--int")) asInt = 1;
-    else if (!strcmp(a, "--timeout") && more) { if (parseNum("fetch", a, argv[++i], 0.001, 86400, &timeout)) return 2; }
-    else if (!strcmp(a, "--retries") && more) { if (parseInt("fetch", a, argv[++i], 0, 20, &o.retries)) return 2; }
+    else if (!strcmp(a, "--timeout") && more) { if (cli_parseNum("fetch", a, argv[++i], 0.001, 86400, &timeout)) return 2; }
+    else if (!strcmp(a, "--retries") && more) { if (cli_parseInt("fetch", a, argv[++i], 0, 20, &o.retries)) return 2; }
     else if (a[0] == '-' && a[1]) { cli_fail("fetch", "unknown or incomplete option '%s'", a); fetchUsage(stderr); return 2; }
     else if (!where) where = a;
     else return cli_fail("fetch", "more than one address"), 2;
