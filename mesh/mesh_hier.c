@@ -58,24 +58,27 @@ typedef struct {
   uint32_t nv, nf, nh;      /* vertices, faces, corners (= half-edges)                    */
   const uint32_t *fs, *fi;  /* face CSR                                                   */
   uint32_t ne;
-  uint32_t *cornerFace;     /* nh: face of each corner                                     */
+  uint32_t *cornerFace;     /* nh: face of each corner (only when deg == 0: see corner_face) */
   uint32_t *cornerEdge;     /* nh: edge of the half-edge leaving each corner               */
   uint32_t *edgeV;          /* 2*ne: (a, b) as first met                                   */
   uint32_t *edgeHe;         /* 2*ne: corner of a->b, corner of b->a (LIFT_NONE: boundary)  */
   uint32_t deg;             /* 4 or 3 when every face has that degree (split meshes), else 0 */
-  const uint32_t *twin;     /* nh: the other half-edge's corner, when known (split meshes)  */
 } hier_Coarse;
+
+static inline uint32_t corner_face(const hier_Coarse *c, uint32_t k) {
+  return c->deg == 4 ? k >> 2 : c->deg == 3 ? k / 3 : c->cornerFace[k];
+}
 
 /* Corners of face f are fs[f] .. fs[f+1]-1; split meshes (deg 4 or 3) need no lookup. */
 static inline uint32_t next_corner(const hier_Coarse *c, uint32_t k) {
   if (c->deg == 4) return (k & ~3u) | ((k + 1) & 3u);
-  if (c->deg == 3) return k % 3 == 2 ? k - 2 : k + 1;
+  if (c->deg == 3) return k + 1 - 3 * (uint32_t)(k % 3 == 2); /* branch-free: the corner is data-dependent */
   uint32_t f = c->cornerFace[k];
   return k + 1 < c->fs[f + 1] ? k + 1 : c->fs[f];
 }
 static inline uint32_t prev_corner(const hier_Coarse *c, uint32_t k) {
   if (c->deg == 4) return (k & ~3u) | ((k - 1) & 3u);
-  if (c->deg == 3) return k % 3 == 0 ? k + 2 : k - 1;
+  if (c->deg == 3) return k - 1 + 3 * (uint32_t)(k % 3 == 0);
   uint32_t f = c->cornerFace[k];
   return k > c->fs[f] ? k - 1 : c->fs[f + 1] - 1;
 }
@@ -142,59 +145,56 @@ static inline uint32_t twin_corner(const hier_Coarse *c, uint32_t k) {
   return c->edgeHe[2 * e] == k ? c->edgeHe[2 * e + 1] : c->edgeHe[2 * e];
 }
 
-/* Twins of the corners of the fine mesh of a quad or triangle split of c, from c's twins (the fine faces'
- * layout is fixed, see the header comment), so the next level's edges need no hashing. NULL: no memory. */
-static uint32_t *fine_twins(const hier_Coarse *c, lift_Topology topo) {
-  uint32_t nh = c->nh, *t = malloc(4 * (size_t)nh * sizeof *t + 1);
-  if (!t) return NULL;
-  if (topo == LIFT_TOPO_QUAD) { /* fine face kk = (c_kk, e_kk, f, e_prev(kk)), corners 4kk .. 4kk+3 */
-    for (uint32_t kk = 0; kk < nh; kk++) {
-      uint32_t ct = twin_corner(c, kk), cp = twin_corner(c, prev_corner(c, kk)), *o = t + 4 * (size_t)kk;
-      o[0] = ct == LIFT_NONE ? LIFT_NONE : 4 * next_corner(c, ct) + 3; /* c_kk -> e_kk */
-      o[1] = 4 * next_corner(c, kk) + 2;                              /* e_kk -> f    */
-      o[2] = 4 * prev_corner(c, kk) + 1;                              /* f -> e_prev  */
-      o[3] = cp == LIFT_NONE ? LIFT_NONE : 4 * cp;                    /* e_prev -> c  */
-    }
-  } else { /* triangle f: fine face 4f+i = (x_i, e_i, e_(i-1)) for i < 3, 4f+3 = (e_0, e_1, e_2) */
-    for (uint32_t f = 0; f < c->nf; f++)
-      for (uint32_t i = 0; i < 3; i++) {
-        uint32_t ct = twin_corner(c, 3 * f + i), cp = twin_corner(c, 3 * f + (i + 2) % 3), *o = t + 12 * (size_t)f;
-        /* x_i -> e_i: in the face across e_i, the fine face of x_i holds e_i -> x_i at its third corner */
-        o[3 * i] = ct == LIFT_NONE ? LIFT_NONE : 12 * (ct / 3) + 3 * ((ct % 3 + 1) % 3) + 2;
-        o[3 * i + 1] = 12 * f + 9 + (i + 2) % 3;                            /* e_i -> e_(i-1)  */
-        o[3 * i + 2] = cp == LIFT_NONE ? LIFT_NONE : 12 * (cp / 3) + 3 * (cp % 3); /* e_(i-1) -> x_i */
-        o[9 + i] = 12 * f + 3 * ((i + 1) % 3) + 1;                          /* e_i -> e_(i+1)  */
-      }
+/* One half-edge (corner j, to corner jn of the same face, twin corner t or LIFT_NONE) of split_edges. */
+static inline int split_half(hier_Coarse *c, uint32_t j, uint32_t jn, uint32_t t, uint32_t *ne, uint32_t neSplit) {
+  if (t != LIFT_NONE && t < j) {
+    c->cornerEdge[j] = c->cornerEdge[t];
+    return 1;
   }
-  return t;
+  uint32_t e = (*ne)++;
+  if (e >= neSplit) return 0; /* cannot happen: the split's edge count is exact */
+  c->edgeV[2 * e] = c->fi[j];
+  c->edgeV[2 * e + 1] = c->fi[jn];
+  c->edgeHe[2 * e] = j;
+  c->edgeHe[2 * e + 1] = t;
+  c->cornerEdge[j] = e;
+  return 1;
 }
 
-/* build_edges for a mesh whose corner twins are known (a split of a valid mesh: nothing to validate). The
- * numbering is the same: an edge is first met at the smaller corner of its two half-edges. */
-static int edges_from_twins(hier_Coarse *c, hier_Store *s, const uint32_t *twin, mesh_Err *err) {
-  uint32_t nh = c->nh, ne = 0;
-  c->cornerFace = store_alloc(s, nh, sizeof(uint32_t));
-  c->cornerEdge = store_alloc(s, nh, sizeof(uint32_t));
-  c->edgeV = store_alloc(s, 2 * (size_t)nh, sizeof(uint32_t));
-  c->edgeHe = store_alloc(s, 2 * (size_t)nh, sizeof(uint32_t));
-  if (!c->cornerFace || !c->cornerEdge || !c->edgeV || !c->edgeHe)
-    return mesh_fail(err, MESH_ERR_MEMORY, "out of memory building edges");
-  for (uint32_t f = 0; f < c->nf; f++)
-    for (uint32_t k = c->fs[f]; k < c->fs[f + 1]; k++) c->cornerFace[k] = f;
-  for (uint32_t k = 0; k < nh; k++) {
-    uint32_t t = twin[k];
-    if (t != LIFT_NONE && t < k) {
-      c->cornerEdge[k] = c->cornerEdge[t];
-      continue;
+/* build_edges for the quad or triangle split c of pc (nothing to validate), without hashing: the twin of each
+ * fine corner follows from pc's twins (the fine faces' layout is fixed, see the header comment). The numbering
+ * is the same: walking the fine corners in order, an edge is new at the smaller corner of its two half-edges. */
+static int split_edges(hier_Coarse *c, const hier_Coarse *pc, lift_Topology topo, hier_Store *s, mesh_Err *err) {
+  uint32_t neSplit = 2 * pc->ne + (topo == LIFT_TOPO_QUAD ? pc->nh : 3 * pc->nf), ne = 0;
+  c->cornerEdge = store_alloc(s, c->nh, sizeof(uint32_t));
+  c->edgeV = store_alloc(s, 2 * (size_t)neSplit, sizeof(uint32_t));
+  c->edgeHe = store_alloc(s, 2 * (size_t)neSplit, sizeof(uint32_t));
+  if (!c->cornerEdge || !c->edgeV || !c->edgeHe) return mesh_fail(err, MESH_ERR_MEMORY, "out of memory building edges");
+  int ok = 1;
+  if (topo == LIFT_TOPO_QUAD) { /* fine face kk = (c_kk, e_kk, f, e_prev(kk)), corners 4kk .. 4kk+3 */
+    for (uint32_t kk = 0; kk < pc->nh && ok; kk++) {
+      uint32_t ct = twin_corner(pc, kk), pk = prev_corner(pc, kk), cp = twin_corner(pc, pk), j = 4 * kk;
+      ok = split_half(c, j, j + 1, ct == LIFT_NONE ? LIFT_NONE : 4 * next_corner(pc, ct) + 3, &ne, neSplit) && /* c -> e_kk */
+           split_half(c, j + 1, j + 2, 4 * next_corner(pc, kk) + 2, &ne, neSplit) &&                           /* e_kk -> f */
+           split_half(c, j + 2, j + 3, 4 * pk + 1, &ne, neSplit) &&                                            /* f -> e_prev */
+           split_half(c, j + 3, j, cp == LIFT_NONE ? LIFT_NONE : 4 * cp, &ne, neSplit);                        /* e_prev -> c */
     }
-    c->edgeV[2 * ne] = c->fi[k];
-    c->edgeV[2 * ne + 1] = c->fi[next_corner(c, k)];
-    c->edgeHe[2 * ne] = k;
-    c->edgeHe[2 * ne + 1] = t;
-    c->cornerEdge[k] = ne++;
+  } else { /* triangle f: fine face 4f+i = (x_i, e_i, e_(i-1)) for i < 3, 4f+3 = (e_0, e_1, e_2); corners 12f .. */
+    for (uint32_t f = 0; f < pc->nf && ok; f++) {
+      uint32_t o = 12 * f;
+      for (uint32_t i = 0; i < 3 && ok; i++) {
+        uint32_t ct = twin_corner(pc, 3 * f + i), cp = twin_corner(pc, 3 * f + (i + 2) % 3), j = o + 3 * i;
+        /* x_i -> e_i: in the face across e_i, the fine face of x_i holds e_i -> x_i at its third corner */
+        ok = split_half(c, j, j + 1, ct == LIFT_NONE ? LIFT_NONE : 12 * (ct / 3) + 3 * ((ct % 3 + 1) % 3) + 2, &ne, neSplit) &&
+             split_half(c, j + 1, j + 2, o + 9 + (i + 2) % 3, &ne, neSplit) &&                      /* e_i -> e_(i-1) */
+             split_half(c, j + 2, j, cp == LIFT_NONE ? LIFT_NONE : 12 * (cp / 3) + 3 * (cp % 3), &ne, neSplit); /* e_(i-1) -> x_i */
+      }
+      for (uint32_t i = 0; i < 3 && ok; i++) /* e_i -> e_(i+1) */
+        ok = split_half(c, o + 9 + i, o + 9 + (i + 1) % 3, o + 3 * ((i + 1) % 3) + 1, &ne, neSplit);
+    }
   }
   c->ne = ne;
-  return MESH_OK;
+  return ok && ne == neSplit ? MESH_OK : mesh_fail(err, MESH_ERR_INVALID, "internal error: split edge count");
 }
 
 /* Rings in rotation order: ringEdge (edge ids), ringVert, ringFace (coarse faces) and ringCorner (the corner
@@ -208,6 +208,60 @@ typedef struct {
   uint32_t *face, *corner;
   uint8_t *boundary;
 } hier_Rings;
+
+/* build_edges for the Doo-Sabin step c of pc (closed, nothing to validate), without hashing: the twins of c's
+ * corners follow from pc's edges and rings pr (the fine faces' layout is fixed, see the header comment):
+ *  - F-face corner kk (k1 = its face, along pc's edge (a, b)) <-> its E-face: (a,k1) -> (b,k1) is E corner 2,
+ *    (b,k2) -> (a,k2) is E corner 0;
+ *  - E corner 1, (b,k2) -> (b,k1) <-> b's V-face edge leaving (b,k1) = next(he1), E corner 3 <-> a's V-face
+ *    edge leaving (a,k2) = next(he2) (a V-face turns from corner kk to the twin of prev(kk), build_rings).
+ * Also c's rings, as far as build_level uses them for the dual (fstart, corner): every fine vertex, corner kk of
+ * pc (slot[kk]), has valence 4; its ring starts at its smallest corner, F-face corner kk, then turns to its
+ * E-face corner of the edge entering kk (the twin of prev(kk)), its V-face corner, and its E-face corner of the
+ * edge leaving kk (E corner 3 if kk is that edge's first half-edge, else 1): what build_rings would find. */
+static int dual_edges(hier_Coarse *c, const hier_Coarse *pc, const hier_Rings *pr, const uint32_t *slot, hier_Store *s,
+                      hier_Rings *r, mesh_Err *err) {
+  uint32_t pnh = pc->nh, pne = pc->ne, nh = c->nh, ne = 0, neSplit = 2 * pnh;
+  uint32_t *tw = store_alloc(s, nh, sizeof(uint32_t)), *vpos = store_alloc(s, pnh, sizeof(uint32_t));
+  c->cornerFace = store_alloc(s, nh, sizeof(uint32_t));
+  c->cornerEdge = store_alloc(s, nh, sizeof(uint32_t));
+  c->edgeV = store_alloc(s, 2 * (size_t)neSplit, sizeof(uint32_t));
+  c->edgeHe = store_alloc(s, 2 * (size_t)neSplit, sizeof(uint32_t));
+  r->fstart = store_alloc(s, (size_t)c->nv + 1, sizeof(uint32_t));
+  r->corner = store_alloc(s, nh, sizeof(uint32_t));
+  if (!tw || !vpos || !c->cornerFace || !c->cornerEdge || !c->edgeV || !c->edgeHe || !r->fstart || !r->corner)
+    return mesh_fail(err, MESH_ERR_MEMORY, "out of memory building edges");
+  uint32_t at = pnh + 4 * pne; /* V-faces: in order of their vertex's first corner, corners in ring order */
+  for (uint32_t kk = 0; kk < pnh; kk++) {
+    uint32_t v = pc->fi[kk];
+    if (pr->corner[pr->fstart[v]] != kk) continue;
+    for (uint32_t i = pr->fstart[v]; i < pr->fstart[v + 1]; i++) vpos[pr->corner[i]] = at++;
+  }
+  for (uint32_t kk = 0; kk < pnh; kk++) {
+    uint32_t e = pc->cornerEdge[kk], pk = prev_corner(pc, kk), ep = pc->cornerEdge[pk], *o = r->corner + 4 * (size_t)slot[kk];
+    int first = pc->edgeHe[2 * e] == kk;
+    tw[kk] = pnh + 4 * e + (first ? 2 : 0);
+    tw[vpos[kk]] = pnh + 4 * ep + (pc->edgeHe[2 * ep] == pk ? 1 : 3);
+    o[0] = kk;
+    o[1] = pnh + 4 * ep + (pc->edgeHe[2 * ep] == pk ? 2 : 0); /* = tw[pk] */
+    o[2] = vpos[kk];
+    o[3] = pnh + 4 * e + (first ? 3 : 1);
+  }
+  for (uint32_t v = 0; v <= c->nv; v++) r->fstart[v] = 4 * v;
+  for (uint32_t e = 0; e < pne; e++) {
+    uint32_t he1 = pc->edgeHe[2 * e], he2 = pc->edgeHe[2 * e + 1], *o = tw + pnh + 4 * (size_t)e;
+    o[0] = he2;
+    o[1] = vpos[next_corner(pc, he1)];
+    o[2] = he1;
+    o[3] = vpos[next_corner(pc, he2)];
+  }
+  for (uint32_t f = 0; f < c->nf; f++)
+    for (uint32_t k = c->fs[f]; k < c->fs[f + 1]; k++) c->cornerFace[k] = f;
+  int ok = 1;
+  for (uint32_t j = 0; j < nh && ok; j++) ok = split_half(c, j, next_corner(c, j), tw[j], &ne, neSplit);
+  c->ne = ne;
+  return ok && ne == neSplit ? MESH_OK : mesh_fail(err, MESH_ERR_INVALID, "internal error: split edge count");
+}
 
 static int build_rings(const hier_Coarse *c, hier_Store *s, hier_Store *keep, uint32_t edgeBase, uint32_t faceBase,
                        hier_Rings *r, mesh_Err *err) {
@@ -257,11 +311,11 @@ static int build_rings(const hier_Coarse *c, hier_Store *s, hier_Store *keep, ui
         return mesh_fail(err, MESH_ERR_INVALID, "vertex %u is non-manifold (its faces form several fans)", v);
       r->edge[ne] = edgeBase + c->cornerEdge[k];
       r->vert[ne++] = c->fi[next_corner(c, k)];
-      r->face[nf] = faceBase + c->cornerFace[k];
+      r->face[nf] = faceBase + corner_face(c, k);
       r->corner[nf++] = k;
       uint32_t kp = prev_corner(c, k), ep = c->cornerEdge[kp];
       /* the face across edge (p, v) holds v -> p; that half-edge's corner is v's corner there */
-      uint32_t other = c->twin ? c->twin[kp] : c->edgeHe[2 * ep] == kp ? c->edgeHe[2 * ep + 1] : c->edgeHe[2 * ep];
+      uint32_t other = c->edgeHe[2 * ep] == kp ? c->edgeHe[2 * ep + 1] : c->edgeHe[2 * ep];
       if (other == LIFT_NONE) { /* reached the closing boundary edge */
         r->edge[ne] = edgeBase + ep;
         r->vert[ne++] = c->fi[kp];
@@ -273,6 +327,137 @@ static int build_rings(const hier_Coarse *c, hier_Store *s, hier_Store *keep, ui
     if (nf != nfEnd || ne != r->start[v + 1])
       return mesh_fail(err, MESH_ERR_INVALID, "vertex %u is non-manifold (its faces form several fans)", v);
   }
+  return MESH_OK;
+}
+
+/* Rings of the quad or triangle split c of pc, in closed form from pc's rings pr: the rows build_rings would
+ * find by walking c, without the walk's scattered reads (checked against it by tests/t_fastpath.c).
+ *  - Old vertex v: its fine corners are those of its coarse corners, in the same ring order and with the
+ *    same start; its neighbours are the edge points of its coarse ring edges.
+ *  - Quad edge point E of edge (a, b), he1 = a's corner in face f1 (a -> b), he2 = b's corner in f2, nx = next
+ *    corner: E's corners, in ring order, are 4 he1 + 1 (to F1, fine face he1), 4 nx2 + 3 (to a, face nx2),
+ *    4 he2 + 1 (to F2, face he2), 4 nx1 + 3 (to b, face nx1); the ring starts at the smallest. On a boundary:
+ *    4 nx1 + 3, 4 he1 + 1, then the closing edge of corner 4 he1 (to a).
+ *  - Quad face point of f: corners 4 kk + 2 for f's corners kk in order, to the edge point of prev(kk).
+ *  - Triangle edge point: with he = 3 f + i, P = 12 f + 3 i + 1 (to the edge point of prev(he), fine face
+ *    4 f + i), Q = 12 f + 3 ((i + 1) % 3) + 2 (to the edge's other end, face 4 f + (i + 1) % 3) and M = 12 f
+ *    + 9 + i (to the edge point of next(he), face 4 f + 3), the ring is P1 Q2 M2 P2 Q1 M1 from the smallest;
+ *    on a boundary Q1 M1 P1, then the closing edge of corner 12 f1 + 3 i1 (to a). */
+static int split_rings(const hier_Coarse *c, const hier_Coarse *pc, const hier_Rings *pr, lift_Topology topo,
+                       hier_Store *s, hier_Store *keep, hier_Rings *r, mesh_Err *err) {
+  uint32_t nv = pc->nv, ne = pc->ne, nf = pc->nf, nh = pc->nh, nb = 2 * ne - nh; /* nb: boundary edges */
+  int quad = topo == LIFT_TOPO_QUAD;
+  uint32_t fnv = c->nv, edgeBase = c->nv, faceBase = quad ? c->nv + c->ne : 0, faceSlot = nv + ne;
+  const uint32_t *ce = c->cornerEdge, *pce = pc->cornerEdge;
+  size_t edges = (size_t)pr->start[nv] + (quad ? 4 * (size_t)ne - nb + nh : 6 * (size_t)ne - 2 * (size_t)nb);
+  r->start = store_alloc(keep, (size_t)fnv + 1, sizeof(uint32_t));
+  r->fstart = store_alloc(keep, (size_t)fnv + 1, sizeof(uint32_t));
+  r->boundary = store_alloc(keep, fnv, 1);
+  r->edge = store_alloc(keep, edges, sizeof(uint32_t));
+  r->vert = store_alloc(keep, edges, sizeof(uint32_t));
+  r->face = store_alloc(keep, c->nh, sizeof(uint32_t));
+  r->corner = store_alloc(s, c->nh, sizeof(uint32_t));
+  if (!r->start || !r->fstart || !r->boundary || !r->edge || !r->vert || !r->face || !r->corner)
+    return mesh_fail(err, MESH_ERR_MEMORY, "out of memory building rings");
+
+  /* old vertices: same rows as the coarse rings */
+  memcpy(r->start, pr->start, (size_t)nv * sizeof *r->start);
+  memcpy(r->fstart, pr->fstart, (size_t)nv * sizeof *r->fstart);
+  memcpy(r->boundary, pr->boundary, nv);
+  memcpy(r->vert, pr->edge, (size_t)pr->start[nv] * sizeof *r->vert); /* coarse edge slots = edge points */
+  for (uint32_t v = 0; v < nv; v++) {
+    uint32_t ek = pr->start[v], j = pr->fstart[v], fk = 0;
+    for (; j < pr->fstart[v + 1]; j++, ek++) {
+      uint32_t kk = pr->corner[j], q = quad ? kk : kk + kk / 3; /* v's fine face and corner */
+      fk = quad ? 4 * kk : 3 * q;
+      r->corner[j] = fk;
+      r->face[j] = faceBase + q;
+      r->edge[ek] = edgeBase + ce[fk];
+    }
+    if (pr->boundary[v]) r->edge[ek] = edgeBase + ce[fk + (quad ? 3 : 2)]; /* the closing edge entering v */
+  }
+
+  /* edge points */
+  uint32_t eo = pr->start[nv], fo = pr->fstart[nv];
+  for (uint32_t e = 0; e < ne; e++) {
+    uint32_t he1 = pc->edgeHe[2 * e], he2 = pc->edgeHe[2 * e + 1], a = pc->edgeV[2 * e], b = pc->edgeV[2 * e + 1];
+    uint32_t nx1 = next_corner(pc, he1), cor[6], vert[6], face[6], n;
+    r->start[nv + e] = eo;
+    r->fstart[nv + e] = fo;
+    r->boundary[nv + e] = he2 == LIFT_NONE;
+    if (quad) {
+      uint32_t f1 = faceSlot + corner_face(pc, he1);
+      if (he2 == LIFT_NONE) {
+        uint32_t t[3][3] = {{4 * nx1 + 3, b, nx1}, {4 * he1 + 1, f1, he1}, {4 * he1, a, 0}};
+        for (int i = 0; i < 3; i++) {
+          r->edge[eo + i] = edgeBase + ce[t[i][0]];
+          r->vert[eo + i] = t[i][1];
+        }
+        for (int i = 0; i < 2; i++) {
+          r->corner[fo + i] = t[i][0];
+          r->face[fo + i] = faceBase + t[i][2];
+        }
+        eo += 3;
+        fo += 2;
+        continue;
+      }
+      uint32_t nx2 = next_corner(pc, he2), f2 = faceSlot + corner_face(pc, he2);
+      uint32_t t[4][3] = {{4 * he1 + 1, f1, he1}, {4 * nx2 + 3, a, nx2}, {4 * he2 + 1, f2, he2}, {4 * nx1 + 3, b, nx1}};
+      for (int i = 0; i < 4; i++) cor[i] = t[i][0], vert[i] = t[i][1], face[i] = t[i][2];
+      n = 4;
+    } else {
+      uint32_t f1 = he1 / 3, i1 = he1 % 3, j1 = (i1 + 1) % 3, pv1 = nv + pce[3 * f1 + (i1 + 2) % 3],
+               nx1e = nv + pce[3 * f1 + j1];
+      if (he2 == LIFT_NONE) {
+        uint32_t t[4][3] = {{12 * f1 + 3 * j1 + 2, b, 4 * f1 + j1}, {12 * f1 + 9 + i1, nx1e, 4 * f1 + 3},
+                            {12 * f1 + 3 * i1 + 1, pv1, 4 * f1 + i1}, {12 * f1 + 3 * i1, a, 0}};
+        for (int i = 0; i < 4; i++) {
+          r->edge[eo + i] = edgeBase + ce[t[i][0]];
+          r->vert[eo + i] = t[i][1];
+        }
+        for (int i = 0; i < 3; i++) {
+          r->corner[fo + i] = t[i][0];
+          r->face[fo + i] = t[i][2];
+        }
+        eo += 4;
+        fo += 3;
+        continue;
+      }
+      uint32_t f2 = he2 / 3, i2 = he2 % 3, j2 = (i2 + 1) % 3, pv2 = nv + pce[3 * f2 + (i2 + 2) % 3],
+               nx2e = nv + pce[3 * f2 + j2];
+      uint32_t t[6][3] = {{12 * f1 + 3 * i1 + 1, pv1, 4 * f1 + i1}, {12 * f2 + 3 * j2 + 2, a, 4 * f2 + j2},
+                          {12 * f2 + 9 + i2, nx2e, 4 * f2 + 3},     {12 * f2 + 3 * i2 + 1, pv2, 4 * f2 + i2},
+                          {12 * f1 + 3 * j1 + 2, b, 4 * f1 + j1},   {12 * f1 + 9 + i1, nx1e, 4 * f1 + 3}};
+      for (int i = 0; i < 6; i++) cor[i] = t[i][0], vert[i] = t[i][1], face[i] = t[i][2];
+      n = 6;
+    }
+    uint32_t m = 0; /* interior: the ring starts at the smallest corner */
+    for (uint32_t i = 1; i < n; i++) m = cor[i] < cor[m] ? i : m;
+    for (uint32_t i = 0; i < n; i++, m = m + 1 == n ? 0 : m + 1) {
+      r->edge[eo + i] = edgeBase + ce[cor[m]];
+      r->vert[eo + i] = vert[m];
+      r->corner[fo + i] = cor[m];
+      r->face[fo + i] = faceBase + face[m];
+    }
+    eo += n;
+    fo += n;
+  }
+
+  /* quad face points */
+  for (uint32_t f = 0; quad && f < nf; f++) {
+    r->start[faceSlot + f] = eo;
+    r->fstart[faceSlot + f] = fo;
+    r->boundary[faceSlot + f] = 0;
+    for (uint32_t kk = pc->fs[f]; kk < pc->fs[f + 1]; kk++, eo++, fo++) {
+      r->edge[eo] = edgeBase + ce[4 * kk + 2];
+      r->vert[eo] = nv + pce[prev_corner(pc, kk)];
+      r->corner[fo] = 4 * kk + 2;
+      r->face[fo] = faceBase + kk;
+    }
+  }
+  r->start[fnv] = eo;
+  r->fstart[fnv] = fo;
+  if (eo != edges || fo != c->nh) return mesh_fail(err, MESH_ERR_INVALID, "internal error: split ring sizes");
   return MESH_OK;
 }
 
@@ -327,21 +512,25 @@ static int build_level(mesh_Hier *h, int k, const hier_Coarse *c, const hier_Rin
     uint32_t *efc = store_alloc(s, 2 * (size_t)ne, sizeof(uint32_t));
     if (!efc) return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
     for (uint32_t e = 0; e < ne; e++) {
-      efc[2 * e] = nv + ne + c->cornerFace[c->edgeHe[2 * e]];
+      efc[2 * e] = nv + ne + corner_face(c, c->edgeHe[2 * e]);
       uint32_t o = c->edgeHe[2 * e + 1];
-      efc[2 * e + 1] = o == LIFT_NONE ? LIFT_NONE : nv + ne + c->cornerFace[o];
+      efc[2 * e + 1] = o == LIFT_NONE ? LIFT_NONE : nv + ne + corner_face(c, o);
     }
     lv->edgeFaces = efc;
     lv->nFine = nv + ne + nf;
     if (!csr_alloc(s, &lv->fineFaces, nh, 4 * (uint64_t)nh, &st, &ix))
       return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
     for (uint32_t q = 0; q <= nh; q++) st[q] = 4 * q;
-    for (uint32_t kk = 0; kk < nh; kk++) {
-      uint32_t *o = ix + 4 * (size_t)kk;
-      o[0] = c->fi[kk];
-      o[1] = nv + c->cornerEdge[kk];
-      o[2] = nv + ne + c->cornerFace[kk];
-      o[3] = nv + c->cornerEdge[prev_corner(c, kk)];
+    for (uint32_t f = 0; f < nf; f++) { /* per face, so that the previous corner needs no lookup */
+      uint32_t kk = c->fs[f], end = c->fs[f + 1], prevEdge = nv + c->cornerEdge[end - 1];
+      for (; kk < end; kk++) {
+        uint32_t *o = ix + 4 * (size_t)kk;
+        o[0] = c->fi[kk];
+        o[1] = nv + c->cornerEdge[kk];
+        o[2] = nv + ne + f;
+        o[3] = prevEdge;
+        prevEdge = o[1];
+      }
     }
   } else if (h->topo == LIFT_TOPO_TRI) {
     uint32_t *w = store_alloc(s, 2 * (size_t)ne, sizeof(uint32_t));
@@ -498,18 +687,24 @@ int mesh_buildHier(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, ui
   memcpy(bs, faceStart, ((size_t)nf + 1) * sizeof *bs);
   memcpy(bi, faceIdx, (size_t)faceStart[nf] * sizeof *bi);
 
-  /* Edges and corner tables of each coarse mesh are scratch: they live in a temporary store, freed per level
-   * (so are the dual's rings; the primal levels keep theirs). From level 1 on, the edges come from corner
-   * twins derived from the previous step (fine_twins) instead of hashing. */
-  hier_Coarse c = {nv, nf, faceStart[nf], bs, bi, 0, NULL, NULL, NULL, NULL, 0, NULL};
-  uint32_t *twin = NULL; /* corner twins of c when it is a quad or triangle split (levels >= 1) */
+  /* Edges and corner tables of each coarse mesh are scratch: they live in a temporary store, kept through the
+   * next step (which derives its edges and rings from them) and then freed (so are the dual's rings; the primal
+   * levels keep theirs). Only the base is hashed and walked (build_edges, build_rings: they validate it); the
+   * refined levels' edges and rings follow from the previous level's (split_edges and split_rings, dual_edges). */
+  hier_Coarse c = {nv, nf, faceStart[nf], bs, bi, 0, NULL, NULL, NULL, NULL, 0}, pc = c;
+  hier_Rings pr = {NULL, NULL, NULL, NULL, NULL, NULL, NULL};
+  hier_Store *ptmp = NULL; /* pc's scratch, pr's corners */
   for (int k = 0; k < levels || k == 0; k++) {
     hier_Store *tmp = calloc(1, sizeof *tmp);
-    if (!tmp) { free(twin); goto fail_mem; }
-    rc = twin ? edges_from_twins(&c, tmp, twin, err) : build_edges(&c, tmp, err);
-    c.twin = twin;
-    if (rc < 0) { store_free(tmp); free(twin); goto fail_rc; }
-    if (k == 0) {
+    if (!tmp) { store_free(ptmp); goto fail_mem; }
+    /* the primal levels keep their rings as vertex tables (and edge ends): build them in the hierarchy's store */
+    int split = k > 0 && topo != LIFT_TOPO_DUAL, keepRings = k < levels && topo != LIFT_TOPO_DUAL;
+    hier_Rings r;
+    memset(&r, 0, sizeof r);
+    if (split) rc = split_edges(&c, &pc, topo, tmp, err);
+    else if (k > 0) rc = dual_edges(&c, &pc, &pr, h->lev[k - 1].faceCorners.idx, tmp, &r, err); /* and rings */
+    else rc = build_edges(&c, tmp, err);
+    if (k == 0 && rc >= 0) {
       if (topo == LIFT_TOPO_DUAL)
         for (uint32_t e = 0; e < c.ne && rc >= 0; e++)
           if (c.edgeHe[2 * e + 1] == LIFT_NONE)
@@ -517,27 +712,24 @@ int mesh_buildHier(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, ui
                       c.edgeV[2 * e], c.edgeV[2 * e + 1]);
       if (rc >= 0) rc = predict_counts(h, nv, c.ne, nf, c.nh, maxVertices ? maxVertices : UINT64_MAX, err);
     }
-    hier_Rings r;
-    memset(&r, 0, sizeof r);
-    /* the primal levels keep their rings as vertex tables: build them in the hierarchy's store */
-    int keepRings = k < levels && topo != LIFT_TOPO_DUAL;
     uint32_t edgeBase = keepRings ? c.nv : 0, faceBase = keepRings && topo == LIFT_TOPO_QUAD ? c.nv + c.ne : 0;
-    if (rc >= 0) rc = build_rings(&c, tmp, keepRings ? s : tmp, edgeBase, faceBase, &r, err); /* also validates the base */
+    if (rc >= 0 && split) rc = split_rings(&c, &pc, &pr, topo, tmp, s, &r, err);
+    else if (rc >= 0 && k == 0) rc = build_rings(&c, tmp, keepRings ? s : tmp, edgeBase, faceBase, &r, err); /* validates the base */
+    store_free(ptmp); /* pc and pr are done with: free them before the level's tables take their place */
+    ptmp = NULL;
     if (rc >= 0 && k < levels) rc = build_level(h, k, &c, &r, s, err);
-    uint32_t *nextTwin = NULL;
-    if (rc >= 0 && k + 1 < levels && topo != LIFT_TOPO_DUAL && !(nextTwin = fine_twins(&c, topo)))
-      rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
-    store_free(tmp);
-    free(twin);
-    twin = nextTwin;
-    if (rc < 0) goto fail_rc;
+    ptmp = tmp;
+    if (rc < 0) { store_free(ptmp); goto fail_rc; }
     if (k == levels) break;
     const lift_Level *lv = &h->lev[k];
     uint32_t deg = topo == LIFT_TOPO_QUAD ? 4 : topo == LIFT_TOPO_TRI ? 3 : 0; /* every fine face */
     hier_Coarse nc = {lv->nFine, lv->fineFaces.rows, lv->fineFaces.start[lv->fineFaces.rows],
-                      lv->fineFaces.start, lv->fineFaces.idx, 0, NULL, NULL, NULL, NULL, deg, NULL};
+                      lv->fineFaces.start, lv->fineFaces.idx, 0, NULL, NULL, NULL, NULL, deg};
+    pc = c;
+    pr = r;
     c = nc;
   }
+  store_free(ptmp);
   return MESH_OK;
 
 fail_mem:

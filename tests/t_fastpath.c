@@ -62,7 +62,8 @@ static void test_levels(t_Counts *tc, const char *name, const mesh_Mesh *base, l
          same_arr(a->edgeWings, b->edgeWings, 2 * (size_t)a->ne);
     ok = ok && same_csr(&a->faceVerts, &b->faceVerts) && same_csr(&a->faceEdges, &b->faceEdges) &&
          same_csr(&a->vertEdges, &b->vertEdges) && same_csr(&a->vertVerts, &b->vertVerts) &&
-         same_csr(&a->vertFaces, &b->vertFaces) && same_csr(&a->fineFaces, &b->fineFaces);
+         same_csr(&a->vertFaces, &b->vertFaces) && same_csr(&a->fineFaces, &b->fineFaces) && same_csr(&a->faceCorners, &b->faceCorners) &&
+         same_csr(&a->vertCorners, &b->vertCorners);
     ok = ok && (!a->vertBoundary) == (!b->vertBoundary) && (!a->vertBoundary || !memcmp(a->vertBoundary, b->vertBoundary, a->nv));
     CHECKF(tc, ok, "%s: level %d tables differ from a rebuild", name, k);
     mesh_freeHier(&g);
@@ -76,6 +77,7 @@ int main(void) {
   mesh_Mesh m, t;
   if (!tg_cube(&m)) {
     test_levels(&tc, "cube quad", &m, LIFT_TOPO_QUAD, 4);
+    test_levels(&tc, "cube dual", &m, LIFT_TOPO_DUAL, 4);
     if (!tg_triangulate(&t, &m)) { test_levels(&tc, "cube tri", &t, LIFT_TOPO_TRI, 4); mesh_free(&t); }
     mesh_free(&m);
   }
@@ -86,14 +88,17 @@ int main(void) {
   }
   if (!tg_prism(&m, 5)) { /* pentagons */
     test_levels(&tc, "prism quad", &m, LIFT_TOPO_QUAD, 3);
+    test_levels(&tc, "prism dual", &m, LIFT_TOPO_DUAL, 3);
     mesh_free(&m);
   }
   if (!tg_icosa(&m)) {
     test_levels(&tc, "icosa tri", &m, LIFT_TOPO_TRI, 4);
+    test_levels(&tc, "icosa dual", &m, LIFT_TOPO_DUAL, 4);
     mesh_free(&m);
   }
   if (!tg_genus2(&m)) {
     test_levels(&tc, "genus2 quad", &m, LIFT_TOPO_QUAD, 3);
+    test_levels(&tc, "genus2 dual", &m, LIFT_TOPO_DUAL, 3);
     mesh_free(&m);
   }
   return t_report("t_fastpath", &tc);
