@@ -22,10 +22,14 @@
 #define IP_MAX_TERMS 40
 
 typedef struct {
+  uint32_t src;         /* source slot                               */
+  int32_t w;            /* fixed-point weight                        */
+} ip_Term;
+
+typedef struct {
   uint32_t first, end;  /* target slots [first, end)                */
-  uint32_t *start;      /* end - first + 1                           */
-  uint32_t *src;
-  int32_t *w;
+  uint32_t *start;      /* end - first + 1 offsets into term          */
+  ip_Term *term;        /* one array, so synthesis streams through one table */
 } ip_Group;
 
 typedef struct {
@@ -33,10 +37,18 @@ typedef struct {
   int groups;
 } ip_State;
 
+/* Zorin weights by valence k < IP_MAX_TERMS, computed on first use during one plan set-up: the same
+ * doubles as computing them at every edge, where lift_cos2pi's series dominated the set-up time. */
+typedef struct {
+  double w[IP_MAX_TERMS][IP_MAX_TERMS];
+  uint8_t have[IP_MAX_TERMS];
+} ip_Zorin;
+
 typedef struct {
   uint32_t src[IP_MAX_TERMS];
   double w[IP_MAX_TERMS];
   int n, overflow; /* overflow: a rule needed more than IP_MAX_TERMS sources (plan fails) */
+  ip_Zorin *zc;    /* NULL: no cache */
 } ip_Stencil;
 
 static void st_add(ip_Stencil *s, uint32_t src, double w) {
@@ -62,22 +74,38 @@ static int ring_index(const lift_Csr *c, uint32_t r, uint32_t x) {
 static uint32_t ring_len(const lift_Csr *c, uint32_t r) { return c->start[r + 1] - c->start[r]; }
 static uint32_t ring_at(const lift_Csr *c, uint32_t r, int j) {
   int n = (int)ring_len(c, r);
-  return c->idx[c->start[r] + (uint32_t)(((j % n) + n) % n)];
+  if (j >= n) j = j < 2 * n ? j - n : j % n; /* the callers' offsets stay within one turn: no division */
+  else if (j < 0) j = j >= -n ? j + n : ((j % n) + n) % n;
+  return c->idx[c->start[r] + (uint32_t)j];
+}
+
+/* In a row of four, the entry two places after the first one equal to x, or LIFT_NONE: what
+ * ring_at(row, ring_index(row, x) + 2) gives, by selects instead of a search loop, whose exit branch
+ * mispredicts (the first match wins as the last select). */
+static inline uint32_t opposite4(const uint32_t *r, uint32_t x) {
+  uint32_t t = LIFT_NONE;
+  t = r[3] == x ? r[1] : t;
+  t = r[2] == x ? r[0] : t;
+  t = r[1] == x ? r[3] : t;
+  t = r[0] == x ? r[2] : t;
+  return t;
 }
 
 /* The vertex continuing the line b -> a beyond a, or LIFT_NONE. */
-static uint32_t continuation(const lift_Level *lv, uint32_t a, uint32_t b, int regularValence) {
+static inline uint32_t continuation(const lift_Level *lv, uint32_t a, uint32_t b, uint32_t regularValence) {
   const lift_Csr *vv = &lv->vertVerts;
-  uint32_t n = ring_len(vv, a);
-  int j = ring_index(vv, a, b);
-  if (j < 0) return LIFT_NONE;
-  if (lv->vertBoundary[a]) { /* along the boundary: the other boundary neighbour */
-    if (j == 0) return ring_at(vv, a, (int)n - 1);
-    if ((uint32_t)j == n - 1) return ring_at(vv, a, 0);
-    return LIFT_NONE;
+  const uint32_t *row = vv->idx + vv->start[a];
+  uint32_t n = ring_len(vv, a), j = 0;
+  if (!lv->vertBoundary[a]) { /* across an interior vertex: the opposite ring entry if regular */
+    if (n != regularValence) return LIFT_NONE; /* whether or not b is in the ring */
+    if (n == 4) return opposite4(row, b);
   }
-  if ((int)n != regularValence) return LIFT_NONE;
-  return ring_at(vv, a, j + regularValence / 2);
+  while (j < n && row[j] != b) j++;
+  if (j == n) return LIFT_NONE;
+  if (lv->vertBoundary[a]) /* along the boundary: the other boundary neighbour */
+    return j == 0 ? row[n - 1] : j == n - 1 ? row[0] : LIFT_NONE;
+  j += regularValence / 2;
+  return row[j >= n ? j - n : j];
 }
 
 /* 4-point / one-sided quadratic / midpoint for the point halfway between a and b, given the line's
@@ -100,16 +128,16 @@ static void quad_edge(const lift_Level *lv, uint32_t e, ip_Stencil *s) {
   line_rule(s, a, b, continuation(lv, a, b, 4), continuation(lv, b, a, 4), 1.0);
 }
 
-/* Edge point of the edge opposite to edge slot es in the quad face-point slot g, or LIFT_NONE. */
-static uint32_t opposite_edge(const lift_Level *lv, uint32_t g, uint32_t es) {
+/* Edge point of the edge opposite to edge slot es in the quad face-point slot g, or LIFT_NONE (also for
+ * g == LIFT_NONE). */
+static inline uint32_t opposite_edge(const lift_Level *lv, uint32_t g, uint32_t es) {
+  if (g == LIFT_NONE) return LIFT_NONE;
   uint32_t f = g - lv->nv - lv->ne;
   const lift_Csr *fe = &lv->faceEdges;
-  if (ring_len(fe, f) != 4) return LIFT_NONE;
-  int j = ring_index(fe, f, es);
-  return j < 0 ? LIFT_NONE : ring_at(fe, f, j + 2);
+  return ring_len(fe, f) == 4 ? opposite4(fe->idx + fe->start[f], es) : LIFT_NONE;
 }
 /* The face on the other side of edge slot es from face-point slot g. */
-static uint32_t across(const lift_Level *lv, uint32_t es, uint32_t g) {
+static inline uint32_t across(const lift_Level *lv, uint32_t es, uint32_t g) {
   uint32_t e = es - lv->nv, f0 = lv->edgeFaces[2 * e], f1 = lv->edgeFaces[2 * e + 1];
   return f0 == g ? f1 : f0;
 }
@@ -120,9 +148,8 @@ static void quad_face(const lift_Level *lv, uint32_t f, ip_Stencil *s) {
   if (n == 4) {
     for (int dir = 0; dir < 2; dir++) {
       uint32_t e0 = ring_at(fe, f, dir), e2 = ring_at(fe, f, dir + 2);
-      uint32_t g0 = across(lv, e0, g), g2 = across(lv, e2, g);
-      uint32_t e0b = g0 == LIFT_NONE ? LIFT_NONE : opposite_edge(lv, g0, e0);
-      uint32_t e2b = g2 == LIFT_NONE ? LIFT_NONE : opposite_edge(lv, g2, e2);
+      uint32_t e0b = opposite_edge(lv, across(lv, e0, g), e0);
+      uint32_t e2b = opposite_edge(lv, across(lv, e2, g), e2);
       line_rule(s, e0, e2, e0b, e2b, 0.5);
     }
     return;
@@ -135,18 +162,35 @@ static void quad_face(const lift_Level *lv, uint32_t f, ip_Stencil *s) {
 
 /* ---- tri --------------------------------------------------------------------------------------------- */
 /* Zorin et al.'s stencil of an interior vertex a of valence k for its edge towards b. */
+static double zorin_weight(uint32_t j, uint32_t k) {
+  if (k == 3) return j == 0 ? 5.0 / 12 : -1.0 / 12;
+  if (k == 4) return j == 0 ? 3.0 / 8 : j == 2 ? -1.0 / 8 : 0.0;
+  return (0.25 + lift_cos2pi(j, k) + 0.5 * lift_cos2pi(2 * j % k, k)) / k;
+}
 static void zorin(const lift_Level *lv, uint32_t a, uint32_t b, double scale, ip_Stencil *s) {
   const lift_Csr *vv = &lv->vertVerts;
   uint32_t k = ring_len(vv, a);
   int j0 = ring_index(vv, a, b);
+  const double *cw = NULL;
+  if (s->zc && k < IP_MAX_TERMS) {
+    if (!s->zc->have[k])
+      for (uint32_t j = 0; j < k; j++) s->zc->w[k][j] = zorin_weight(j, k);
+    s->zc->have[k] = 1;
+    cw = s->zc->w[k];
+  }
   st_add(s, a, 0.75 * scale);
   for (uint32_t j = 0; j < k; j++) {
-    double w;
-    if (k == 3) w = j == 0 ? 5.0 / 12 : -1.0 / 12;
-    else if (k == 4) w = j == 0 ? 3.0 / 8 : j == 2 ? -1.0 / 8 : 0.0;
-    else w = (0.25 + lift_cos2pi(j, k) + 0.5 * lift_cos2pi(2 * j % k, k)) / k;
+    double w = cw ? cw[j] : zorin_weight(j, k);
     if (w != 0) st_add(s, ring_at(vv, a, j0 + (int)j), w * scale);
   }
+}
+
+/* The two ring neighbours of interior valence-6 vertex a that flank edge (a, b) at distance 2 (the
+ * butterfly's -1/16 sources). */
+static void butterfly_pair(const lift_Level *lv, uint32_t a, uint32_t b, uint32_t *plus, uint32_t *minus) {
+  int j = ring_index(&lv->vertVerts, a, b);
+  *plus = ring_at(&lv->vertVerts, a, j + 2);
+  *minus = ring_at(&lv->vertVerts, a, j - 2);
 }
 
 static void tri_edge(const lift_Level *lv, uint32_t e, ip_Stencil *s) {
@@ -164,11 +208,11 @@ static void tri_edge(const lift_Level *lv, uint32_t e, ip_Stencil *s) {
   uint32_t ka = ring_len(&lv->vertVerts, a), kb = ring_len(&lv->vertVerts, b);
   int regA = !ba && ka == 6, regB = !bb && kb == 6;
   if (regA && regB) {
-    const lift_Csr *vv = &lv->vertVerts;
-    int ja = ring_index(vv, a, b), jb = ring_index(vv, b, a);
+    uint32_t a1, a2, b1, b2;
+    butterfly_pair(lv, a, b, &a1, &a2);
+    butterfly_pair(lv, b, a, &b1, &b2);
     st_add(s, a, 0.5); st_add(s, b, 0.5); st_add(s, c, 0.125); st_add(s, d, 0.125);
-    st_add(s, ring_at(vv, a, ja + 2), -0.0625); st_add(s, ring_at(vv, a, ja - 2), -0.0625);
-    st_add(s, ring_at(vv, b, jb + 2), -0.0625); st_add(s, ring_at(vv, b, jb - 2), -0.0625);
+    st_add(s, a1, -0.0625); st_add(s, a2, -0.0625); st_add(s, b1, -0.0625); st_add(s, b2, -0.0625);
     return;
   }
   /* extraordinary: the rule of each interior extraordinary endpoint, averaged; a boundary endpoint
@@ -180,38 +224,167 @@ static void tri_edge(const lift_Level *lv, uint32_t e, ip_Stencil *s) {
   if (useB) zorin(lv, b, a, sc, s);
 }
 
+/* ---- fast paths ----------------------------------------------------------------------------------------
+ * Plan set-up time matters (the decoder builds every level's plan), so the common cases skip the generic
+ * machinery above. The regular stencils have dyadic weights (exact in double and in fixed point, none
+ * rounds to 0) summing to exactly IP_ONE. When their sources are pairwise distinct, st_add merges
+ * nothing and the partition-of-unity correction is 0, so the generic path would store exactly these
+ * terms in this order: the fast path writes them directly. Otherwise it returns 0 and the generic rule
+ * runs. The duplicate tests are straight-line code (as loops they mispredict their exits, and vectorized
+ * they stall on store forwarding); a missing source is first replaced by a distinct non-slot value. */
+static inline uint32_t no_src(uint32_t v, uint32_t i) { return v == LIFT_NONE ? LIFT_NONE - 1 - i : v; }
+static inline int dup4(uint32_t a, uint32_t b, uint32_t c, uint32_t d) {
+  return (a == b) | (a == c) | (a == d) | (b == c) | (b == d) | (c == d);
+}
+static inline int in4(uint32_t x, uint32_t a, uint32_t b, uint32_t c, uint32_t d) {
+  return (x == a) | (x == b) | (x == c) | (x == d);
+}
+/* a..d distinct and e..h distinct: any of a..d among e..h? (scalars: arrays here get vectorized) */
+static inline int cross4(uint32_t a, uint32_t b, uint32_t c, uint32_t d, uint32_t e, uint32_t f, uint32_t g,
+                         uint32_t h) {
+  return in4(a, e, f, g, h) | in4(b, e, f, g, h) | in4(c, e, f, g, h) | in4(d, e, f, g, h);
+}
+
+/* line_rule() with scale 1/div (div 1 or 2), written to o; returns the term count. */
+static inline int line_put(ip_Term *o, uint32_t a, uint32_t b, uint32_t a2, uint32_t b2, int32_t div) {
+  int32_t q16 = IP_ONE / 16 / div, q8 = IP_ONE / 8 / div;
+  if (a2 != LIFT_NONE && b2 != LIFT_NONE) {
+    o[0] = (ip_Term){a2, -q16}, o[1] = (ip_Term){a, 9 * q16}, o[2] = (ip_Term){b, 9 * q16}, o[3] = (ip_Term){b2, -q16};
+    return 4;
+  }
+  if (a2 != LIFT_NONE) {
+    o[0] = (ip_Term){a2, -q8}, o[1] = (ip_Term){a, 6 * q8}, o[2] = (ip_Term){b, 3 * q8};
+    return 3;
+  }
+  if (b2 != LIFT_NONE) {
+    o[0] = (ip_Term){b2, -q8}, o[1] = (ip_Term){b, 6 * q8}, o[2] = (ip_Term){a, 3 * q8};
+    return 3;
+  }
+  o[0] = (ip_Term){a, IP_ONE / 2 / div}, o[1] = (ip_Term){b, IP_ONE / 2 / div};
+  return 2;
+}
+
+/* The fast rules write target i's terms to o and return their count, or 0 (then the generic rule runs). */
+static inline int quad_edgeFast(const lift_Level *lv, uint32_t e, ip_Term *o) {
+  uint32_t a = lv->edgeVerts[2 * e], b = lv->edgeVerts[2 * e + 1];
+  uint32_t a2 = continuation(lv, a, b, 4), b2 = continuation(lv, b, a, 4);
+  return dup4(a, b, no_src(a2, 0), no_src(b2, 1)) ? 0 : line_put(o, a, b, a2, b2, 1);
+}
+
+static inline int quad_faceFast(const lift_Level *lv, uint32_t f, ip_Term *o) {
+  const lift_Csr *fe = &lv->faceEdges;
+  if (ring_len(fe, f) != 4) return 0;
+  const uint32_t *r = fe->idx + fe->start[f];
+  uint32_t g = lv->nv + lv->ne + f, e0 = r[0], e1 = r[1], e2 = r[2], e3 = r[3];
+  uint32_t o0 = opposite_edge(lv, across(lv, e0, g), e0), o1 = opposite_edge(lv, across(lv, e1, g), e1);
+  uint32_t o2 = opposite_edge(lv, across(lv, e2, g), e2), o3 = opposite_edge(lv, across(lv, e3, g), e3);
+  uint32_t p0 = no_src(o0, 0), p1 = no_src(o1, 1), p2 = no_src(o2, 2), p3 = no_src(o3, 3);
+  if (dup4(e0, e1, e2, e3) | dup4(p0, p1, p2, p3) | cross4(e0, e1, e2, e3, p0, p1, p2, p3)) return 0;
+  int n = line_put(o, e0, e2, o0, o2, 2);
+  return n + line_put(o + n, e1, e3, o1, o3, 2);
+}
+
+/* ring_index(b) in a row of six by selects (an absent b gives 5, which wraps to the same entries at
+ * distance 2 as ring_index's -1). */
+static inline uint32_t index6(const uint32_t *r, uint32_t b) {
+  uint32_t j = 5;
+  j = r[4] == b ? 4 : j;
+  j = r[3] == b ? 3 : j;
+  j = r[2] == b ? 2 : j;
+  j = r[1] == b ? 1 : j;
+  j = r[0] == b ? 0 : j;
+  return j;
+}
+
+static inline int tri_edgeFast(const lift_Level *lv, uint32_t e, ip_Term *o) {
+  const lift_Csr *vv = &lv->vertVerts;
+  uint32_t a = lv->edgeVerts[2 * e], b = lv->edgeVerts[2 * e + 1];
+  uint32_t c = lv->edgeWings[2 * e], d = lv->edgeWings[2 * e + 1];
+  int ba = lv->vertBoundary[a], bb = lv->vertBoundary[b];
+  if (c == LIFT_NONE || d == LIFT_NONE) {
+    uint32_t a2 = continuation(lv, a, b, 6), b2 = continuation(lv, b, a, 6);
+    return dup4(a, b, no_src(a2, 0), no_src(b2, 1)) ? 0 : line_put(o, a, b, a2, b2, 1);
+  }
+  if (ba && bb) {
+    if (dup4(a, b, c, d)) return 0;
+    o[0] = (ip_Term){a, IP_ONE / 8 * 3}, o[1] = (ip_Term){b, IP_ONE / 8 * 3};
+    o[2] = (ip_Term){c, IP_ONE / 8}, o[3] = (ip_Term){d, IP_ONE / 8};
+    return 4;
+  }
+  if (ba || bb || ring_len(vv, a) != 6 || ring_len(vv, b) != 6) return 0; /* Zorin's rule: not dyadic */
+  /* butterfly_pair() of both ends */
+  const uint32_t *ra = vv->idx + vv->start[a], *rb = vv->idx + vv->start[b];
+  uint32_t ja = index6(ra, b), jb = index6(rb, a);
+  uint32_t a1 = ra[ja < 4 ? ja + 2 : ja - 4], a2 = ra[ja >= 2 ? ja - 2 : ja + 4];
+  uint32_t b1 = rb[jb < 4 ? jb + 2 : jb - 4], b2 = rb[jb >= 2 ? jb - 2 : jb + 4];
+  if (dup4(a, b, c, d) | dup4(a1, a2, b1, b2) | cross4(a, b, c, d, a1, a2, b1, b2)) return 0;
+  o[0] = (ip_Term){a, IP_ONE / 2}, o[1] = (ip_Term){b, IP_ONE / 2};
+  o[2] = (ip_Term){c, IP_ONE / 8}, o[3] = (ip_Term){d, IP_ONE / 8};
+  o[4] = (ip_Term){a1, -IP_ONE / 16}, o[5] = (ip_Term){a2, -IP_ONE / 16};
+  o[6] = (ip_Term){b1, -IP_ONE / 16}, o[7] = (ip_Term){b2, -IP_ONE / 16};
+  return 8;
+}
+
 /* ---- shared machinery --------------------------------------------------------------------------------- */
-static int build_group(ip_Group *g, const lift_Level *lv, uint32_t first, uint32_t end,
-                       void (*rule)(const lift_Level *, uint32_t, ip_Stencil *), uint32_t base) {
+/* The generic path for one target: the rule's stencil rounded to fixed point, written to o (room for
+ * IP_MAX_TERMS); returns the term count or a negative LIFT_ERR_*. */
+static int generic(ip_Term *o, const lift_Level *lv, ip_Zorin *zc, uint32_t i,
+                   void (*rule)(const lift_Level *, uint32_t, ip_Stencil *)) {
+  ip_Stencil s;
+  s.n = 0;
+  s.overflow = 0;
+  s.zc = zc;
+  rule(lv, i, &s);
+  if (s.overflow) return LIFT_ERR_TOPOLOGY; /* valence or face degree too high for these rules */
+  int64_t sum = 0;
+  int big = 0, m = 0;
+  for (int k = 0; k < s.n; k++) {
+    double x = s.w[k] * IP_ONE;
+    int32_t w = (int32_t)(x < 0 ? -(int64_t)(-x + 0.5) : (int64_t)(x + 0.5));
+    if (w == 0) continue;
+    o[m] = (ip_Term){s.src[k], w};
+    sum += w;
+    if (w > o[big].w || m == 0) big = m;
+    m++;
+  }
+  if (m == 0) return LIFT_ERR_TOPOLOGY;
+  o[big].w += (int32_t)(IP_ONE - sum); /* exact partition of unity */
+  return m;
+}
+
+enum { IP_QUAD_EDGES, IP_QUAD_FACES, IP_TRI_EDGES };
+
+/* Targets [first, end) of one kind. The kind is a constant at each call of this inline function, so
+ * every loop gets its own fast rule inlined. */
+static inline int build_group(ip_Group *g, const lift_Level *lv, ip_Zorin *zc, uint32_t first, uint32_t end,
+                              int kind) {
+  static void (*const k_rule[3])(const lift_Level *, uint32_t, ip_Stencil *) = {quad_edge, quad_face, tri_edge};
   uint32_t n = end - first;
+  /* initial capacity: the regular stencils' sizes (4-point edge and tensor face rules, butterfly) */
+  size_t cap = (size_t)n * (kind == IP_QUAD_EDGES ? 4 : 8) + IP_MAX_TERMS;
   g->first = first;
   g->end = end;
   g->start = malloc(((size_t)n + 1) * sizeof *g->start);
-  g->src = malloc(((size_t)n * IP_MAX_TERMS + 1) * sizeof *g->src);
-  g->w = malloc(((size_t)n * IP_MAX_TERMS + 1) * sizeof *g->w);
-  if (!g->start || !g->src || !g->w) return LIFT_ERR_MEMORY;
+  g->term = malloc(cap * sizeof *g->term);
+  if (!g->start || !g->term) return LIFT_ERR_MEMORY;
   uint32_t at = 0;
-  for (uint32_t t = 0; t < n; t++) {
-    ip_Stencil s;
-    s.n = 0;
-    s.overflow = 0;
-    rule(lv, t + first - base, &s);
-    if (s.overflow) return LIFT_ERR_TOPOLOGY; /* valence or face degree too high for these rules */
-    g->start[t] = at;
-    int64_t sum = 0;
-    int big = 0;
-    for (int i = 0; i < s.n; i++) {
-      double x = s.w[i] * IP_ONE;
-      int32_t w = (int32_t)(x < 0 ? -(int64_t)(-x + 0.5) : (int64_t)(x + 0.5));
-      if (w == 0) continue;
-      g->src[at] = s.src[i];
-      g->w[at] = w;
-      sum += w;
-      if (w > g->w[g->start[t] + big] || at == g->start[t]) big = (int)(at - g->start[t]);
-      at++;
+  for (uint32_t i = 0; i < n; i++) {
+    if (cap - at < IP_MAX_TERMS) { /* grow */
+      if (at > UINT32_MAX - 2 * IP_MAX_TERMS) return LIFT_ERR_MEMORY;
+      size_t nc = cap + cap / 2 + IP_MAX_TERMS;
+      ip_Term *t = realloc(g->term, nc * sizeof *t);
+      if (!t) return LIFT_ERR_MEMORY;
+      g->term = t;
+      cap = nc;
     }
-    if (at == g->start[t]) return LIFT_ERR_TOPOLOGY;
-    g->w[g->start[t] + big] += (int32_t)(IP_ONE - sum); /* exact partition of unity */
+    g->start[i] = at;
+    ip_Term *o = g->term + at;
+    int k = kind == IP_QUAD_EDGES ? quad_edgeFast(lv, i, o)
+          : kind == IP_QUAD_FACES ? quad_faceFast(lv, i, o)
+                                  : tri_edgeFast(lv, i, o);
+    if (k == 0) k = generic(o, lv, zc, i, k_rule[kind]);
+    if (k < 0) return k;
+    at += (uint32_t)k;
   }
   g->start[n] = at;
   return LIFT_OK;
@@ -222,8 +395,7 @@ static void ip_free(void *state) {
   if (!st) return;
   for (int i = 0; i < 2; i++) {
     free(st->g[i].start);
-    free(st->g[i].src);
-    free(st->g[i].w);
+    free(st->g[i].term);
   }
   free(st);
 }
@@ -235,11 +407,17 @@ static int prepare_common(void **state, const lift_Level *lv, double *sigmaFine,
     if (ring_len(&lv->vertVerts, v) > LIFT_MAX_ROW) return LIFT_ERR_TOPOLOGY;
   ip_State *st = calloc(1, sizeof *st);
   if (!st) return LIFT_ERR_MEMORY;
-  int rc = build_group(&st->g[0], lv, lv->nv, lv->nv + lv->ne, quad ? quad_edge : tri_edge, lv->nv);
-  st->groups = 1;
-  if (rc == LIFT_OK && quad) {
-    rc = build_group(&st->g[1], lv, lv->nv + lv->ne, lv->nFine, quad_face, lv->nv + lv->ne);
+  int rc;
+  if (quad) {
+    rc = build_group(&st->g[0], lv, NULL, lv->nv, lv->nv + lv->ne, IP_QUAD_EDGES);
+    if (rc == LIFT_OK) rc = build_group(&st->g[1], lv, NULL, lv->nv + lv->ne, lv->nFine, IP_QUAD_FACES);
     st->groups = 2;
+  } else {
+    ip_Zorin *zc = malloc(sizeof *zc);
+    if (zc) memset(zc->have, 0, sizeof zc->have);
+    rc = build_group(&st->g[0], lv, zc, lv->nv, lv->nv + lv->ne, IP_TRI_EDGES); /* no cache if NULL */
+    free(zc);
+    st->groups = 1;
   }
   if (rc != LIFT_OK) {
     ip_free(st);
@@ -256,20 +434,28 @@ static int ip_prepareTri(void **state, const lift_Level *lv, double *sf, double 
   return prepare_common(state, lv, sf, sc, 0);
 }
 
+/* floor(s / IP_ONE + 1/2) for |s| < 2^61: the bias, a multiple of IP_ONE, makes the value non-negative, so
+ * an unsigned shift is floor division (what lift_roundShift computes, in three instructions). */
+static inline int64_t ip_round(int64_t s) {
+  const uint64_t bias = (uint64_t)1 << 61;
+  return (int64_t)((((uint64_t)s + bias + IP_ONE / 2) >> IP_SHIFT) - (bias >> IP_SHIFT));
+}
+
 /* floor(P + 1/2) of target t, per axis. Weights are bounded by 2^17 and stencils by IP_MAX_TERMS
- * terms, so the int64 sum of int32 values cannot overflow. */
+ * terms, so the int64 sums of int32 values stay below 2^54. */
 static inline void predict(const ip_Group *g, uint32_t t, const int32_t *xyz, int64_t p[3]) {
   int64_t s0 = 0, s1 = 0, s2 = 0;
-  for (uint32_t k = g->start[t - g->first]; k < g->start[t - g->first + 1]; k++) {
-    const int32_t *x = xyz + 3 * (size_t)g->src[k];
-    int64_t w = g->w[k];
+  const ip_Term *k = g->term + g->start[t - g->first], *end = g->term + g->start[t - g->first + 1];
+  for (; k < end; k++) {
+    const int32_t *x = xyz + 3 * (size_t)k->src;
+    int64_t w = k->w;
     s0 += w * x[0];
     s1 += w * x[1];
     s2 += w * x[2];
   }
-  p[0] = lift_roundShift(s0, IP_SHIFT);
-  p[1] = lift_roundShift(s1, IP_SHIFT);
-  p[2] = lift_roundShift(s2, IP_SHIFT);
+  p[0] = ip_round(s0);
+  p[1] = ip_round(s1);
+  p[2] = ip_round(s2);
 }
 
 static int ip_fwd(const void *state, const lift_Level *lv, int32_t *xyz) {
@@ -310,7 +496,7 @@ static void ip_refineZero(const void *state, const lift_Level *lv, double *pos) 
       for (int c = 0; c < 3; c++) {
         double s = 0;
         for (uint32_t k = g->start[t - g->first]; k < g->start[t - g->first + 1]; k++)
-          s += (double)g->w[k] * pos[3 * (size_t)g->src[k] + c];
+          s += (double)g->term[k].w * pos[3 * (size_t)g->term[k].src + c];
         pos[3 * (size_t)t + c] = s / IP_ONE;
       }
   }
