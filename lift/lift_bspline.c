@@ -38,31 +38,47 @@ static const bs_Scheme k_quintic = {
 
 /* Bounds: |pX|,|pY| <= 160, d <= 256, rows <= LIFT_MAX_ROW = 2^10, |xyz| < 2^31, so each product
  * 2*p*nY*SX < 2^8.33 * 2^10 * 2^41 and the numerator stays below 2^61. */
-static inline int64_t bs_term2(int64_t sx, int64_t nx, int64_t sy, int64_t ny, const bs_Sub *s) {
-  int64_t den = 2 * (int64_t)s->d * nx * ny;
-  return lift_floorDiv((int64_t)s->d * nx * ny + 2 * s->pX * ny * sx + 2 * s->pY * nx * sy, den);
-}
-static inline int64_t bs_term1(int64_t sx, int64_t nx, const bs_Sub *s) {
-  return lift_floorDiv((int64_t)s->d * nx + 2 * s->pX * sx, 2 * (int64_t)s->d * nx);
+/* floor(a / den) for |a| < 2^61 (the bound above). Fast path, exact: when den = 2^shift (regular rows
+ * of the linear and cubic schemes), 2^62 is a multiple of den, so floor(a / den) =
+ * floor((a + 2^62) / den) - 2^62 / den, and a + 2^62 is non-negative: an unsigned shift. The divisor
+ * repeats from row to row, so its shift is kept with it (shift < 0: not a power of two). */
+typedef struct { int64_t den; int shift; } bs_Div;
+static inline int64_t bs_floorDiv(bs_Div *c, int64_t a, int64_t den) {
+  if (den != c->den) {
+    c->den = den, c->shift = -1;
+    if ((den & (den - 1)) == 0)
+      for (c->shift = 0; ((int64_t)1 << c->shift) < den; c->shift++) {}
+  }
+  if (c->shift < 0) return lift_floorDiv(a, den);
+  return (int64_t)(((uint64_t)a + ((uint64_t)1 << 62)) >> c->shift) - ((int64_t)1 << (62 - c->shift));
 }
 
-/* Applies one sub-step with sign +1 (analysis) or -1 (synthesis); returns the overflow flag. */
+/* One row's rounded term floor(1/2 + (pX*SX/nX + pY*SY/nY) / d) for the three coordinates, as
+ * floor((d nX nY + 2 pX nY SX + 2 pY nX SY) / (2 d nX nY)), added to t with the given sign. */
+static inline void bs_add2(int32_t *t, const int64_t *sx, int64_t nx, const int64_t *sy, int64_t ny, const bs_Sub *s,
+                           int sign, bs_Div *dc, int *ovf) {
+  const int64_t base = (int64_t)s->d * nx * ny, cx = 2 * s->pX * ny, cy = 2 * s->pY * nx, den = 2 * base;
+  for (int c = 0; c < 3; c++)
+    t[c] = lift_store(t[c] + sign * bs_floorDiv(dc, base + cx * sx[c] + cy * sy[c], den), ovf);
+}
+static inline void bs_sum3(int64_t *acc, const int32_t *p) { acc[0] += p[0], acc[1] += p[1], acc[2] += p[2]; }
+
+/* Applies one sub-step with sign +1 (analysis) or -1 (synthesis); returns the overflow flag.
+ * Each row is gathered once for all three coordinates. */
 static int bs_apply(const lift_Level *lv, const bs_Sub *s, int sign, int32_t *xyz) {
   int ovf = 0;
   const uint32_t nv = lv->nv, ne = lv->ne, nf = lv->nf;
+  bs_Div dc = {0, -1};
   switch (s->kind) {
   case 'V':
     for (uint32_t v = 0; v < nv; v++) {
       const uint32_t f0 = lv->vertFaces.start[v], f1 = lv->vertFaces.start[v + 1];
       const uint32_t e0 = lv->vertEdges.start[v], e1 = lv->vertEdges.start[v + 1];
       if (f1 == f0 || e1 == e0) continue; /* isolated vertex: nothing to average */
-      for (int c = 0; c < 3; c++) {
-        int64_t sx = 0, sy = 0;
-        for (uint32_t j = f0; j < f1; j++) sx += xyz[3 * (size_t)lv->vertFaces.idx[j] + c];
-        for (uint32_t j = e0; j < e1; j++) sy += xyz[3 * (size_t)lv->vertEdges.idx[j] + c];
-        int32_t *t = &xyz[3 * (size_t)v + c];
-        *t = lift_store(*t + sign * bs_term2(sx, f1 - f0, sy, e1 - e0, s), &ovf);
-      }
+      int64_t sx[3] = {0, 0, 0}, sy[3] = {0, 0, 0};
+      for (uint32_t j = f0; j < f1; j++) bs_sum3(sx, xyz + 3 * (size_t)lv->vertFaces.idx[j]);
+      for (uint32_t j = e0; j < e1; j++) bs_sum3(sy, xyz + 3 * (size_t)lv->vertEdges.idx[j]);
+      bs_add2(xyz + 3 * (size_t)v, sx, f1 - f0, sy, e1 - e0, s, sign, &dc, &ovf);
     }
     break;
   case 'F':
@@ -70,30 +86,26 @@ static int bs_apply(const lift_Level *lv, const bs_Sub *s, int sign, int32_t *xy
       const uint32_t a = lv->faceVerts.start[f], b = lv->faceVerts.start[f + 1];
       const uint32_t ea = lv->faceEdges.start[f];
       const uint32_t n = b - a;
-      for (int c = 0; c < 3; c++) {
-        int64_t sx = 0, sy = 0;
-        for (uint32_t j = 0; j < n; j++) {
-          sx += xyz[3 * (size_t)lv->faceVerts.idx[a + j] + c];
-          sy += xyz[3 * (size_t)lv->faceEdges.idx[ea + j] + c];
-        }
-        int32_t *t = &xyz[3 * ((size_t)nv + ne + f) + c];
-        *t = lift_store(*t + sign * bs_term2(sx, n, sy, n, s), &ovf);
+      int64_t sx[3] = {0, 0, 0}, sy[3] = {0, 0, 0};
+      for (uint32_t j = 0; j < n; j++) {
+        bs_sum3(sx, xyz + 3 * (size_t)lv->faceVerts.idx[a + j]);
+        bs_sum3(sy, xyz + 3 * (size_t)lv->faceEdges.idx[ea + j]);
       }
+      bs_add2(xyz + 3 * ((size_t)nv + ne + f), sx, n, sy, n, s, sign, &dc, &ovf);
     }
     break;
-  default: { /* 'G': e from its 1..2 faces; 'H': e from its 2 endpoints */
+  default: { /* 'G': e from its 1..2 faces; 'H': e from its 2 endpoints: floor((d k + 2 pX SX) / (2 d k)) */
     const uint32_t *nb = s->kind == 'G' ? lv->edgeFaces : lv->edgeVerts;
     for (uint32_t e = 0; e < ne; e++) {
       const uint32_t a = nb[2 * e], b = nb[2 * e + 1];
       const int64_t k = (a != LIFT_NONE) + (b != LIFT_NONE);
       if (!k) continue;
-      for (int c = 0; c < 3; c++) {
-        int64_t sx = 0;
-        if (a != LIFT_NONE) sx += xyz[3 * (size_t)a + c];
-        if (b != LIFT_NONE) sx += xyz[3 * (size_t)b + c];
-        int32_t *t = &xyz[3 * ((size_t)nv + e) + c];
-        *t = lift_store(*t + sign * bs_term1(sx, k, s), &ovf);
-      }
+      int64_t sx[3] = {0, 0, 0};
+      if (a != LIFT_NONE) bs_sum3(sx, xyz + 3 * (size_t)a);
+      if (b != LIFT_NONE) bs_sum3(sx, xyz + 3 * (size_t)b);
+      const int64_t base = (int64_t)s->d * k, cx = 2 * (int64_t)s->pX, den = 2 * base;
+      int32_t *t = xyz + 3 * ((size_t)nv + e);
+      for (int c = 0; c < 3; c++) t[c] = lift_store(t[c] + sign * bs_floorDiv(&dc, base + cx * sx[c], den), &ovf);
     }
   } break;
   }

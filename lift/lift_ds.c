@@ -25,7 +25,7 @@
 
 typedef struct {
   uint32_t nv, nf;
-  size_t *wOff;    /* nf + 1: offset of face f's n*n weight block                                */
+  size_t *wOff;    /* nf: offset of face f's n*n weight block (faces may share one, see prepare) */
   int64_t *wFace;  /* row i: j < i lower factor L, j > i upper factor D L^T D^-1, in stored units */
   uint32_t *desig; /* nv: position of the designated slot in v's vertCorners row                  */
   int64_t *w1, *w0; /* per vertCorners entry: ladder weights tau_i/tau_0 and tau_0/(m tau_i)      */
@@ -88,11 +88,61 @@ static int ds_check(const lift_Level *lv) {
   return LIFT_OK;
 }
 
+/* ds_fix(num / den) through a small direct-mapped cache of operand pairs: plan weights repeat a few
+ * scale ratios (the same corner scales recur all over a level), and equal operand bits give the same
+ * quotient, so a hit returns exactly what the division would. */
+#define DS_MEMO_BITS 7
+typedef struct {
+  uint64_t num[1 << DS_MEMO_BITS], den[1 << DS_MEMO_BITS];
+  int64_t w[1 << DS_MEMO_BITS];
+} ds_Memo;
+static void ds_memoInit(ds_Memo *m) { /* every entry 0.0 / 1.0 -> ds_fix(0) = 0 */
+  for (int i = 0; i < 1 << DS_MEMO_BITS; i++) m->num[i] = 0, m->den[i] = 0x3ff0000000000000u, m->w[i] = 0;
+}
+static inline int64_t ds_fixDiv(ds_Memo *m, double num, double den) {
+  uint64_t a, b; /* the operands' bits */
+  memcpy(&a, &num, sizeof a);
+  memcpy(&b, &den, sizeof b);
+  unsigned h = (unsigned)(((a ^ (b * 0x9e3779b97f4a7c15u)) * 0xd6e8feb86659fd93u) >> (64 - DS_MEMO_BITS));
+  if (a != m->num[h] || b != m->den[h]) m->num[h] = a, m->den[h] = b, m->w[h] = ds_fix(num / den);
+  return m->w[h];
+}
+
+/* Plan-time data of one face degree: C_n = L D L^T and the lift weights x in true units (row i: j < i
+ * L_ij, j > i D_i L_ji / D_j, 0 on the diagonal). */
+typedef struct {
+  double *L, *D, *x;
+  size_t unitOff; /* offset of the degree's shared unit-scale weight block in wFace, SIZE_MAX: none */
+} ds_Degree;
+
+static int ds_degree(ds_Degree *g, int n) {
+  g->L = malloc(sizeof(double) * (size_t)(2 * n * n + n));
+  if (!g->L) return 0;
+  g->D = g->L + n * n, g->x = g->D + n;
+  ds_ldl(n, g->L, g->D);
+  for (int i = 0; i < n; i++)
+    for (int j = 0; j < n; j++)
+      g->x[i * n + j] = j < i ? g->L[i * n + j] : j > i ? g->D[i] * g->L[j * n + i] / g->D[j] : 0.0;
+  return 1;
+}
+
+/* Row limits of a face's weight block: lower and upper parts of each row separately. */
+static int ds_blockOk(const int64_t *w, int n) {
+  int ok = 1;
+  for (int i = 0; i < n; i++) {
+    int64_t lo = 0, hi = 0;
+    for (int j = 0; j < n; j++) *(j < i ? &lo : &hi) += w[i * n + j] < 0 ? -w[i * n + j] : w[i * n + j];
+    ok &= lo <= DS_ROW_LIMIT && hi <= DS_ROW_LIMIT;
+  }
+  return ok;
+}
+
 static int ds_prepare(void **state, const lift_Level *lv, double *sigmaFine, double *sigmaCoarse) {
   *state = NULL;
   int r = ds_check(lv);
   if (r) return r;
   const uint32_t nv = lv->nv, nf = lv->nf, nFine = lv->nFine;
+  const uint32_t *fc = lv->faceCorners.start;
   ds_State *s = calloc(1, sizeof *s);
   if (!s) return LIFT_ERR_MEMORY;
   s->nv = nv, s->nf = nf;
@@ -102,42 +152,57 @@ static int ds_prepare(void **state, const lift_Level *lv, double *sigmaFine, dou
   s->w0 = malloc(((size_t)nFine + 1) * sizeof *s->w0);
   double *tau = malloc(((size_t)nFine + 1) * sizeof *tau);
   if (!s->wOff || !s->desig || !s->w1 || !s->w0 || !tau) goto oom;
-  s->wOff[0] = 0;
-  for (uint32_t f = 0; f < nf; f++) {
-    size_t n = lv->faceCorners.start[f + 1] - lv->faceCorners.start[f];
-    s->wOff[f + 1] = s->wOff[f] + n * n;
-  }
-  s->wFace = malloc((s->wOff[nf] + 1) * sizeof *s->wFace);
-  if (!s->wFace) goto oom;
 
-  double *LD[DS_MAX_DEGREE + 1] = {NULL}; /* L then D of C_n, computed once per degree present */
+  /* Weight blocks. Exact shortcut: a face whose corners all have scale 1 has weights ds_fix(x * 1.0 /
+   * 1.0) = ds_fix(x), the same for every face of its degree, so those faces share one block. */
+  ds_Degree deg[DS_MAX_DEGREE + 1];
+  for (int n = 0; n <= DS_MAX_DEGREE; n++) deg[n].L = NULL, deg[n].unitOff = SIZE_MAX;
   const double *sf = sigmaFine;
   int ok = 1;
+  size_t total = 0;
   for (uint32_t f = 0; f < nf; f++) {
-    const uint32_t *sl = lv->faceCorners.idx + lv->faceCorners.start[f];
-    int n = (int)(lv->faceCorners.start[f + 1] - lv->faceCorners.start[f]);
-    if (!LD[n]) {
-      LD[n] = malloc(sizeof(double) * (size_t)(n * n + n));
-      if (!LD[n]) {
-        ok = 0;
-        break;
-      }
-      ds_ldl(n, LD[n], LD[n] + n * n);
+    const uint32_t *sl = lv->faceCorners.idx + fc[f];
+    int n = (int)(fc[f + 1] - fc[f]), unit = 1;
+    if (!deg[n].L && !ds_degree(&deg[n], n)) { /* out of memory: equally fatal for this plan */
+      ok = 0;
+      break;
     }
-    const double *L = LD[n], *D = LD[n] + n * n;
-    int64_t *w = s->wFace + s->wOff[f];
-    for (int i = 0; i < n; i++) {
-      tau[sl[i]] = sf[sl[i]] * D[i];
-      int64_t lo = 0, hi = 0;
-      for (int j = 0; j < n; j++) {
-        double x = j < i ? L[i * n + j] : j > i ? D[i] * L[j * n + i] / D[j] : 0.0;
-        w[i * n + j] = ds_fix(x * sf[sl[i]] / sf[sl[j]]);
-        *(j < i ? &lo : &hi) += w[i * n + j] < 0 ? -w[i * n + j] : w[i * n + j];
-      }
-      ok &= lo <= DS_ROW_LIMIT && hi <= DS_ROW_LIMIT;
+    for (int i = 0; i < n; i++) unit &= sf[sl[i]] == 1.0;
+    if (!unit || deg[n].unitOff == SIZE_MAX) {
+      s->wOff[f] = total;
+      total += (size_t)n * (size_t)n;
+      if (unit) deg[n].unitOff = s->wOff[f];
+    } else {
+      s->wOff[f] = deg[n].unitOff;
     }
   }
-  for (int n = 0; n <= DS_MAX_DEGREE; n++) free(LD[n]);
+  s->wFace = ok ? malloc((total + 1) * sizeof *s->wFace) : NULL;
+  if (ok && !s->wFace) {
+    for (int n = 0; n <= DS_MAX_DEGREE; n++) free(deg[n].L);
+    goto oom;
+  }
+  for (int n = 3; n <= DS_MAX_DEGREE && ok; n++) {
+    if (!deg[n].L || deg[n].unitOff == SIZE_MAX) continue;
+    int64_t *w = s->wFace + deg[n].unitOff;
+    for (int i = 0; i < n * n; i++) w[i] = ds_fix(deg[n].x[i]);
+    ok &= ds_blockOk(w, n);
+  }
+  ds_Memo memo;
+  ds_memoInit(&memo);
+  for (uint32_t f = 0; f < nf && ok; f++) {
+    const uint32_t *sl = lv->faceCorners.idx + fc[f];
+    int n = (int)(fc[f + 1] - fc[f]);
+    const ds_Degree *g = &deg[n];
+    for (int i = 0; i < n; i++) tau[sl[i]] = sf[sl[i]] * g->D[i];
+    if (s->wOff[f] == g->unitOff) continue; /* shared block, filled and checked above */
+    int64_t *w = s->wFace + s->wOff[f];
+    for (int i = 0; i < n; i++) {
+      double si = sf[sl[i]];
+      for (int j = 0; j < n; j++) w[i * n + j] = ds_fixDiv(&memo, g->x[i * n + j] * si, sf[sl[j]]);
+    }
+    ok &= ds_blockOk(w, n);
+  }
+  for (int n = 0; n <= DS_MAX_DEGREE; n++) free(deg[n].L);
   if (!ok) {
     free(tau);
     ds_free(s);
@@ -153,8 +218,8 @@ static int ds_prepare(void **state, const lift_Level *lv, double *sigmaFine, dou
     double t0 = tau[sl[d]];
     int64_t sum0 = 0;
     for (uint32_t i = 0; i < m; i++) {
-      s->w1[a + i] = i == d ? 0 : ds_fix(tau[sl[i]] / t0);
-      s->w0[a + i] = i == d ? 0 : ds_fix(t0 / ((double)m * tau[sl[i]]));
+      s->w1[a + i] = i == d ? 0 : ds_fixDiv(&memo, tau[sl[i]], t0);
+      s->w0[a + i] = i == d ? 0 : ds_fixDiv(&memo, t0, (double)m * tau[sl[i]]);
       ok &= s->w1[a + i] <= DS_ROW_LIMIT;
       sum0 += s->w0[a + i];
     }
@@ -189,27 +254,40 @@ static inline void ds_add3(int32_t *x, const int64_t *acc, int sign, int *ovf) {
   for (int c = 0; c < 3; c++) x[c] = lift_store(x[c] + sign * lift_roundShift(acc[c], DS_FRAC), ovf);
 }
 
+/* One triangular sweep over a face's gathered corners x: row i adds sign * round(sum_j w_ij x_j) over
+ * j > i (upper) or j < i (lower), rows in ascending or descending order. The row with no entries
+ * (the last upper, the first lower) adds round(0) = 0 and is skipped. */
+static inline void ds_sweep(int32_t *x, const int64_t *w, int n, int upper, int ascending, int sign, int *ovf) {
+  for (int t = 0; t < n; t++) {
+    int i = ascending ? t : n - 1 - t, j0 = upper ? i + 1 : 0, j1 = upper ? n : i;
+    if (j0 >= j1) continue;
+    int64_t acc[3] = {0, 0, 0};
+    const int64_t *wi = w + (size_t)i * n;
+    for (int j = j0; j < j1; j++) {
+      const int32_t *p = x + 3 * j;
+      acc[0] += wi[j] * p[0], acc[1] += wi[j] * p[1], acc[2] += wi[j] * p[2];
+    }
+    ds_add3(x + 3 * i, acc, sign, ovf);
+  }
+}
+
 /* Face lifts. Synthesis (sign +1): upper sweep i = 0..n-1 over j > i, then lower sweep i = n-1..0
  * over j < i. Analysis (sign -1) undoes them: lower sweep upwards, then upper sweep downwards. */
 static void ds_faces(const ds_State *s, const lift_Level *lv, int32_t *xyz, int sign, int *ovf) {
+  int32_t x[3 * DS_MAX_DEGREE]; /* the face's corners (distinct slots, in no other face), gathered once */
   for (uint32_t f = 0; f < s->nf; f++) {
     const uint32_t *sl = lv->faceCorners.idx + lv->faceCorners.start[f];
     int n = (int)(lv->faceCorners.start[f + 1] - lv->faceCorners.start[f]);
     const int64_t *w = s->wFace + s->wOff[f];
-    for (int pass = 0; pass < 2; pass++) {
-      int upper = (pass == 0) == (sign > 0);
-      int ascending = upper == (sign > 0);
-      for (int t = 0; t < n; t++) {
-        int i = ascending ? t : n - 1 - t;
-        int64_t acc[3] = {0, 0, 0};
-        for (int j = upper ? i + 1 : 0; j < (upper ? n : i); j++) {
-          const int32_t *p = xyz + 3 * (size_t)sl[j];
-          int64_t wij = w[i * n + j];
-          acc[0] += wij * p[0], acc[1] += wij * p[1], acc[2] += wij * p[2];
-        }
-        ds_add3(xyz + 3 * (size_t)sl[i], acc, sign, ovf);
-      }
+    for (int i = 0; i < n; i++) memcpy(x + 3 * i, xyz + 3 * (size_t)sl[i], 3 * sizeof *x);
+    if (sign > 0) {
+      ds_sweep(x, w, n, 1, 1, +1, ovf);
+      ds_sweep(x, w, n, 0, 0, +1, ovf);
+    } else {
+      ds_sweep(x, w, n, 0, 1, -1, ovf);
+      ds_sweep(x, w, n, 1, 0, -1, ovf);
     }
+    for (int i = 0; i < n; i++) memcpy(xyz + 3 * (size_t)sl[i], x + 3 * i, 3 * sizeof *x);
   }
 }
 
