@@ -7,6 +7,7 @@
  * Integer form: three rounded lifts A1 (undo S4), A2 (undo S2), A3 (undo S1), each a row of fixed-point
  * weights q_j with its own shift s: term = floor(sum q_j x_j / 2^s + 1/2). Rows keep sum |q_j| < 2^30,
  * so with int32 values every accumulator stays below 2^61. */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include "lift_impl.h"
@@ -32,7 +33,7 @@ static double lp_alpha(uint32_t n) {
 }
 
 /* Quantize one row of m weights: the largest shift s <= 40 with max|w| 2^s < 2^(29 - lg), lg = ceil(log2 m),
- * so every |q_j| <= 2^(29 - lg) and sum |q_j| <= 2^29. Powers of two scale exactly: the search is exact. */
+ * so every |q_j| <= 2^(29 - lg) and sum |q_j| <= 2^29. Powers of two scale exactly. */
 static const double k_pow2[41] = {0x1p0, 0x1p1, 0x1p2, 0x1p3, 0x1p4, 0x1p5, 0x1p6, 0x1p7, 0x1p8, 0x1p9, 0x1p10, 0x1p11, 0x1p12, 0x1p13, 0x1p14, 0x1p15, 0x1p16, 0x1p17, 0x1p18, 0x1p19, 0x1p20, 0x1p21, 0x1p22, 0x1p23, 0x1p24, 0x1p25, 0x1p26, 0x1p27, 0x1p28, 0x1p29, 0x1p30, 0x1p31, 0x1p32, 0x1p33, 0x1p34, 0x1p35, 0x1p36, 0x1p37, 0x1p38, 0x1p39, 0x1p40};
 static int lp_quant(const double *w, uint32_t m, int32_t *q, uint8_t *shift) {
   uint32_t lg = 0;
@@ -41,28 +42,53 @@ static int lp_quant(const double *w, uint32_t m, int32_t *q, uint8_t *shift) {
   double mx = 0;
   for (uint32_t j = 0; j < m; j++) mx = w[j] < 0 ? (-w[j] > mx ? -w[j] : mx) : (w[j] > mx ? w[j] : mx);
   if (!(mx < lim)) return LIFT_ERR_RANGE; /* also rejects NaN */
-  int lo = 0, hi = 40; /* invariant: mx * 2^lo < lim; find the largest such s */
-  while (lo < hi) {
-    const int mid = (lo + hi + 1) / 2;
-    if (mx * k_pow2[mid] < lim) lo = mid;
-    else hi = mid - 1;
+  /* mx = f 2^ex with f in [1/2, 1) (frexp is exact), so mx 2^s < 2^(29 - lg) iff ex + s <= 29 - lg */
+  int s = 40, ex = 0;
+  if (mx > 0) {
+    (void)frexp(mx, &ex);
+    if (29 - (int)lg - ex < s) s = 29 - (int)lg - ex;
   }
-  const double scale = k_pow2[lo];
+  const double scale = k_pow2[s];
   for (uint32_t j = 0; j < m; j++) {
-    double v = w[j] * scale + 0.5;
-    double f = (double)(int64_t)v;
-    if (f > v) f -= 1.0; /* floor */
-    q[j] = (int32_t)f;
+    const double v = w[j] * scale + 0.5;
+    const int64_t t = (int64_t)v; /* |v| < 2^30: exact truncation, then floor without a branch */
+    q[j] = (int32_t)(t - ((double)t > v));
   }
-  *shift = (uint8_t)lo;
+  *shift = (uint8_t)s;
   return LIFT_OK;
 }
 
-static inline int64_t lp_row(const lp_Rows *r, uint32_t row, const int32_t *xyz, int c) {
-  int64_t acc = 0;
-  for (uint32_t j = r->start[row]; j < r->start[row + 1]; j++) acc += (int64_t)r->q[j] * xyz[3 * (size_t)r->slot[j] + c];
-  const int s = r->shift[row];
-  return s ? lift_roundShift(acc, s) : acc;
+/* lp_quant is a pure function of (w, m): neighbouring rows of semi-regular meshes often have
+ * bit-identical weights, so the last short row's result is kept and reused on an exact match. */
+typedef struct {
+  double w[16];
+  int32_t q[16];
+  uint32_t m;     /* 0: empty */
+  uint8_t shift;
+} lp_QuantLast;
+
+static int lp_quantRow(lp_QuantLast *c, const double *w, uint32_t m, int32_t *q, uint8_t *shift) {
+  if (m && m == c->m && !memcmp(w, c->w, m * sizeof *w)) {
+    memcpy(q, c->q, m * sizeof *q);
+    *shift = c->shift;
+    return LIFT_OK;
+  }
+  const int rc = lp_quant(w, m, q, shift);
+  c->m = 0;
+  if (rc == LIFT_OK && m <= 16) {
+    memcpy(c->w, w, m * sizeof *w);
+    memcpy(c->q, q, m * sizeof *q);
+    c->shift = *shift;
+    c->m = m;
+  }
+  return rc;
+}
+
+/* floor(a / 2^s + 1/2) for s >= 1, equal to lift_roundShift but shifting only non-negative values
+ * (floor(b / 2^s) = -1 - floor((-1 - b) / 2^s)), which avoids a 64-bit division per term. */
+static inline int64_t lp_roundShift(int64_t a, int s) {
+  const int64_t b = a + ((int64_t)1 << (s - 1));
+  return b >= 0 ? b >> s : -1 - ((-1 - b) >> s);
 }
 
 static int lp_rowsAlloc(lp_Rows *r, uint32_t rows, size_t entries) {
@@ -100,6 +126,26 @@ static int lp_isBoundaryNbr(const lift_Level *lv, uint32_t x, uint32_t u) {
 }
 
 /* ---- update weights: discrete inner products of fine-level functions ------------------------------- */
+/* Gram cache of a plan's lp_omega calls (unrestricted systems only; about 12 edges share each vertex).
+ * Unrestricted, lp_phi(u) yields the same list for every edge, and a Gram entry <phi_a, phi_b> is lp_dot
+ * over the two lists in a's order, so its value depends only on the ordered pair (a, b): each list and
+ * each entry is computed once and reused bit-exactly. Pairs are cached per vertex (a == b) and per ring
+ * entry of a (b adjacent to a); other pairs (an edge's two wings) are computed each time. */
+typedef struct {
+  uint32_t *at, *len; /* per coarse vertex: its list in slot/val; len UINT32_MAX: not built yet */
+  uint32_t *slot;
+  double *val;
+  size_t used, cap;   /* entries of slot/val */
+  double *self;       /* per vertex: <phi_u, phi_u>, valid where hasSelf */
+  double *ring;       /* per vertVerts entry j of u: <phi_u, phi_vertVerts[j]>, valid where hasRing */
+  uint8_t *hasSelf, *hasRing;
+  uint64_t *sysKey;   /* solved systems: 16 words (m, G lower triangle, r as bits) per entry */
+  double *sysW;       /* 4 per entry */
+  int8_t *sysM;
+  uint32_t *sysTab;   /* open addressing: entry + 1, 0 = empty */
+  uint32_t nSys, capSys, maxSys; /* maxSys: table size limit (memory stays O(nv)) */
+} lp_Gram;
+
 typedef struct {
   const lift_Level *lv;
   const double *alpha;    /* per coarse vertex: fine self weight (interior alpha, boundary 3/4) */
@@ -109,6 +155,7 @@ typedef struct {
   double *vals;
   uint32_t n;
   int restrict1d;         /* only boundary fine slots (boundary-curve system) */
+  lp_Gram *gram;          /* NULL: compute every entry (test hook) */
 } lp_Ip;
 
 static int lp_slotOn(const lp_Ip *ip, uint32_t slot) {
@@ -149,12 +196,17 @@ static void lp_phi(lp_Ip *ip, uint32_t u) {
   }
 }
 
-static double lp_dot(lp_Ip *ip, uint32_t a0, uint32_t a1, uint32_t b0, uint32_t b1) {
-  for (uint32_t i = b0; i < b1; i++) ip->dense[ip->list[i]] += ip->vals[i];
+/* <a, b> summed in a's order, b scattered into the zero dense array (and cleared again). */
+static double lp_dotLists(double *dense, const uint32_t *sa, const double *va, uint32_t na, const uint32_t *sb,
+                          const double *vb, uint32_t nb) {
+  for (uint32_t i = 0; i < nb; i++) dense[sb[i]] += vb[i];
   double s = 0;
-  for (uint32_t i = a0; i < a1; i++) s += ip->vals[i] * ip->dense[ip->list[i]];
-  for (uint32_t i = b0; i < b1; i++) ip->dense[ip->list[i]] = 0;
+  for (uint32_t i = 0; i < na; i++) s += va[i] * dense[sa[i]];
+  for (uint32_t i = 0; i < nb; i++) dense[sb[i]] = 0;
   return s;
+}
+static double lp_dot(lp_Ip *ip, uint32_t a0, uint32_t a1, uint32_t b0, uint32_t b1) {
+  return lp_dotLists(ip->dense, &ip->list[a0], &ip->vals[a0], a1 - a0, &ip->list[b0], &ip->vals[b0], b1 - b0);
 }
 
 /* Solve G w = r (m <= 4) by Gaussian elimination with partial pivoting; 0 if singular. */
@@ -183,10 +235,10 @@ static int lp_solve(double G[4][4], double *r, int m, double *w) {
   return 1;
 }
 
-/* Update vertices and weights of edge e (true units); returns their count (<= 4). */
-static int lp_omega(lp_Ip *ip, uint32_t e, uint32_t *U, double *w) {
+/* Update vertices of edge e, deduplicated (<= 4); sets ip->restrict1d. */
+static int lp_updateVerts(lp_Ip *ip, uint32_t e, uint32_t *U) {
   const lift_Level *lv = ip->lv;
-  const uint32_t v0 = lv->edgeVerts[2 * e], v1 = lv->edgeVerts[2 * e + 1], es = lv->nv + e;
+  const uint32_t v0 = lv->edgeVerts[2 * e], v1 = lv->edgeVerts[2 * e + 1];
   uint32_t cand[4] = {v0, v1, lv->edgeWings[2 * e], lv->edgeWings[2 * e + 1]};
   ip->restrict1d = lp_isBoundaryEdge(lv, e);
   if (ip->restrict1d) { /* next boundary vertices along the boundary curve */
@@ -204,12 +256,136 @@ static int lp_omega(lp_Ip *ip, uint32_t e, uint32_t *U, double *w) {
     for (int j = 0; j < m; j++) dup |= U[j] == cand[i];
     if (!dup) U[m++] = cand[i];
   }
+  return m;
+}
+
+/* lp_dotLists for a b of at most 3 entries with distinct slots (psi_e: the edge slot and its endpoints),
+ * comparing slots instead of scattering. The terms it leaves out (slots of a not in b) are +-0 there;
+ * dropping them is exact: s starts at +0, a sum of finite doubles is never -0, and s + (+-0) == s. */
+static double lp_dotPsi(const uint32_t *sa, const double *va, uint32_t na, const uint32_t *sb, const double *vb,
+                        uint32_t nb) {
+  const uint32_t s0 = nb > 0 ? sb[0] : LIFT_NONE, s1 = nb > 1 ? sb[1] : LIFT_NONE, s2 = nb > 2 ? sb[2] : LIFT_NONE;
+  const double b0 = nb > 0 ? vb[0] : 0, b1 = nb > 1 ? vb[1] : 0, b2 = nb > 2 ? vb[2] : 0;
+  double s = 0;
+  for (uint32_t i = 0; i < na; i++) {
+    const uint32_t x = sa[i];
+    if (x == s0 || x == s1 || x == s2) s += va[i] * (x == s0 ? b0 : x == s1 ? b1 : b2);
+  }
+  return s;
+}
+
+/* Builds phi_u into the Gram cache once (ip->list from ip->n on is scratch); 0 if it does not fit
+ * (faces with a repeated corner only: the edge is then solved directly). */
+static int lp_gramPhi(lp_Ip *ip, uint32_t u) {
+  lp_Gram *g = ip->gram;
+  if (g->len[u] != UINT32_MAX) return 1;
+  const uint32_t n0 = ip->n;
+  lp_phi(ip, u);
+  lp_flush(ip, n0);
+  if (g->used + (ip->n - n0) > g->cap) {
+    ip->n = n0;
+    return 0;
+  }
+  g->at[u] = (uint32_t)g->used;
+  g->len[u] = ip->n - n0;
+  memcpy(&g->slot[g->used], &ip->list[n0], g->len[u] * sizeof *g->slot);
+  memcpy(&g->val[g->used], &ip->vals[n0], g->len[u] * sizeof *g->val);
+  g->used += g->len[u];
+  ip->n = n0;
+  return 1;
+}
+/* <phi_a, phi_b> in a's order, as lp_dot of the two lists; both lists are built. */
+static double lp_gramDot(lp_Ip *ip, uint32_t a, uint32_t b) {
+  lp_Gram *g = ip->gram;
+  double *cache = NULL;
+  uint8_t *has = NULL;
+  if (a == b) {
+    cache = &g->self[a];
+    has = &g->hasSelf[a];
+  } else {
+    const lift_Level *lv = ip->lv;
+    for (uint32_t j = lv->vertVerts.start[a]; j < lv->vertVerts.start[a + 1]; j++)
+      if (lv->vertVerts.idx[j] == b) { cache = &g->ring[j]; has = &g->hasRing[j]; break; }
+  }
+  if (has && *has) return *cache;
+  const double s = lp_dotLists(ip->dense, &g->slot[g->at[a]], &g->val[g->at[a]], g->len[a], &g->slot[g->at[b]],
+                               &g->val[g->at[b]], g->len[b]);
+  if (has) { *cache = s; *has = 1; }
+  return s;
+}
+
+/* Systems repeat across a mesh (same local configuration, same floating-point inputs), and lp_solve is
+ * a pure function of its inputs: solutions are memoized on the exact bits of m, G's lower triangle
+ * and r (16 words, unused ones zero). */
+static uint32_t lp_sysHash(const uint64_t *key) {
+  uint64_t h = 0;
+  for (int i = 0; i < 16; i++) h = (h ^ key[i]) * 0x9E3779B97F4A7C15u;
+  return (uint32_t)(h ^ h >> 31);
+}
+/* Doubles the table (load <= 1/2); 0 at the size limit or on memory failure (the system is then just
+ * not remembered). */
+static int lp_sysGrow(lp_Gram *g) {
+  const uint32_t cap = g->capSys ? 2 * g->capSys : 16;
+  if (cap > g->maxSys) return 0;
+  uint64_t *key = realloc(g->sysKey, 16 * (size_t)cap * sizeof *key);
+  if (key) g->sysKey = key;
+  double *w = realloc(g->sysW, 4 * (size_t)cap * sizeof *w);
+  if (w) g->sysW = w;
+  int8_t *m = realloc(g->sysM, cap);
+  if (m) g->sysM = m;
+  uint32_t *tab = calloc(cap, sizeof *tab);
+  if (!key || !w || !m || !tab) { free(tab); return 0; }
+  for (uint32_t id = 0; id < g->nSys; id++) {
+    uint32_t t = lp_sysHash(&g->sysKey[16 * (size_t)id]) & (cap - 1);
+    while (tab[t]) t = (t + 1) & (cap - 1);
+    tab[t] = id + 1;
+  }
+  free(g->sysTab);
+  g->sysTab = tab;
+  g->capSys = cap;
+  return 1;
+}
+static int lp_gramSolve(lp_Gram *g, double G[4][4], double *r, int m, double *w) {
+  uint64_t key[16] = {(uint64_t)m};
+  for (int i = 0, k = 1; i < m; i++) {
+    for (int j = 0; j <= i; j++) memcpy(&key[k++], &G[i][j], sizeof *key);
+    memcpy(&key[k++], &r[i], sizeof *key);
+  }
+  const uint32_t h = lp_sysHash(key);
+  for (uint32_t t = h & (g->capSys - 1); g->capSys && g->sysTab[t]; t = (t + 1) & (g->capSys - 1)) {
+    const uint32_t id = g->sysTab[t] - 1;
+    if (!memcmp(&g->sysKey[16 * (size_t)id], key, sizeof key)) {
+      memcpy(w, &g->sysW[4 * (size_t)id], (size_t)g->sysM[id] * sizeof *w);
+      return g->sysM[id];
+    }
+  }
+  const int res = lp_solve(G, r, m, w) ? m : 0;
+  if (2 * ((size_t)g->nSys + 1) > g->capSys && !lp_sysGrow(g)) return res;
+  uint32_t t = h & (g->capSys - 1);
+  while (g->sysTab[t]) t = (t + 1) & (g->capSys - 1);
+  const uint32_t id = g->nSys++;
+  g->sysTab[t] = id + 1;
+  memcpy(&g->sysKey[16 * (size_t)id], key, sizeof key);
+  memcpy(&g->sysW[4 * (size_t)id], w, (size_t)res * sizeof *w);
+  g->sysM[id] = (int8_t)res;
+  return res;
+}
+
+/* Update vertices and weights of edge e (true units); returns their count (<= 4), 0 if singular. */
+static int lp_omega(lp_Ip *ip, uint32_t e, uint32_t *U, double *w) {
+  const lift_Level *lv = ip->lv;
+  const uint32_t v0 = lv->edgeVerts[2 * e], v1 = lv->edgeVerts[2 * e + 1], es = lv->nv + e;
+  const int m = lp_updateVerts(ip, e, U);
+  int cached = ip->gram && !ip->restrict1d;
   uint32_t off[6];
   ip->n = 0;
+  for (int i = 0; i < m && cached; i++) cached = lp_gramPhi(ip, U[i]);
   for (int i = 0; i < m; i++) {
     off[i] = ip->n;
-    lp_phi(ip, U[i]);
-    lp_flush(ip, off[i]);
+    if (!cached) {
+      lp_phi(ip, U[i]);
+      lp_flush(ip, off[i]);
+    }
   }
   off[m] = ip->n;
   /* psi_e: unit at the edge slot plus the S4 update of the endpoints that use this edge */
@@ -222,11 +398,53 @@ static int lp_omega(lp_Ip *ip, uint32_t e, uint32_t *U, double *w) {
   off[m + 1] = ip->n;
   double G[4][4], r[4];
   for (int i = 0; i < m; i++) {
-    for (int j = 0; j <= i; j++) G[i][j] = G[j][i] = lp_dot(ip, off[i], off[i + 1], off[j], off[j + 1]);
-    r[i] = -lp_dot(ip, off[i], off[i + 1], off[m], off[m + 1]);
+    if (cached) {
+      const lp_Gram *g = ip->gram;
+      for (int j = 0; j <= i; j++) G[i][j] = G[j][i] = lp_gramDot(ip, U[i], U[j]);
+      r[i] = -lp_dotPsi(&g->slot[g->at[U[i]]], &g->val[g->at[U[i]]], g->len[U[i]], &ip->list[off[m]],
+                        &ip->vals[off[m]], off[m + 1] - off[m]);
+    } else {
+      for (int j = 0; j <= i; j++) G[i][j] = G[j][i] = lp_dot(ip, off[i], off[i + 1], off[j], off[j + 1]);
+      r[i] = -lp_dot(ip, off[i], off[i + 1], off[m], off[m + 1]);
+    }
   }
-  if (!lp_solve(G, r, m, w)) return 0;
-  return m;
+  if (!cached) return lp_solve(G, r, m, w) ? m : 0;
+  return lp_gramSolve(ip->gram, G, r, m, w);
+}
+
+/* Gram cache for the edges of lv; lp_gramFree frees it (also after a failed init). */
+static int lp_gramInit(lp_Gram *g, const lift_Level *lv) {
+  const size_t nv = lv->nv, nr = lv->vertVerts.start[nv];
+  const size_t bound = nv + 2 * nr + lv->vertFaces.start[nv]; /* lp_phi's lp_add calls, proper faces */
+  memset(g, 0, sizeof *g);
+  g->cap = bound;
+  for (g->maxSys = 16; g->maxSys < nv / 4 && g->maxSys < (1u << 30); g->maxSys *= 2) {}
+  g->at = malloc((nv + 1) * sizeof *g->at);
+  g->len = malloc((nv + 1) * sizeof *g->len);
+  g->slot = malloc((bound + 1) * sizeof *g->slot);
+  g->val = malloc((bound + 1) * sizeof *g->val);
+  g->self = malloc((nv + 1) * sizeof *g->self);
+  g->ring = malloc((nr + 1) * sizeof *g->ring);
+  g->hasSelf = calloc(nv + 1, 1);
+  g->hasRing = calloc(nr + 1, 1);
+  if (!g->at || !g->len || !g->slot || !g->val || !g->self || !g->ring || !g->hasSelf || !g->hasRing)
+    return LIFT_ERR_MEMORY;
+  memset(g->len, 0xff, (nv + 1) * sizeof *g->len);
+  return LIFT_OK;
+}
+static void lp_gramFree(lp_Gram *g) {
+  free(g->at);
+  free(g->len);
+  free(g->slot);
+  free(g->val);
+  free(g->self);
+  free(g->ring);
+  free(g->hasSelf);
+  free(g->hasRing);
+  free(g->sysKey);
+  free(g->sysW);
+  free(g->sysM);
+  free(g->sysTab);
 }
 
 /* ---- prepare --------------------------------------------------------------------------------------- */
@@ -254,6 +472,7 @@ static int lp_prepare(void **state, const lift_Level *lv, double *sigF, double *
   if (rc == LIFT_OK) rc = lp_rowsAlloc(&st->a2, ne, 4 * (size_t)ne);
   if (rc != LIFT_OK) goto done;
 
+  lp_QuantLast qlast = {{0}, {0}, 0, 0};
   /* beta, delta, alpha; coarse scales; A1 rows */
   for (uint32_t v = 0; v < nv; v++) {
     const uint32_t n = lv->vertVerts.start[v + 1] - lv->vertVerts.start[v];
@@ -276,7 +495,7 @@ static int lp_prepare(void **state, const lift_Level *lv, double *sigF, double *
       st->a1.slot[k + m] = es;
       wtmp[m++] = st->delta[v] * sigF[v] / sigF[es];
     }
-    rc = lp_quant(wtmp, m, &st->a1.q[k], &st->a1.shift[v]);
+    rc = lp_quantRow(&qlast, wtmp, m, &st->a1.q[k], &st->a1.shift[v]);
     k += m;
     st->a1.start[v + 1] = k;
   }
@@ -292,11 +511,13 @@ static int lp_prepare(void **state, const lift_Level *lv, double *sigF, double *
       st->a2.slot[4 * e + i] = use ? nb[i] : 0;
       wtmp[i] = use ? sigF[es] * c / sigC[nb[i]] : 0.0;
     }
-    rc = lp_quant(wtmp, 4, &st->a2.q[4 * e], &st->a2.shift[e]);
+    rc = lp_quantRow(&qlast, wtmp, 4, &st->a2.q[4 * e], &st->a2.shift[e]);
   }
   /* update weights per edge, then gathered per vertex into A3 rows */
   if (rc == LIFT_OK) {
-    lp_Ip ip = {lv, alpha, st->delta, dense, list, vals, 0, 0};
+    lp_Gram gram;
+    lp_Ip ip = {lv, alpha, st->delta, dense, list, vals, 0, 0, &gram};
+    rc = lp_gramInit(&gram, lv);
     size_t total = 0;
     /* Fast path (most edges of fine levels): when both endpoints and wings are interior vertices of
      * valence 6 whose neighbours are all interior of valence 6, the system is the regular one, whose
@@ -331,6 +552,7 @@ static int lp_prepare(void **state, const lift_Level *lv, double *sigF, double *
     }
     free(reg);
     free(regEdge);
+    lp_gramFree(&gram);
     if (rc == LIFT_OK) rc = lp_rowsAlloc(&st->a3, nv, total);
     if (rc == LIFT_OK) {
       uint32_t *cnt = st->a3.start + 1; /* counting sort by vertex, edges ascending within a row */
@@ -352,7 +574,7 @@ static int lp_prepare(void **state, const lift_Level *lv, double *sigF, double *
         for (uint32_t v = 0; v < nv && rc == LIFT_OK; v++) {
           const uint32_t a = st->a3.start[v], m = st->a3.start[v + 1] - a;
           if (m > 2 * LIFT_MAX_ROW) rc = LIFT_ERR_TOPOLOGY;
-          else rc = lp_quant(&wq[a], m, &st->a3.q[a], &st->a3.shift[v]);
+          else rc = lp_quantRow(&qlast, &wq[a], m, &st->a3.q[a], &st->a3.shift[v]);
         }
       }
       free(fill);
@@ -373,13 +595,24 @@ done:
 }
 
 /* ---- kernels --------------------------------------------------------------------------------------- */
+/* One lift: each row's target gets sign * its rounded weighted sum. Coordinate c of a row reads only
+ * coordinate c of its slots, so summing the three coordinates in one sweep over the row (reading before
+ * writing) gives what three sweeps did. */
 static int lp_pass(const lp_Rows *r, uint32_t rows, uint32_t first, int sign, int32_t *xyz) {
   int ovf = 0;
-  for (uint32_t i = 0; i < rows; i++)
-    for (int c = 0; c < 3; c++) {
-      int32_t *t = &xyz[3 * ((size_t)first + i) + c];
-      *t = lift_store(*t + sign * lp_row(r, i, xyz, c), &ovf);
+  for (uint32_t i = 0; i < rows; i++) {
+    int64_t acc[3] = {0, 0, 0};
+    for (uint32_t j = r->start[i]; j < r->start[i + 1]; j++) {
+      const int64_t q = r->q[j];
+      const int32_t *x = &xyz[3 * (size_t)r->slot[j]];
+      acc[0] += q * x[0];
+      acc[1] += q * x[1];
+      acc[2] += q * x[2];
     }
+    const int s = r->shift[i];
+    int32_t *t = &xyz[3 * ((size_t)first + i)];
+    for (int c = 0; c < 3; c++) t[c] = lift_store(t[c] + sign * (s ? lp_roundShift(acc[c], s) : acc[c]), &ovf);
+  }
   return ovf;
 }
 
@@ -437,7 +670,7 @@ int lift_loopUpdateWeights(const lift_Level *lv, uint32_t e, uint32_t *verts, do
       alpha[v] = n >= 3 ? lp_alpha(n) : 1.0;
       delta[v] = n ? (1 - (8 * alpha[v] - 3) / 5) / (double)n : 0.0;
     }
-    lp_Ip ip = {lv, alpha, delta, dense, list, vals, 0, 0};
+    lp_Ip ip = {lv, alpha, delta, dense, list, vals, 0, 0, NULL};
     m = lp_omega(&ip, e, verts, w);
   }
   free(alpha); free(delta); free(dense); free(list); free(vals);
