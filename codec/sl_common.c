@@ -172,7 +172,10 @@ double sl_getF64(const uint8_t *p) {
 
 /* ---- context model ----------------------------------------------------------------------------------- */
 void sl_initCoefModels(sl_CoefModels *cm) {
-  for (int i = 0; i < SL_CTX_COUNT; i++) ent_intInit(&cm->m[i]);
+  for (int i = 0; i < SL_CTX_COUNT; i++) {
+    ent_intInit(&cm->m[i]);
+    for (int k = 0; k < SL_CTX_SIGN; k++) ent_bitInit(&cm->sign[i][k]);
+  }
 }
 void sl_initBaseModels(sl_BaseModels *bm) {
   ent_intInit(&bm->degree);

@@ -310,22 +310,24 @@ static inline void acc_add(dec_Acc *A, const int32_t *x) {
   }
   A->n++;
 }
-static inline void coarse_add(uint64_t cmag[3], uint32_t *nc, const int32_t *coef, uint32_t v, uint32_t baseVerts) {
+static inline void coarse_add(int64_t csum[3], uint64_t cmag[3], uint32_t *nc, const int32_t *coef, uint32_t v,
+                              uint32_t baseVerts) {
   if (v == LIFT_NONE || v < baseVerts) return;
   const int32_t *x = coef + 3 * (size_t)v;
-  for (int a = 0; a < 3; a++) cmag[a] += (uint64_t)(x[a] < 0 ? -(int64_t)x[a] : x[a]);
+  for (int a = 0; a < 3; a++) csum[a] += x[a], cmag[a] += (uint64_t)(x[a] < 0 ? -(int64_t)x[a] : x[a]);
   (*nc)++;
 }
 
 /* Decode slot s's three coefficients from its neighbour sums. */
 static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_t s, int ctxBase, const int64_t sum[3],
-                           const uint64_t mag[3], uint32_t ns, const uint64_t cmag[3], uint32_t nc, int alphaQ) {
-  int ctx[3];
+                           const uint64_t mag[3], uint32_t ns, const int64_t csum[3], const uint64_t cmag[3],
+                           uint32_t nc, int alphaQ) {
+  int ctx[3], sctx[3];
   int32_t pr[3];
-  sl_slotFinish(ctxBase, sum, mag, ns, cmag, nc, alphaQ, ctx, pr);
+  sl_slotFinish(ctxBase, sum, mag, ns, csum, cmag, nc, alphaQ, ctx, sctx, pr);
   int32_t *x = coef + 3 * (size_t)s;
   for (int a = 0; a < 3; a++) {
-    int32_t v = ent_decSInt(e, &cm->m[ctx[a]]) + pr[a]; /* |pr| <= 2^30: no overflow */
+    int32_t v = ent_decSIntS(e, &cm->m[ctx[a]], &cm->sign[ctx[a]][sctx[a]]) + pr[a]; /* |pr| <= 2^30: no overflow */
     if (v > DEC_MAX_COEF || v < -DEC_MAX_COEF) return SL_ERR_CORRUPT;
     x[a] = v;
   }
@@ -355,10 +357,11 @@ static int decode_coded(sl_DCtx *d, const lift_Level *lv, int levelClass, int pr
       dec_Acc *F = &acc[f], *V = &acc[nf + v];
       int64_t sum[3];
       uint64_t mag[3], cmag[3] = {0, 0, 0};
+      int64_t csum[3] = {0, 0, 0};
       uint32_t nc = 0;
       for (int a = 0; a < 3; a++) sum[a] = F->sum[a] + V->sum[a], mag[a] = F->mag[a] + V->mag[a];
-      coarse_add(cmag, &nc, coef, v, baseVerts);
-      rc = dec_slot(e, d->cm, coef, first + i, base0, sum, mag, F->n + V->n, cmag, nc, q0);
+      coarse_add(csum, cmag, &nc, coef, v, baseVerts);
+      rc = dec_slot(e, d->cm, coef, first + i, base0, sum, mag, F->n + V->n, csum, cmag, nc, q0);
       acc_add(F, coef + 3 * (size_t)(first + i));
       acc_add(V, coef + 3 * (size_t)(first + i));
     }
@@ -375,15 +378,16 @@ static int decode_coded(sl_DCtx *d, const lift_Level *lv, int levelClass, int pr
     dec_Acc *A = &acc[ev[2 * ed]], *B = &acc[ev[2 * ed + 1]];
     int64_t sum[3];
     uint64_t mag[3], cmag[3] = {0, 0, 0};
+      int64_t csum[3] = {0, 0, 0};
     uint32_t nc = 0;
     for (int a = 0; a < 3; a++) sum[a] = A->sum[a] + B->sum[a], mag[a] = A->mag[a] + B->mag[a];
-    coarse_add(cmag, &nc, coef, ev[2 * ed], baseVerts);
-    coarse_add(cmag, &nc, coef, ev[2 * ed + 1], baseVerts);
+    coarse_add(csum, cmag, &nc, coef, ev[2 * ed], baseVerts);
+    coarse_add(csum, cmag, &nc, coef, ev[2 * ed + 1], baseVerts);
     if (wings) {
-      coarse_add(cmag, &nc, coef, wings[2 * ed], baseVerts);
-      coarse_add(cmag, &nc, coef, wings[2 * ed + 1], baseVerts);
+      coarse_add(csum, cmag, &nc, coef, wings[2 * ed], baseVerts);
+      coarse_add(csum, cmag, &nc, coef, wings[2 * ed + 1], baseVerts);
     }
-    rc = dec_slot(e, d->cm, coef, nv + ed, base0, sum, mag, A->n + B->n, cmag, nc, q0);
+    rc = dec_slot(e, d->cm, coef, nv + ed, base0, sum, mag, A->n + B->n, csum, cmag, nc, q0);
     acc_add(A, coef + 3 * ((size_t)nv + ed));
     acc_add(B, coef + 3 * ((size_t)nv + ed));
   }
@@ -394,6 +398,7 @@ static int decode_coded(sl_DCtx *d, const lift_Level *lv, int levelClass, int pr
     uint32_t s = nv + ne + f, ns = 0, nc = 0;
     int64_t sum[3] = {0, 0, 0};
     uint64_t mag[3] = {0, 0, 0}, cmag[3] = {0, 0, 0};
+      int64_t csum[3] = {0, 0, 0};
     for (uint32_t k = lv->faceEdges.start[f]; k < lv->faceEdges.start[f + 1]; k++) {
       uint32_t es = lv->faceEdges.idx[k], ed = es - nv, t[3] = {es, lv->edgeFaces[2 * ed], lv->edgeFaces[2 * ed + 1]};
       for (int j = 0; j < 3; j++) {
@@ -404,8 +409,8 @@ static int decode_coded(sl_DCtx *d, const lift_Level *lv, int levelClass, int pr
       }
     }
     for (uint32_t k = lv->faceVerts.start[f]; k < lv->faceVerts.start[f + 1]; k++)
-      coarse_add(cmag, &nc, coef, lv->faceVerts.idx[k], baseVerts);
-    rc = dec_slot(e, d->cm, coef, s, base1, sum, mag, ns, cmag, nc, q1);
+      coarse_add(csum, cmag, &nc, coef, lv->faceVerts.idx[k], baseVerts);
+    rc = dec_slot(e, d->cm, coef, s, base1, sum, mag, ns, csum, cmag, nc, q1);
   }
   return rc;
 }

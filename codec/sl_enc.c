@@ -64,10 +64,10 @@ static size_t code_level(const sl_LevelCtx *c, int levelClass, const int32_t *co
   ent_Enc e;
   ent_encInit(&e, buf + 1, cap - 1);
   for (uint32_t s = c->first; s < c->end; s++) {
-    int ctx[3];
+    int ctx[3], sctx[3];
     int32_t p[3];
-    sl_slotModel(c, levelClass, s, coef, sl_predAlpha(pred, s, c), ctx, p);
-    for (int a = 0; a < 3; a++) ent_encSInt(&e, &cm->m[ctx[a]], coef[3 * (size_t)s + a] - p[a]);
+    sl_slotModel(c, levelClass, s, coef, sl_predAlpha(pred, s, c), ctx, sctx, p);
+    for (int a = 0; a < 3; a++) ent_encSIntS(&e, &cm->m[ctx[a]], &cm->sign[ctx[a]][sctx[a]], coef[3 * (size_t)s + a] - p[a]);
   }
   size_t n;
   return ent_encFinish(&e, &n) == ENT_OK ? n + 1 : 0;
@@ -264,6 +264,10 @@ static int choose_schemes(enc_State *st, const sl_cParams *p, const int32_t *pos
           sl_initCoefModels(cm);
           size_t n = code_level(&c, sl_levelClass(k + 1, L), trial, cm, pred, scratch, scratchCap);
           if (n && n < size) size = n;
+        }
+        if (k == 0) { /* the coarsest step also makes the base coefficients: count their block too */
+          size_t nb = code_base(h, trial, scratch, scratchCap);
+          size = nb && size < SIZE_MAX / 2 ? size + nb : SIZE_MAX - 1;
         }
       }
       if (size < bestSize) {
@@ -536,22 +540,27 @@ static int frame_size(enc_State *st, const sl_Mesh *m, const sl_cParams *p, uint
 }
 
 /* With SL_SCHEME_AUTO the greedy choice is also measured against every single scheme for all levels, so
- * auto is never larger than the best of them; --best adds every two-scheme split (scheme A up to some
- * level, B above it). The smallest frame wins; ties keep the earlier candidate. */
+ * auto is never larger than the best of them, and against each scheme on every level but the finest, which
+ * keeps the greedy choice: the greedy step sees only its own level's cost, while an approximating scheme pays
+ * off on the coarser levels it smooths. --best adds every two-scheme split (scheme A up to some level, B
+ * above it). The smallest frame wins; ties keep the earlier candidate. */
 static int refine_choice(enc_State *st, const sl_Mesh *m, const sl_cParams *p, const int32_t *pos, char *why,
                          size_t whyCap) {
   int L = st->h.levels, cand[8], nc = candidates(st->h.topo, cand);
   size_t cap = sl_compressBound(m), bestSize;
   uint8_t *buf = malloc(cap);
   if (!buf) return SL_ERR_MEMORY;
-  int best[SL_MAX_LEVELS], trial[SL_MAX_LEVELS];
+  int best[SL_MAX_LEVELS], trial[SL_MAX_LEVELS], best0[SL_MAX_LEVELS];
   memcpy(best, st->scheme, sizeof best);
+  memcpy(best0, st->scheme, sizeof best0);
   int rc = frame_size(st, m, p, buf, cap, &bestSize);
   for (int a = 0; a < nc && rc == SL_OK; a++)
-    for (int b = 0; b < nc && rc == SL_OK; b++) {
-      if (b != a && !p->best) continue;
-      for (int split = a == b ? L : 1; split <= L; split++) { /* levels < split use a, the rest b */
-        for (int k = 0; k < L; k++) trial[k] = k < split ? cand[a] : cand[b];
+    for (int b = -1; b < nc && rc == SL_OK; b++) {
+      if (b >= 0 && b != a && !p->best) continue;
+      if (b < 0 && (p->best || L < 2)) continue; /* b = -1: the greedy choice on the finest level */
+      for (int split = a == b ? L : b < 0 ? L - 1 : 1; split <= (b < 0 ? L - 1 : L); split++) {
+        /* levels < split use a, the rest b */
+        for (int k = 0; k < L; k++) trial[k] = k < split ? cand[a] : b < 0 ? best0[k] : cand[b];
         memcpy(st->scheme, trial, sizeof trial);
         if (transform(st, pos, NULL, 0) != SL_OK) continue; /* not available here */
         size_t n;

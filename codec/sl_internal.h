@@ -41,6 +41,7 @@ int sl_topologyOfScheme(int scheme);     /* SL_TOPO_* of a scheme id, 0 if unkno
 #define SL_CTX_SAME 8     /* buckets of the same-level neighbour magnitude                        */
 #define SL_CTX_COARSE 3   /* buckets of the coarser-level neighbour magnitude                      */
 #define SL_CTX_COUNT (SL_CTX_LEVELS * SL_CTX_TYPES * SL_CTX_SAME * SL_CTX_COARSE)
+#define SL_CTX_SIGN 9     /* per model: sign of (same-level sum - n * prediction) x sign of the coarser sum   */
 
 /* Per level: for each detail slot, the neighbours whose coefficients the decoder knows before it (the encoder's
  * explicit lists; the decoder gets the same sums from running totals, sl_dec.c decode_coded: a change to the
@@ -57,6 +58,7 @@ void sl_freeLevelCtx(sl_LevelCtx *c);
 
 typedef struct {
   ent_IntModel m[SL_CTX_COUNT];
+  ent_Bit sign[SL_CTX_COUNT][SL_CTX_SIGN]; /* the sign bits, instead of m[i].sign */
 } sl_CoefModels;
 void sl_initCoefModels(sl_CoefModels *cm);
 
@@ -73,11 +75,14 @@ static inline uint32_t sl_bucket(uint64_t sum, uint32_t n, uint32_t maxBucket) {
   return b > maxBucket ? maxBucket : b;
 }
 
-/* Model index and prediction of the three axes of a slot from its neighbour sums (FORMAT.md#coefficients):
- * sum and mag are the signed and absolute sums of the ns same-level neighbours, cmag the absolute sum of the
- * nc coarser neighbours; ctxBase = (levelClass * SL_CTX_TYPES + type) * SL_CTX_SAME. */
+static inline int sl_sign3(int64_t x) { return x > 0 ? 2 : x < 0 ? 1 : 0; }
+
+/* Model index, sign context and prediction of the three axes of a slot from its neighbour sums
+ * (FORMAT.md#coefficients): sum and mag are the signed and absolute sums of the ns same-level neighbours, csum
+ * and cmag those of the nc coarser neighbours; ctxBase = (levelClass * SL_CTX_TYPES + type) * SL_CTX_SAME. */
 static inline void sl_slotFinish(int ctxBase, const int64_t sum[3], const uint64_t mag[3], uint32_t ns,
-                                 const uint64_t cmag[3], uint32_t nc, int alphaQ, int ctx[3], int32_t pred[3]) {
+                                 const int64_t csum[3], const uint64_t cmag[3], uint32_t nc, int alphaQ,
+                                 int ctx[3], int sctx[3], int32_t pred[3]) {
   for (int a = 0; a < 3; a++) {
     ctx[a] = (int)((ctxBase + sl_bucket(mag[a], ns, SL_CTX_SAME - 1)) * SL_CTX_COARSE +
                    sl_bucket(cmag[a], nc, SL_CTX_COARSE - 1));
@@ -87,13 +92,15 @@ static inline void sl_slotFinish(int ctxBase, const int64_t sum[3], const uint64
       int64_t d = 8 * (int64_t)ns, t = sum[a] * alphaQ + d / 2, q = t / d;
       pred[a] = (int32_t)(q - ((t % d != 0) & (t < 0)));
     }
+    /* |sum|, |csum| < 2^62 and |pred| <= 2^30 with ns <= 2^24 (limits of the callers): no overflow */
+    sctx[a] = sl_sign3(sum[a] - (int64_t)ns * pred[a]) * 3 + sl_sign3(csum[a]);
   }
 }
 
 /* Model index (FORMAT.md#coefficients) and prediction of the three axes of detail slot s, from the
  * coefficients known so far, with prediction weight alphaQ / 8. One pass over the neighbour lists. */
 static inline void sl_slotModel(const sl_LevelCtx *c, int levelClass, uint32_t s, const int32_t *coef, int alphaQ,
-                                int ctx[3], int32_t pred[3]) {
+                                int ctx[3], int sctx[3], int32_t pred[3]) {
   uint32_t i = s - c->first;
   uint64_t mag[3] = {0, 0, 0};
   int64_t sum[3] = {0, 0, 0};
@@ -107,16 +114,18 @@ static inline void sl_slotModel(const sl_LevelCtx *c, int levelClass, uint32_t s
     }
   }
   uint64_t cmag[3] = {0, 0, 0};
+  int64_t csum[3] = {0, 0, 0};
   uint32_t m0 = c->coarseStart[i], m1 = c->coarseStart[i + 1];
   for (uint32_t k = m0; k < m1; k++) {
     const int32_t *x = coef + 3 * (size_t)c->coarse[k];
     for (int a = 0; a < 3; a++) {
       int64_t v = x[a];
+      csum[a] += v;
       cmag[a] += (uint64_t)(v < 0 ? -v : v);
     }
   }
   int base = (levelClass * SL_CTX_TYPES + (s >= c->typeSplit)) * SL_CTX_SAME;
-  sl_slotFinish(base, sum, mag, ns, cmag, m1 - m0, alphaQ, ctx, pred);
+  sl_slotFinish(base, sum, mag, ns, csum, cmag, m1 - m0, alphaQ, ctx, sctx, pred);
 }
 /* The predictor byte that opens a coded level payload: a nibble alphaQ (0..8) per type. */
 static inline int sl_predAlpha(int predByte, uint32_t s, const sl_LevelCtx *c) {

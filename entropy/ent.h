@@ -185,6 +185,8 @@ ENT_INLINE void ent_encBit(ent_Enc *e, ent_Bit *b, int bit) {
 void ent_encBypass(ent_Enc *e, uint32_t value, int nbits); /* low nbits of value, nbits in [0, 32] */
 void ent_encUInt(ent_Enc *e, ent_IntModel *m, uint32_t value);
 void ent_encSInt(ent_Enc *e, ent_IntModel *m, int32_t value);
+/* Like ent_encSInt, with the sign coded by `sign` instead of m->sign (sign contexts chosen by the caller). */
+void ent_encSIntS(ent_Enc *e, ent_IntModel *m, ent_Bit *sign, int32_t value);
 /* Flush. *size (may be NULL) gets the stream size; returns ENT_OK or ENT_ERR_OVERFLOW (size > cap). */
 int ent_encFinish(ent_Enc *e, size_t *size);
 
@@ -239,6 +241,7 @@ ENT_INLINE int ent_decBit(ent_Dec *d, ent_Bit *b) {
 uint32_t ent_decBypass(ent_Dec *d, int nbits); /* nbits in [0, 32] */
 uint32_t ent_decUInt(ent_Dec *d, ent_IntModel *m);
 int32_t ent_decSInt(ent_Dec *d, ent_IntModel *m); /* impossible magnitudes set the corrupt flag, return 0 */
+int32_t ent_decSIntS(ent_Dec *d, ent_IntModel *m, ent_Bit *sign);
 
 /* Bytes consumed so far, zero bytes fed past the end included. A complete decode of a complete stream
  * consumes exactly the encoder's size. */

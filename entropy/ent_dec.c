@@ -66,9 +66,11 @@ uint32_t ent_decUInt(ent_Dec *d, ent_IntModel *m) {
   return decMag(d, m);
 }
 
-int32_t ent_decSInt(ent_Dec *d, ent_IntModel *m) {
+int32_t ent_decSInt(ent_Dec *d, ent_IntModel *m) { return ent_decSIntS(d, m, &m->sign); }
+
+int32_t ent_decSIntS(ent_Dec *d, ent_IntModel *m, ent_Bit *sign) {
   if (!ent_decBit(d, &m->zero)) return 0;
-  int neg = ent_decBit(d, &m->sign);
+  int neg = ent_decBit(d, sign);
   uint32_t mag = decMag(d, m);
   if (neg) {
     if (mag > 0x80000000u) {

@@ -79,10 +79,12 @@ void ent_encUInt(ent_Enc *e, ent_IntModel *m, uint32_t value) {
   if (value) encMag(e, m, value);
 }
 
-void ent_encSInt(ent_Enc *e, ent_IntModel *m, int32_t value) {
+void ent_encSInt(ent_Enc *e, ent_IntModel *m, int32_t value) { ent_encSIntS(e, m, &m->sign, value); }
+
+void ent_encSIntS(ent_Enc *e, ent_IntModel *m, ent_Bit *sign, int32_t value) {
   ent_encBit(e, &m->zero, value != 0);
   if (!value) return;
-  ent_encBit(e, &m->sign, value < 0);
+  ent_encBit(e, sign, value < 0);
   uint32_t mag = value < 0 ? 0u - (uint32_t)value : (uint32_t)value; /* INT32_MIN -> 2^31 */
   encMag(e, m, mag);
 }

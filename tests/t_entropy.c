@@ -354,6 +354,53 @@ static void testIntegers(t_Counts *tc) {
   free(md);
 }
 
+/* Caller-chosen sign models (ent_encSIntS): round trip, the int model's own sign bit untouched, and a sign that
+ * its context predicts costs almost nothing (one model per sign, P(negative) 0.95 against 0.05). */
+static void testSignModels(t_Counts *tc) {
+  enum { N = 200000 };
+  int32_t *v = malloc(N * sizeof *v);
+  uint8_t *buf = malloc((size_t)N * 12 + 64), *ctx = malloc(N);
+  unsigned long long s = 31;
+  makeInts(v, N, &s);
+  for (int i = 0; i < N; i++) {
+    ctx[i] = (uint8_t)(t_rand(&s) & 1);
+    int neg = unif(&s) < (ctx[i] ? 0.95 : 0.05);
+    if (v[i] == INT32_MIN) v[i] = INT32_MIN + 1;
+    if ((v[i] < 0) != neg) v[i] = -v[i];
+  }
+  size_t sizes[2];
+  for (int withCtx = 0; withCtx < 2; withCtx++) {
+    ent_IntModel me, md;
+    ent_Bit se[2], sd[2];
+    ent_intInit(&me);
+    ent_intInit(&md);
+    for (int k = 0; k < 2; k++) ent_bitInit(&se[k]), ent_bitInit(&sd[k]);
+    ent_Enc e;
+    ent_encInit(&e, buf, (size_t)N * 12 + 64);
+    for (int i = 0; i < N; i++) {
+      if (withCtx) ent_encSIntS(&e, &me, &se[ctx[i]], v[i]);
+      else ent_encSInt(&e, &me, v[i]);
+    }
+    CHECK(tc, ent_encFinish(&e, &sizes[withCtx]) == ENT_OK);
+    ent_Dec d;
+    ent_decInit(&d, buf, sizes[withCtx]);
+    int bad = 0;
+    for (int i = 0; i < N; i++) bad += (withCtx ? ent_decSIntS(&d, &md, &sd[ctx[i]]) : ent_decSInt(&d, &md)) != v[i];
+    CHECKF(tc, bad == 0 && ent_decStatus(&d) == ENT_OK && ent_decConsumed(&d) == sizes[withCtx], "%d mismatches", bad);
+    CHECK(tc, memcmp(&me, &md, sizeof me) == 0 && memcmp(se, sd, sizeof se) == 0);
+    if (withCtx) CHECK(tc, ent_bitP(&me.sign) == 32768 && me.sign.n == 0); /* never used */
+  }
+  /* a sign bit of entropy H(0.05) = 0.286 bits instead of 1 bit, for the nonzero values */
+  size_t nz = 0;
+  for (int i = 0; i < N; i++) nz += v[i] != 0;
+  double saved = (double)sizes[0] - (double)sizes[1], expect = nz * (1 - 0.286) / 8;
+  CHECKF(tc, saved > 0.9 * expect && saved < 1.1 * expect, "sign contexts saved %.0f bytes, expected about %.0f",
+         saved, expect);
+  free(v);
+  free(buf);
+  free(ctx);
+}
+
 /* Two-sided geometric (Laplacian-like) integers: close to their order-0 empirical entropy. */
 static void testIntEfficiency(t_Counts *tc) {
   static const double scales[] = {0.3, 2.0, 40.0, 3000.0};
@@ -560,6 +607,7 @@ int main(void) {
   testBypassMixed(&tc);
   testIntegers(&tc);
   testIntEfficiency(&tc);
+  testSignModels(&tc);
   testOverflow(&tc);
   testTruncation(&tc);
   testGarbage(&tc);
