@@ -523,6 +523,7 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
     info->headerBytes = ho.pos;
     info->totalBytes = o->pos;
     info->order0Bytes = order0_bytes(st->coef, 3 * (size_t)h->nVerts[L]);
+    info->order0DetailBytes = order0_bytes(st->coef + 3 * (size_t)h->nVerts[0], 3 * (size_t)(h->nVerts[L] - h->nVerts[0]));
   }
 done:
   free(buf);

@@ -97,6 +97,8 @@ typedef struct {
   double order0Bytes;                      /* order-0 entropy of all coefficients (one static histogram,
                                               the method of Bertram et al.), for comparison with the
                                               coded base and level blocks                              */
+  double order0DetailBytes;                /* the same for the detail coefficients only (levels 1..L), for
+                                              comparison with the level blocks                          */
 } sl_encodeInfo;
 
 /* Upper bound of the compressed size of m (any scheme, keepOrder included). */

@@ -205,6 +205,10 @@ static void printEncodeInfo(FILE *f, const sl_encodeInfo *in, uint32_t nv) {
   for (int k = 0; k < in->levels; k++) coefBytes += in->levelBytes[k];
   fprintf(f, "  base + levels %zu B; order-0 entropy of the same coefficients %.0f B (coded: %.1f%% smaller)\n",
           coefBytes, in->order0Bytes, 100.0 * (1.0 - (double)coefBytes / in->order0Bytes));
+  size_t detailBytes = coefBytes - in->baseBytes;
+  if (in->levels)
+    fprintf(f, "  levels %zu B; order-0 entropy of the details %.0f B (coded: %.1f%% smaller)\n", detailBytes,
+            in->order0DetailBytes, 100.0 * (1.0 - (double)detailBytes / in->order0DetailBytes));
   fprintf(f, "  total %zu B = %.3f bits/vertex\n", in->totalBytes, 8.0 * (double)in->totalBytes / nv);
 }
 
