@@ -241,7 +241,11 @@ ENT_INLINE int ent_decBit(ent_Dec *d, ent_Bit *b) {
 uint32_t ent_decBypass(ent_Dec *d, int nbits); /* nbits in [0, 32] */
 uint32_t ent_decUInt(ent_Dec *d, ent_IntModel *m);
 int32_t ent_decSInt(ent_Dec *d, ent_IntModel *m); /* impossible magnitudes set the corrupt flag, return 0 */
-int32_t ent_decSIntS(ent_Dec *d, ent_IntModel *m, ent_Bit *sign);
+int32_t ent_decSIntNonzero_(ent_Dec *d, ent_IntModel *m, ent_Bit *sign); /* internal: after a zero flag of 1 */
+/* Like ent_decSInt, with the sign decoded by `sign`. Inline zero flag: most coefficients are zero. */
+ENT_INLINE int32_t ent_decSIntS(ent_Dec *d, ent_IntModel *m, ent_Bit *sign) {
+  return ent_decBit(d, &m->zero) ? ent_decSIntNonzero_(d, m, sign) : 0;
+}
 
 /* Bytes consumed so far, zero bytes fed past the end included. A complete decode of a complete stream
  * consumes exactly the encoder's size. */
