@@ -34,6 +34,7 @@ typedef struct {
   uint32_t *faceSlot;       /* input face -> finest face                                       */
   uint8_t *faceRot;
   uint32_t inputNv, inputNf;
+  int codedLevels;           /* write_frame codes levels 1..codedLevels (trials: fewer), then stops */
 } enc_State;
 
 static void enc_free(enc_State *st) {
@@ -455,7 +456,7 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
   if (info) info->baseBytes = o->pos - mark;
 
   sl_initCoefModels(cm);
-  for (int j = 1; j <= L; j++) {
+  for (int j = 1; j <= st->codedLevels; j++) {
     mark = o->pos;
     sl_LevelCtx c;
     if (sl_buildLevelCtx(&c, &h->lev[j - 1], h->nVerts[0]) != SL_OK) { rc = SL_ERR_MEMORY; goto done; }
@@ -476,7 +477,7 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
     if (info) info->levelBytes[j - 1] = o->pos - mark;
   }
 
-  if (p->keepOrder) { /* FORMAT.md#order-block: delta-coded permutations, raw if that is not smaller */
+  if (p->keepOrder && st->codedLevels == L) { /* FORMAT.md#order-block: delta-coded permutations, raw if that is not smaller */
     mark = o->pos;
     const lift_Csr *ff = mesh_hierFaces(h, L);
     size_t raw = 4 * (size_t)st->inputNv + 5 * (size_t)st->inputNf;
@@ -541,27 +542,23 @@ static int frame_size(enc_State *st, const sl_Mesh *m, const sl_cParams *p, uint
 }
 
 /* With SL_SCHEME_AUTO the greedy choice is also measured against every single scheme for all levels, so
- * auto is never larger than the best of them, and against each scheme on every level but the finest, which
- * keeps the greedy choice: the greedy step sees only its own level's cost, while an approximating scheme pays
- * off on the coarser levels it smooths. --best adds every two-scheme split (scheme A up to some level, B
- * above it). The smallest frame wins; ties keep the earlier candidate. */
+ * auto is never larger than the best of them; --best adds every two-scheme split (scheme A up to some
+ * level, B above it). The smallest frame wins; ties keep the earlier candidate. */
 static int refine_choice(enc_State *st, const sl_Mesh *m, const sl_cParams *p, const int32_t *pos, char *why,
                          size_t whyCap) {
   int L = st->h.levels, cand[8], nc = candidates(st->h.topo, cand);
   size_t cap = sl_compressBound(m), bestSize;
   uint8_t *buf = malloc(cap);
   if (!buf) return SL_ERR_MEMORY;
-  int best[SL_MAX_LEVELS], trial[SL_MAX_LEVELS], best0[SL_MAX_LEVELS];
+  int best[SL_MAX_LEVELS], trial[SL_MAX_LEVELS], greedy[SL_MAX_LEVELS];
   memcpy(best, st->scheme, sizeof best);
-  memcpy(best0, st->scheme, sizeof best0);
+  memcpy(greedy, st->scheme, sizeof greedy);
   int rc = frame_size(st, m, p, buf, cap, &bestSize);
   for (int a = 0; a < nc && rc == SL_OK; a++)
-    for (int b = -1; b < nc && rc == SL_OK; b++) {
-      if (b >= 0 && b != a && !p->best) continue;
-      if (b < 0 && (p->best || L < 2)) continue; /* b = -1: the greedy choice on the finest level */
-      for (int split = a == b ? L : b < 0 ? L - 1 : 1; split <= (b < 0 ? L - 1 : L); split++) {
-        /* levels < split use a, the rest b */
-        for (int k = 0; k < L; k++) trial[k] = k < split ? cand[a] : b < 0 ? best0[k] : cand[b];
+    for (int b = 0; b < nc && rc == SL_OK; b++) {
+      if (b != a && !p->best) continue;
+      for (int split = a == b ? L : 1; split <= L; split++) { /* levels < split use a, the rest b */
+        for (int k = 0; k < L; k++) trial[k] = k < split ? cand[a] : cand[b];
         memcpy(st->scheme, trial, sizeof trial);
         if (transform(st, pos, NULL, 0) != SL_OK) continue; /* not available here */
         size_t n;
@@ -572,6 +569,36 @@ static int refine_choice(enc_State *st, const sl_Mesh *m, const sl_cParams *p, c
         }
       }
     }
+  /* auto: each scheme on every level below the finest, which keeps the greedy choice. The greedy step sees
+   * only its own level's cost, while an approximating scheme pays off on the coarser levels it smooths. The
+   * finest level's details do not depend on the coarser schemes, so the trials are compared without coding
+   * it (a quarter of the work); the winner is then measured whole. */
+  if (rc == SL_OK && !p->best && L >= 2) {
+    size_t coarseBest = SIZE_MAX;
+    int pick[SL_MAX_LEVELS];
+    st->codedLevels = L - 1;
+    for (int a = -1; a < nc && rc == SL_OK; a++) { /* a = -1: the greedy choice itself */
+      for (int k = 0; k < L; k++) trial[k] = a < 0 || k == L - 1 ? greedy[k] : cand[a];
+      memcpy(st->scheme, trial, sizeof trial);
+      if (transform(st, pos, NULL, 0) != SL_OK) continue;
+      size_t n;
+      if ((rc = frame_size(st, m, p, buf, cap, &n)) != SL_OK) break;
+      if (n < coarseBest) {
+        coarseBest = n;
+        memcpy(pick, trial, sizeof pick);
+      }
+    }
+    st->codedLevels = L;
+    if (rc == SL_OK && coarseBest != SIZE_MAX && memcmp(pick, greedy, (size_t)L * sizeof *pick)) {
+      memcpy(st->scheme, pick, sizeof pick);
+      size_t n;
+      if (transform(st, pos, NULL, 0) == SL_OK && (rc = frame_size(st, m, p, buf, cap, &n)) == SL_OK &&
+          n < bestSize) {
+        bestSize = n;
+        memcpy(best, pick, sizeof best);
+      }
+    }
+  }
   free(buf);
   if (rc != SL_OK) return rc;
   memcpy(st->scheme, best, sizeof best);
@@ -612,6 +639,7 @@ int sl_compress(void *dst, size_t dstCap, size_t *dstSize, const sl_Mesh *m, con
     if (!pos) rc = SL_ERR_MEMORY;
     else memcpy(pos, st.coef, n3 * sizeof *pos);
   }
+  st.codedLevels = st.h.levels;
   if (rc == SL_OK) rc = choose_schemes(&st, p, pos, why, whyCap);
   if (rc == SL_OK) rc = transform(&st, pos, why, whyCap);
   if (rc == SL_OK && p->scheme == SL_SCHEME_AUTO) rc = refine_choice(&st, m, p, pos, why, whyCap);
