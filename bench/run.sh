@@ -162,7 +162,7 @@ for b in "$BUILD"/bench/b_*; do
   [ -x "$b" ] || continue
   n=$(basename "$b")
   echo "bench: $n" >&2
-  if ! LARGE=$LARGE "$b" > "$tmp/extra-$n.md" 2> "$tmp/extra-$n.err"; then
+  if ! LARGE=$LARGE CORPUS="$tmp/corpus.txt" "$b" > "$tmp/extra-$n.md" 2> "$tmp/extra-$n.err"; then
     note "$n failed: $(tail -n 1 "$tmp/extra-$n.err")"
     status=1
   fi
