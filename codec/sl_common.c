@@ -178,10 +178,45 @@ void sl_initCoefModels(sl_CoefModels *cm) {
   }
 }
 void sl_initBaseModels(sl_BaseModels *bm) {
-  ent_intInit(&bm->degree);
-  ent_intInit(&bm->oldIndex);
-  for (int c = 0; c < 3; c++) ent_intInit(&bm->coord[c]);
-  ent_bitInit(&bm->isNew);
+  memset(bm, 0, sizeof *bm); /* zeroed models are fresh (ent.h) */
+}
+
+int sl_predInit(sl_PredLists *pl, uint32_t nv, uint32_t corners) {
+  pl->n = 0;
+  pl->head = malloc(((size_t)nv + 1) * sizeof *pl->head);
+  pl->link = malloc(((size_t)corners + 1) * sizeof *pl->link);
+  pl->from = malloc(((size_t)corners + 1) * sizeof *pl->from);
+  if (!pl->head || !pl->link || !pl->from) {
+    sl_predFree(pl);
+    return SL_ERR_MEMORY;
+  }
+  for (uint32_t v = 0; v < nv; v++) pl->head[v] = LIFT_NONE;
+  return SL_OK;
+}
+void sl_predFree(sl_PredLists *pl) {
+  free(pl->head);
+  free(pl->link);
+  free(pl->from);
+  memset(pl, 0, sizeof *pl);
+}
+void sl_predAddFace(sl_PredLists *pl, const uint32_t *corner, uint32_t n) {
+  for (uint32_t j = 0; j < n; j++) { /* half-edge corner[j] -> corner[j + 1] */
+    uint32_t v = corner[j + 1 < n ? j + 1 : 0];
+    pl->from[pl->n] = corner[j];
+    pl->link[pl->n] = pl->head[v];
+    pl->head[v] = pl->n++;
+  }
+}
+int sl_predFind(const sl_PredLists *pl, uint32_t v, uint32_t x) {
+  uint32_t k = pl->head[v];
+  for (int u = 0; u < SL_PRED_SEARCH && k != LIFT_NONE; u++, k = pl->link[k])
+    if (pl->from[k] == x) return u;
+  return -1;
+}
+uint32_t sl_predAt(const sl_PredLists *pl, uint32_t v, uint32_t u) {
+  uint32_t k = pl->head[v];
+  for (; u > 0 && k != LIFT_NONE; u--) k = pl->link[k];
+  return k == LIFT_NONE ? LIFT_NONE : pl->from[k];
 }
 
 void sl_freeLevelCtx(sl_LevelCtx *c) {

@@ -225,24 +225,35 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
     sl_initBaseModels(&bm);
     ent_Dec e;
     ent_decInit(&e, p, n);
+    sl_PredLists pl;
+    if (sl_predInit(&pl, nv, nh) != SL_OK) { rc = SL_ERR_MEMORY; goto done; }
     uint32_t next = 0;
-    for (uint32_t f = 0; f < nf && !e.over; f++) {
+    for (uint32_t f = 0; f < nf && !e.over && rc == SL_OK; f++) {
       uint32_t deg = ent_decUInt(&e, &bm.degree);
-      if (deg > MESH_MAX_FACE_DEGREE - 3 || deg + 3 > nh - corners) { rc = SL_ERR_CORRUPT; goto done; }
+      if (deg > MESH_MAX_FACE_DEGREE - 3 || deg + 3 > nh - corners) { rc = SL_ERR_CORRUPT; break; }
       deg += 3;
       fs[f] = corners;
-      for (uint32_t k = 0; k < deg; k++) {
-        uint32_t v;
-        if (ent_decBit(&e, &bm.isNew)) {
-          v = next++;
+      for (uint32_t j = 0; j < deg; j++) {
+        uint32_t v = LIFT_NONE, u;
+        if (ent_decBit(&e, &bm.isNew[j > 0])) {
+          v = next < nv ? next++ : LIFT_NONE;
+        } else if (j == 0 && f > 0 && ent_decBit(&e, &bm.inPrev)) {
+          u = ent_decUInt(&e, &bm.prevIndex);
+          if (u < fs[f] - fs[f - 1]) v = fx[fs[f - 1] + u];
+        } else if (j > 0 && ent_decBit(&e, &bm.inPred)) {
+          u = ent_decUInt(&e, &bm.predIndex);
+          if (u < SL_PRED_SEARCH) v = sl_predAt(&pl, fx[corners - 1], u);
         } else {
-          uint32_t u = ent_decUInt(&e, &bm.oldIndex);
-          if (u >= next) { rc = SL_ERR_CORRUPT; goto done; }
-          v = next - 1 - u;
+          u = ent_decUInt(&e, &bm.oldIndex);
+          if (u < next) v = next - 1 - u;
         }
+        if (v == LIFT_NONE) { rc = SL_ERR_CORRUPT; break; }
         fx[corners++] = v;
       }
+      if (rc == SL_OK) sl_predAddFace(&pl, fx + fs[f], deg);
     }
+    sl_predFree(&pl);
+    if (rc != SL_OK) goto done;
     if (corners != nh || next != nv) { rc = SL_ERR_CORRUPT; goto done; }
     fs[nf] = corners;
     sl_BasePred bp; /* indices are < next <= nv by construction */

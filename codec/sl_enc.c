@@ -127,16 +127,35 @@ static size_t code_base(const mesh_Hier *h, const int32_t *coef, uint8_t *buf, s
   ent_Enc e;
   ent_encInit(&e, buf, cap);
   const lift_Csr *f = &h->baseFaces;
+  sl_PredLists pl;
+  if (sl_predInit(&pl, h->nVerts[0], f->start[f->rows]) != SL_OK) return 0;
   uint32_t next = 0;
   for (uint32_t i = 0; i < f->rows; i++) {
-    ent_encUInt(&e, &bm.degree, f->start[i + 1] - f->start[i] - 3);
-    for (uint32_t k = f->start[i]; k < f->start[i + 1]; k++) {
-      uint32_t v = f->idx[k];
-      ent_encBit(&e, &bm.isNew, v == next);
-      if (v == next) next++;
-      else ent_encUInt(&e, &bm.oldIndex, next - 1 - v);
+    uint32_t b = f->start[i], n = f->start[i + 1] - b;
+    ent_encUInt(&e, &bm.degree, n - 3);
+    for (uint32_t j = 0; j < n; j++) { /* first appearance numbering: a vertex not seen yet is `next` */
+      uint32_t v = f->idx[b + j];
+      ent_encBit(&e, &bm.isNew[j > 0], v == next);
+      if (v == next) {
+        next++;
+        continue;
+      }
+      int u = -1;
+      if (j == 0) { /* i > 0 here: face 0 starts with vertex 0 */
+        for (uint32_t k = f->start[i - 1]; k < b && u < 0; k++)
+          if (f->idx[k] == v) u = (int)(k - f->start[i - 1]);
+        ent_encBit(&e, &bm.inPrev, u >= 0);
+        if (u >= 0) ent_encUInt(&e, &bm.prevIndex, (uint32_t)u);
+      } else {
+        u = sl_predFind(&pl, f->idx[b + j - 1], v);
+        ent_encBit(&e, &bm.inPred, u >= 0);
+        if (u >= 0) ent_encUInt(&e, &bm.predIndex, (uint32_t)u);
+      }
+      if (u < 0) ent_encUInt(&e, &bm.oldIndex, next - 1 - v);
     }
+    sl_predAddFace(&pl, f->idx + b, n);
   }
+  sl_predFree(&pl);
   sl_BasePred bp;
   if (sl_buildBasePred(&bp, h->nVerts[0], f->rows, f->start, f->idx) != SL_OK) return 0;
   for (uint32_t s = 0; s < h->nVerts[0]; s++) {

@@ -135,12 +135,31 @@ static inline int sl_levelClass(int level, int levels) {
   return level == levels ? 0 : level == levels - 1 ? 1 : 2;
 }
 
-/* ---- base mesh models (FORMAT.md#base-block) -------------------------------------------------------- */
+/* ---- base mesh models (FORMAT.md#base_block) -------------------------------------------------------- */
 typedef struct {
-  ent_IntModel degree, oldIndex, coord[3];
-  ent_Bit isNew;
+  ent_IntModel degree, oldIndex, prevIndex, predIndex, coord[3];
+  ent_Bit isNew[2];  /* [0]: corner 0 of a face, [1]: the others              */
+  ent_Bit inPrev;    /* corner 0: one of the previous face's corners          */
+  ent_Bit inPred;    /* corner j > 0: one of corner j-1's predecessors        */
 } sl_BaseModels;
 void sl_initBaseModels(sl_BaseModels *bm);
+
+/* Predecessor lists of the base connectivity coding (FORMAT.md#base_block): pred(v) = the vertices x of the
+ * half-edges x -> v of the faces coded so far, newest first. One entry per corner. */
+#define SL_PRED_SEARCH 64 /* positions 0..63 of a list can be referenced */
+typedef struct {
+  uint32_t *head; /* per vertex: newest entry, or LIFT_NONE */
+  uint32_t *link; /* per entry: the next older entry        */
+  uint32_t *from; /* per entry: x                           */
+  uint32_t n;
+} sl_PredLists;
+int sl_predInit(sl_PredLists *pl, uint32_t nv, uint32_t corners); /* SL_OK or SL_ERR_MEMORY */
+void sl_predFree(sl_PredLists *pl);
+void sl_predAddFace(sl_PredLists *pl, const uint32_t *corner, uint32_t n); /* its n half-edges */
+/* Position of x in pred(v) (< SL_PRED_SEARCH), or -1. */
+int sl_predFind(const sl_PredLists *pl, uint32_t v, uint32_t x);
+/* Entry at position u of pred(v), or LIFT_NONE if the list is shorter. */
+uint32_t sl_predAt(const sl_PredLists *pl, uint32_t v, uint32_t u);
 
 /* ---- base coefficient prediction (sl_base.c, FORMAT.md#base_block) --------------------------------- */
 typedef struct {

@@ -865,20 +865,81 @@ static int setIdentity(mesh_Detect *d, const mesh_Mesh *m) {
   return 0;
 }
 
-/* Rebuilds the L-level hierarchy from the found base and maps the input onto its numbering. */
+/* The base faces in traversal order (what the codec's base coding is cheapest on, FORMAT.md#base_block): each
+ * face after the first of its component shares an edge with an earlier face and starts at that edge (its
+ * corners 0 and 1 are b, a of its half-edge b -> a whose twin a -> b is in the earlier face). Greedy strips:
+ * go on from the face just placed while it has an unplaced neighbour (the first in its corner order), else
+ * resume from the neighbour queued most recently, else the next unplaced face in input order. Same faces, same
+ * vertex numbers, only order and rotation change. Outputs allocated here. */
+static int orderBase(uint32_t nv, uint32_t nf, const uint32_t *fs, const uint32_t *fi, uint32_t **ofs,
+                     uint32_t **ofi) {
+  uint32_t nh = fs[nf];
+  uint32_t *dest = calloc((size_t)nh + 1, sizeof *dest), *hface = malloc(((size_t)nh + 1) * sizeof *hface);
+  uint32_t *stack = malloc(((size_t)nh + 1) * sizeof *stack), *rs = malloc(((size_t)nf + 1) * sizeof *rs);
+  uint32_t *ri = malloc(((size_t)nh + 1) * sizeof *ri);
+  uint8_t *placed = calloc((size_t)nf + 1, 1);
+  dm_Pairs P = {0};
+  int r = 0;
+  if (!dest || !hface || !stack || !rs || !ri || !placed) { r = MESH_ERR_MEMORY; goto done; }
+  for (uint32_t f = 0; f < nf; f++)
+    for (uint32_t k = fs[f]; k < fs[f + 1]; k++) {
+      dest[k] = fi[k + 1 < fs[f + 1] ? k + 1 : fs[f]];
+      hface[k] = f;
+    }
+  if ((r = pairsBuild(&P, nv, nh, fi, dest)) < 0) goto done;
+  uint32_t out = 0, corners = 0, sp = 0, seed = 0, cur = NONE, curStart = 0;
+  while (out < nf) {
+    uint32_t g = NONE, gh = 0; /* next face, and its half-edge to start at */
+    if (cur != NONE) { /* the first unplaced neighbour of cur goes next, the others are queued */
+      uint32_t b = fs[cur], n = fs[cur + 1] - b;
+      for (uint32_t j = 0; j < n; j++) {
+        uint32_t h = b + (curStart - b + j) % n, t = pairsFind(&P, dest[h], fi[h]);
+        if (t == NONE || placed[hface[t]]) continue;
+        if (g == NONE) g = hface[t], gh = t;
+        else stack[sp++] = t;
+      }
+    }
+    while (g == NONE && sp > 0) {
+      uint32_t t = stack[--sp];
+      if (!placed[hface[t]]) g = hface[t], gh = t;
+    }
+    while (g == NONE) {
+      if (!placed[seed]) g = seed, gh = fs[seed];
+      seed++;
+    }
+    uint32_t b = fs[g], n = fs[g + 1] - b;
+    rs[out++] = corners;
+    for (uint32_t j = 0; j < n; j++) ri[corners++] = fi[b + (gh - b + j) % n];
+    placed[g] = 1;
+    cur = g;
+    curStart = gh;
+  }
+  rs[nf] = corners;
+  *ofs = rs;
+  *ofi = ri;
+  rs = ri = NULL;
+done:
+  free(dest); free(hface); free(stack); free(rs); free(ri); free(placed);
+  pairsFree(&P);
+  return r;
+}
+
+/* Rebuilds the L-level hierarchy from the found base (in traversal order, orderBase) and maps the input onto
+ * its numbering. */
 static int finalize(mesh_Detect *d, int topo, int L, const dm_Comp *cs, dm_Step *const *ch, uint32_t nc,
                     const mesh_Mesh *m, char *msg) {
   dm_Cat cat[MESH_MAX_LEVELS + 1];
   mesh_Hier h;
   mesh_Err e;
-  uint32_t *sl = NULL, *fm = NULL;
+  uint32_t *sl = NULL, *fm = NULL, *ofs = NULL, *ofi = NULL;
   uint8_t *rot = NULL;
   int r;
   memset(cat, 0, sizeof cat);
   memset(&h, 0, sizeof h);
   if ((r = concatLevels(cs, ch, nc, L, cat)) < 0) goto done;
   const dm_Cat *base = &cat[L];
-  r = mesh_buildHier(&h, (lift_Topology)topo, L, base->nv, base->nf, base->fs, base->fi, MESH_MAX_VERTICES, &e);
+  if ((r = orderBase(base->nv, base->nf, base->fs, base->fi, &ofs, &ofi)) < 0) goto done;
+  r = mesh_buildHier(&h, (lift_Topology)topo, L, base->nv, base->nf, ofs, ofi, MESH_MAX_VERTICES, &e);
   if (r < 0) { if (r != MESH_ERR_MEMORY) { fmt(msg, "internal: hierarchy rebuild failed: %s", e.msg); r = MESH_ERR_NOSTRUCT; } goto done; }
   fm = malloc(((size_t)base->nf + 1) * sizeof *fm);
   rot = malloc((size_t)base->nf + 1);
@@ -898,8 +959,8 @@ static int finalize(mesh_Detect *d, int topo, int L, const dm_Comp *cs, dm_Step 
   d->levels = L;
   d->baseNv = base->nv;
   d->baseNf = base->nf;
-  d->baseFaceStart = cat[L].fs; cat[L].fs = NULL;
-  d->baseFaceIdx = cat[L].fi; cat[L].fi = NULL;
+  d->baseFaceStart = ofs; ofs = NULL;
+  d->baseFaceIdx = ofi; ofi = NULL;
   d->vertSlot = malloc(((size_t)m->nv + 1) * sizeof *d->vertSlot);
   d->faceSlot = malloc(((size_t)m->nf + 1) * sizeof *d->faceSlot);
   d->faceRot = malloc((size_t)m->nf + 1);
@@ -916,7 +977,7 @@ static int finalize(mesh_Detect *d, int topo, int L, const dm_Comp *cs, dm_Step 
 done:
   mesh_freeHier(&h);
   catFree(cat, L + 1);
-  free(sl); free(fm); free(rot);
+  free(sl); free(fm); free(rot); free(ofs); free(ofi);
   return r;
 }
 

@@ -37,7 +37,9 @@ void mesh_freeHier(mesh_Hier *h); /* accepts a zeroed struct */
  * hierarchy keeps pointing at them, so afterwards it may only be freed. 0, or -1 (nothing changed). */
 int mesh_hierTakeFaces(mesh_Hier *h, uint32_t **start, uint32_t **idx);
 
-/* Result of detection: the input mesh is the `levels`-fold refinement of the base mesh. */
+/* Result of detection: the input mesh is the `levels`-fold refinement of the base mesh. The base faces come in
+ * traversal order: each face after the first of its connected component shares an edge with an earlier face and
+ * starts at that edge (its corners 0, 1 are the edge's endpoints), which the codec's base coding exploits. */
 typedef struct {
   lift_Topology topo;
   int levels;

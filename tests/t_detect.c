@@ -100,6 +100,25 @@ static int isoBase(const mesh_Detect *d, const mesh_Mesh *base, const uint32_t *
   return ok;
 }
 
+/* The base faces of a levels > 0 answer come in traversal order (mesh_hier.h): a face either shares no vertex
+ * with the faces before it (it starts a component) or its corners 0, 1 are an edge of an earlier face. */
+static int traversalOrder(const mesh_Detect *d) {
+  const uint32_t *fs = d->baseFaceStart, *fi = d->baseFaceIdx;
+  uint8_t *seen = calloc((size_t)d->baseNv + 1, 1);
+  int ok = seen != NULL;
+  for (uint32_t f = 0; ok && f < d->baseNf; f++) {
+    int shares = 0, edge = 0;
+    for (uint32_t k = fs[f]; k < fs[f + 1]; k++) shares |= seen[fi[k]];
+    for (uint32_t g = 0; shares && !edge && g < f; g++) /* earlier face with half-edge corner1 -> corner0 */
+      for (uint32_t k = fs[g]; k < fs[g + 1] && !edge; k++)
+        edge = fi[k] == fi[fs[f] + 1] && fi[k + 1 < fs[g + 1] ? k + 1 : fs[g]] == fi[fs[f]];
+    ok = !shares || edge;
+    for (uint32_t k = fs[f]; k < fs[f + 1]; k++) seen[fi[k]] = 1;
+  }
+  free(seen);
+  return ok;
+}
+
 /* The answer must reproduce the input exactly: rebuild from the detected base, then every input face
  * mapped through vertSlot is fine face faceSlot[j] rotated by faceRot[j]; both maps are bijections. */
 static int verifyDetect(const mesh_Mesh *m, const mesh_Detect *d) {
@@ -109,6 +128,10 @@ static int verifyDetect(const mesh_Mesh *m, const mesh_Detect *d) {
   if (d->levels < 0 || d->levels > MESH_MAX_LEVELS || !d->vertSlot || !d->faceSlot || !d->faceRot) return 0;
   for (uint32_t i = 0; i < d->baseFaceStart[d->baseNf]; i++)
     if (d->baseFaceIdx[i] >= d->baseNv) return 0;
+  if (d->levels > 0 && !traversalOrder(d)) {
+    fprintf(stderr, "verify: base faces not in traversal order\n");
+    return 0;
+  }
   /* a 0-level answer is the input itself, whatever topology was asked for */
   if (mesh_buildHier(&h, d->levels ? d->topo : LIFT_TOPO_QUAD, d->levels, d->baseNv, d->baseNf, d->baseFaceStart, d->baseFaceIdx, 0, &e)) {
     fprintf(stderr, "verify: rebuild failed: %s\n", e.msg);
