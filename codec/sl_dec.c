@@ -233,13 +233,18 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
       if (deg > MESH_MAX_FACE_DEGREE - 3 || deg + 3 > nh - corners) { rc = SL_ERR_CORRUPT; break; }
       deg += 3;
       fs[f] = corners;
-      for (uint32_t j = 0; j < deg; j++) {
+      uint32_t j = 0;
+      if (f > 0 && ent_decBit(&e, &bm.inPrev)) { /* gate: edge u of the previous face, reversed */
+        uint32_t u = ent_decUInt(&e, &bm.prevIndex), pb = fs[f - 1], pn = fs[f] - pb;
+        if (u >= pn) { rc = SL_ERR_CORRUPT; break; }
+        fx[corners++] = fx[pb + (u + 1) % pn];
+        fx[corners++] = fx[pb + u];
+        j = 2;
+      }
+      for (; j < deg; j++) {
         uint32_t v = LIFT_NONE, u;
         if (ent_decBit(&e, &bm.isNew[j > 0])) {
           v = next < nv ? next++ : LIFT_NONE;
-        } else if (j == 0 && f > 0 && ent_decBit(&e, &bm.inPrev)) {
-          u = ent_decUInt(&e, &bm.prevIndex);
-          if (u < fs[f] - fs[f - 1]) v = fx[fs[f - 1] + u];
         } else if (j > 0 && ent_decBit(&e, &bm.inPred)) {
           u = ent_decUInt(&e, &bm.predIndex);
           if (u < SL_PRED_SEARCH) v = sl_predAt(&pl, fx[corners - 1], u);

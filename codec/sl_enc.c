@@ -133,7 +133,19 @@ static size_t code_base(const mesh_Hier *h, const int32_t *coef, uint8_t *buf, s
   for (uint32_t i = 0; i < f->rows; i++) {
     uint32_t b = f->start[i], n = f->start[i + 1] - b;
     ent_encUInt(&e, &bm.degree, n - 3);
-    for (uint32_t j = 0; j < n; j++) { /* first appearance numbering: a vertex not seen yet is `next` */
+    uint32_t j = 0;
+    if (i > 0) { /* gate: corners 0, 1 are edge u (corner u -> u + 1) of the previous face, reversed */
+      uint32_t pb = f->start[i - 1], pn = b - pb;
+      int u = -1;
+      for (uint32_t k = 0; k < pn && u < 0; k++)
+        if (f->idx[pb + k] == f->idx[b + 1] && f->idx[pb + (k + 1) % pn] == f->idx[b]) u = (int)k;
+      ent_encBit(&e, &bm.inPrev, u >= 0);
+      if (u >= 0) {
+        ent_encUInt(&e, &bm.prevIndex, (uint32_t)u);
+        j = 2;
+      }
+    }
+    for (; j < n; j++) { /* first appearance numbering: a vertex not seen yet is `next` */
       uint32_t v = f->idx[b + j];
       ent_encBit(&e, &bm.isNew[j > 0], v == next);
       if (v == next) {
@@ -141,12 +153,7 @@ static size_t code_base(const mesh_Hier *h, const int32_t *coef, uint8_t *buf, s
         continue;
       }
       int u = -1;
-      if (j == 0) { /* i > 0 here: face 0 starts with vertex 0 */
-        for (uint32_t k = f->start[i - 1]; k < b && u < 0; k++)
-          if (f->idx[k] == v) u = (int)(k - f->start[i - 1]);
-        ent_encBit(&e, &bm.inPrev, u >= 0);
-        if (u >= 0) ent_encUInt(&e, &bm.prevIndex, (uint32_t)u);
-      } else {
+      if (j > 0) {
         u = sl_predFind(&pl, f->idx[b + j - 1], v);
         ent_encBit(&e, &bm.inPred, u >= 0);
         if (u >= 0) ent_encUInt(&e, &bm.predIndex, (uint32_t)u);

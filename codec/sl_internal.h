@@ -139,7 +139,7 @@ static inline int sl_levelClass(int level, int levels) {
 typedef struct {
   ent_IntModel degree, oldIndex, prevIndex, predIndex, coord[3];
   ent_Bit isNew[2];  /* [0]: corner 0 of a face, [1]: the others              */
-  ent_Bit inPrev;    /* corner 0: one of the previous face's corners          */
+  ent_Bit inPrev;    /* corners 0, 1: an edge of the previous face, reversed  */
   ent_Bit inPred;    /* corner j > 0: one of corner j-1's predecessors        */
 } sl_BaseModels;
 void sl_initBaseModels(sl_BaseModels *bm);
