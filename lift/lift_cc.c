@@ -78,28 +78,7 @@ static int cc_rowOk(const int64_t *w, uint32_t n) {
   return t <= CC_ROW_LIMIT;
 }
 
-/* cc_fix(num / den) through a small direct-mapped cache of operand pairs: the general form's weights
- * repeat the same few scale ratios (sigma is constant over regions), and equal operand bits give the
- * same quotient, so a hit returns exactly what the division would. */
-#define CC_MEMO_BITS 7
-typedef struct {
-  uint64_t num[1 << CC_MEMO_BITS], den[1 << CC_MEMO_BITS];
-  int64_t w[1 << CC_MEMO_BITS];
-} cc_Memo;
-static void cc_memoInit(cc_Memo *m) { /* every entry 0.0 / 1.0 -> cc_fix(0) = 0 */
-  for (int i = 0; i < 1 << CC_MEMO_BITS; i++) m->num[i] = 0, m->den[i] = 0x3ff0000000000000u, m->w[i] = 0;
-}
-static inline uint64_t cc_bits(double x) {
-  uint64_t u;
-  memcpy(&u, &x, sizeof u);
-  return u;
-}
-static inline int64_t cc_fixDiv(cc_Memo *m, double num, double den) {
-  uint64_t a = cc_bits(num), b = cc_bits(den);
-  unsigned h = (unsigned)(((a ^ (b * 0x9e3779b97f4a7c15u)) * 0xd6e8feb86659fd93u) >> (64 - CC_MEMO_BITS));
-  if (a != m->num[h] || b != m->den[h]) m->num[h] = a, m->den[h] = b, m->w[h] = cc_fix(num / den);
-  return m->w[h];
-}
+static inline int64_t cc_fixDiv(lift_DivMemo *m, double num, double den) { return lift_memoFixDiv(m, num, den, cc_fix); }
 
 static int cc_isBoundaryEdge(const lift_Level *lv, uint32_t eSlot) {
   uint32_t e = eSlot - lv->nv;
@@ -173,8 +152,8 @@ static int cc_buildUpdate(cc_State *s, const lift_Level *lv, const double *sf, c
     return LIFT_ERR_MEMORY;
   }
   memcpy(fill, s->uStart, (size_t)nv * sizeof *fill);
-  cc_Memo memo;
-  cc_memoInit(&memo);
+  lift_DivMemo memo;
+  lift_memoInit(&memo);
   for (uint32_t v = 0; v < nv; v++) { /* gain[v]: sc[v] times the damping at valence > 4 */
     double n = (double)(lv->vertEdges.start[v + 1] - lv->vertEdges.start[v]);
     gain[v] = n > 4 ? sc[v] * 16.0 / (n * n) : sc[v];
@@ -226,8 +205,8 @@ static int cc_prepareGeneral(cc_State *s, const lift_Level *lv, const double *si
   const double *sf = sigmaFine;
   /* V step (A1): v -= sigma_v * (p * sum e/sigma_e + q * sum f/sigma_f) */
   int64_t *wVF = s->wV + nve;
-  cc_Memo memo;
-  cc_memoInit(&memo);
+  lift_DivMemo memo;
+  lift_memoInit(&memo);
   for (uint32_t v = 0; v < nv; v++) {
     uint32_t e0 = lv->vertEdges.start[v], e1 = lv->vertEdges.start[v + 1];
     uint32_t f0 = lv->vertFaces.start[v], f1 = lv->vertFaces.start[v + 1];
@@ -309,7 +288,7 @@ static int cc_prepareClass(cc_State *s, const lift_Level *lv, const double *sf, 
   for (uint32_t i = 0; i < 2 * CC_CLASS_MAX; i++) map[i].key = UINT32_MAX;
   for (uint32_t v = 0; v < nv; v++) { /* key: 2 * valence + boundary, with the scale's bits */
     uint32_t key = 2 * (lv->vertEdges.start[v + 1] - lv->vertEdges.start[v]) + (lv->vertBoundary[v] != 0);
-    uint64_t sb = cc_bits(sf[v]);
+    uint64_t sb = lift_doubleBits(sf[v]);
     if (last == UINT32_MAX || map[last].key != key || map[last].sBits != sb) {
       uint32_t h = (uint32_t)(((sb ^ key) * 0x9e3779b97f4a7c15u) >> (64 - CC_CLASS_BITS));
       while (map[h].key != UINT32_MAX && (map[h].key != key || map[h].sBits != sb))
@@ -429,8 +408,8 @@ static int cc_prepare(void **state, const lift_Level *lv, double *sigmaFine, dou
   const uint32_t e0 = lv->nv, f0 = lv->nv + lv->ne;
   uint32_t ie = e0, jf = f0;
   if (lv->ne && lv->nf) {
-    while (ie < f0 && cc_bits(sigmaFine[ie]) == cc_bits(sigmaFine[e0])) ie++;
-    while (jf < lv->nFine && cc_bits(sigmaFine[jf]) == cc_bits(sigmaFine[f0])) jf++;
+    while (ie < f0 && lift_doubleBits(sigmaFine[ie]) == lift_doubleBits(sigmaFine[e0])) ie++;
+    while (jf < lv->nFine && lift_doubleBits(sigmaFine[jf]) == lift_doubleBits(sigmaFine[f0])) jf++;
   }
   r = lv->ne && lv->nf && ie == f0 && jf == lv->nFine ? cc_prepareClass(s, lv, sigmaFine, sigmaCoarse) : CC_NOT_CLASS;
   if (r == CC_NOT_CLASS) r = cc_prepareGeneral(s, lv, sigmaFine, sigmaCoarse);

@@ -88,25 +88,7 @@ static int ds_check(const lift_Level *lv) {
   return LIFT_OK;
 }
 
-/* ds_fix(num / den) through a small direct-mapped cache of operand pairs: plan weights repeat a few
- * scale ratios (the same corner scales recur all over a level), and equal operand bits give the same
- * quotient, so a hit returns exactly what the division would. */
-#define DS_MEMO_BITS 7
-typedef struct {
-  uint64_t num[1 << DS_MEMO_BITS], den[1 << DS_MEMO_BITS];
-  int64_t w[1 << DS_MEMO_BITS];
-} ds_Memo;
-static void ds_memoInit(ds_Memo *m) { /* every entry 0.0 / 1.0 -> ds_fix(0) = 0 */
-  for (int i = 0; i < 1 << DS_MEMO_BITS; i++) m->num[i] = 0, m->den[i] = 0x3ff0000000000000u, m->w[i] = 0;
-}
-static inline int64_t ds_fixDiv(ds_Memo *m, double num, double den) {
-  uint64_t a, b; /* the operands' bits */
-  memcpy(&a, &num, sizeof a);
-  memcpy(&b, &den, sizeof b);
-  unsigned h = (unsigned)(((a ^ (b * 0x9e3779b97f4a7c15u)) * 0xd6e8feb86659fd93u) >> (64 - DS_MEMO_BITS));
-  if (a != m->num[h] || b != m->den[h]) m->num[h] = a, m->den[h] = b, m->w[h] = ds_fix(num / den);
-  return m->w[h];
-}
+static inline int64_t ds_fixDiv(lift_DivMemo *m, double num, double den) { return lift_memoFixDiv(m, num, den, ds_fix); }
 
 /* Plan-time data of one face degree: C_n = L D L^T and the lift weights x in true units (row i: j < i
  * L_ij, j > i D_i L_ji / D_j, 0 on the diagonal). */
@@ -187,8 +169,8 @@ static int ds_prepare(void **state, const lift_Level *lv, double *sigmaFine, dou
     for (int i = 0; i < n * n; i++) w[i] = ds_fix(deg[n].x[i]);
     ok &= ds_blockOk(w, n);
   }
-  ds_Memo memo;
-  ds_memoInit(&memo);
+  lift_DivMemo memo;
+  lift_memoInit(&memo);
   for (uint32_t f = 0; f < nf && ok; f++) {
     const uint32_t *sl = lv->faceCorners.idx + fc[f];
     int n = (int)(fc[f + 1] - fc[f]);

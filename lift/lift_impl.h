@@ -5,6 +5,7 @@
 #ifndef LIFT_IMPL_H
 #define LIFT_IMPL_H
 
+#include <string.h>
 #include "lift.h"
 
 typedef struct {
@@ -34,6 +35,29 @@ static inline int64_t lift_floorDiv(int64_t a, int64_t d) {
 /* floor(a / 2^s + 1/2) for fixed-point terms, without shifting negative values. */
 static inline int64_t lift_roundShift(int64_t a, int s) {
   return lift_floorDiv(a + ((int64_t)1 << (s - 1)), (int64_t)1 << s);
+}
+
+/* fix(num / den) through a small direct-mapped cache of operand pairs, for plan set-up: plan weights repeat a
+ * few scale ratios (scales are constant over regions), and equal operand bits give the same quotient, so a hit
+ * returns exactly what the division would. fix(0.0) must be 0 (the fresh entries are 0.0 / 1.0 -> 0). */
+#define LIFT_MEMO_BITS 7
+typedef struct {
+  uint64_t num[1 << LIFT_MEMO_BITS], den[1 << LIFT_MEMO_BITS];
+  int64_t w[1 << LIFT_MEMO_BITS];
+} lift_DivMemo;
+static inline void lift_memoInit(lift_DivMemo *m) {
+  for (int i = 0; i < 1 << LIFT_MEMO_BITS; i++) m->num[i] = 0, m->den[i] = 0x3ff0000000000000u, m->w[i] = 0;
+}
+static inline uint64_t lift_doubleBits(double x) {
+  uint64_t u;
+  memcpy(&u, &x, sizeof u);
+  return u;
+}
+static inline int64_t lift_memoFixDiv(lift_DivMemo *m, double num, double den, int64_t (*fix)(double)) {
+  uint64_t a = lift_doubleBits(num), b = lift_doubleBits(den);
+  unsigned h = (unsigned)(((a ^ (b * 0x9e3779b97f4a7c15u)) * 0xd6e8feb86659fd93u) >> (64 - LIFT_MEMO_BITS));
+  if (a != m->num[h] || b != m->den[h]) m->num[h] = a, m->den[h] = b, m->w[h] = fix(num / den);
+  return m->w[h];
 }
 
 /* Longest neighbour row (valence, face degree) any scheme accepts: keeps int64 sums of int32 values
