@@ -57,7 +57,7 @@ size_t sl_compressBound(const sl_Mesh *m) {
 
 /* ---- payloads --------------------------------------------------------------------------------------- */
 /* Coded payload of the details of one level into buf: the predictor byte, then the range-coded
- * residuals. Returns its size, or 0 if it did not fit. */
+ * residuals. Returns its size, or 0 if it did not fit (it stops as soon as it cannot). */
 static size_t code_level(const sl_LevelCtx *c, int levelClass, const int32_t *coef, sl_CoefModels *cm,
                          int pred, uint8_t *buf, size_t cap) {
   if (cap < 1) return 0;
@@ -67,6 +67,7 @@ static size_t code_level(const sl_LevelCtx *c, int levelClass, const int32_t *co
   for (uint32_t s = c->first; s < c->end; s++) {
     int ctx[3], sctx[3];
     int32_t p[3];
+    if (((s - c->first) & 1023) == 1023 && ent_encSize(&e) > cap - 1) return 0;
     sl_slotModel(c, levelClass, s, coef, sl_predAlpha(pred, s, c), ctx, sctx, p);
     for (int a = 0; a < 3; a++) ent_encSIntS(&e, &cm->m[ctx[a]], &cm->sign[ctx[a]][sctx[a]], coef[3 * (size_t)s + a] - p[a]);
   }
@@ -482,12 +483,15 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
   if (info) info->baseBytes = o->pos - mark;
 
   sl_initCoefModels(cm);
-  for (int j = 1; j <= st->codedLevels; j++) {
+  for (int j = 1; j <= st->codedLevels && !o->overflow; j++) {
     mark = o->pos;
     sl_LevelCtx c;
     if (sl_buildLevelCtx(&c, &h->lev[j - 1], h->nVerts[0]) != SL_OK) { rc = SL_ERR_MEMORY; goto done; }
     size_t raw = 12 * (size_t)(c.end - c.first);
+    /* a payload larger than what is left of o cannot be written: trial frames (o->cap = the best size so
+     * far) give up early, and no choice changes for a frame that fits (its payloads are below the limit) */
     size_t lcap = raw < cap ? raw : cap;
+    if (lcap > o->cap - o->pos) lcap = o->cap - o->pos;
     int pred = choose_pred(&c, sl_levelClass(j, L), st->coef, cm, saved, buf, lcap);
     memcpy(saved, cm, sizeof *cm);
     size_t n = code_level(&c, sl_levelClass(j, L), st->coef, cm, pred, buf, lcap);
@@ -503,7 +507,7 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
     if (info) info->levelBytes[j - 1] = o->pos - mark;
   }
 
-  if (p->keepOrder && st->codedLevels == L) { /* FORMAT.md#order-block: delta-coded permutations, raw if that is not smaller */
+  if (p->keepOrder && st->codedLevels == L && !o->overflow) { /* FORMAT.md#order-block: delta-coded permutations, raw if that is not smaller */
     mark = o->pos;
     const lift_Csr *ff = mesh_hierFaces(h, L);
     size_t raw = 4 * (size_t)st->inputNv + 5 * (size_t)st->inputNf;
@@ -587,8 +591,8 @@ static int refine_choice(enc_State *st, const sl_Mesh *m, const sl_cParams *p, c
         for (int k = 0; k < L; k++) trial[k] = k < split ? cand[a] : cand[b];
         memcpy(st->scheme, trial, sizeof trial);
         if (transform(st, pos, NULL, 0) != SL_OK) continue; /* not available here */
-        size_t n;
-        if ((rc = frame_size(st, m, p, buf, cap, &n)) != SL_OK) break;
+        size_t n; /* a frame above bestSize loses: measuring stops there (SIZE_MAX) */
+        if ((rc = frame_size(st, m, p, buf, bestSize < cap ? bestSize : cap, &n)) != SL_OK) break;
         if (n < bestSize) {
           bestSize = n;
           memcpy(best, trial, sizeof best);
@@ -608,7 +612,7 @@ static int refine_choice(enc_State *st, const sl_Mesh *m, const sl_cParams *p, c
       memcpy(st->scheme, trial, sizeof trial);
       if (transform(st, pos, NULL, 0) != SL_OK) continue;
       size_t n;
-      if ((rc = frame_size(st, m, p, buf, cap, &n)) != SL_OK) break;
+      if ((rc = frame_size(st, m, p, buf, coarseBest < cap ? coarseBest : cap, &n)) != SL_OK) break;
       if (n < coarseBest) {
         coarseBest = n;
         memcpy(pick, trial, sizeof pick);
@@ -618,8 +622,8 @@ static int refine_choice(enc_State *st, const sl_Mesh *m, const sl_cParams *p, c
     if (rc == SL_OK && coarseBest != SIZE_MAX && memcmp(pick, greedy, (size_t)L * sizeof *pick)) {
       memcpy(st->scheme, pick, sizeof pick);
       size_t n;
-      if (transform(st, pos, NULL, 0) == SL_OK && (rc = frame_size(st, m, p, buf, cap, &n)) == SL_OK &&
-          n < bestSize) {
+      if (transform(st, pos, NULL, 0) == SL_OK &&
+          (rc = frame_size(st, m, p, buf, bestSize < cap ? bestSize : cap, &n)) == SL_OK && n < bestSize) {
         bestSize = n;
         memcpy(best, pick, sizeof best);
       }
