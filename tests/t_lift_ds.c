@@ -103,61 +103,6 @@ static void testWorstCase(t_Counts *tc, const g_Mesh *m, int L) {
 
 #ifndef T_NO_REMESH
 static const lift_Scheme k_presetSchemes[] = {LIFT_DOO_SABIN};
-/* The two-blobs preset (remesh/, CORPUS.md) at 5 levels: exact round trip and the order-0 entropy of
- * all coefficients in one histogram (t_lift_entropy's measure), Doo-Sabin. */
-static double entropyKB(const int32_t *x, size_t n) {
-  int32_t lo = x[0], hi = x[0];
-  for (size_t i = 0; i < n; i++) lo = x[i] < lo ? x[i] : lo, hi = x[i] > hi ? x[i] : hi;
-  size_t range = (size_t)((int64_t)hi - lo + 1);
-  if (range > (1u << 26)) return -1;
-  uint32_t *cnt = calloc(range, sizeof *cnt);
-  for (size_t i = 0; i < n; i++) cnt[x[i] - lo]++;
-  double bits = 0;
-  for (size_t i = 0; i < range; i++)
-    if (cnt[i]) bits -= cnt[i] * log2((double)cnt[i] / (double)n);
-  free(cnt);
-  return bits / 8 / 1024;
-}
-static void testPreset(t_Counts *tc) {
-  const int L = 5;
-  mesh_Err err = {{0}};
-  rm_Preset pre;
-  mesh_Mesh m;
-  memset(&m, 0, sizeof m);
-  if (rm_preset(&pre, "two-blobs", &err)) {
-    CHECKF(tc, 0, "preset: %s", err.msg);
-    return;
-  }
-  int rc = rm_presetMesh("two-blobs", LIFT_TOPO_DUAL, L, &m, NULL, &err);
-  CHECKF(tc, rc == 0 && m.ipos, "preset mesh: %s", err.msg);
-  mesh_Hier h;
-  int hrc = mesh_buildHier(&h, LIFT_TOPO_DUAL, L, pre.base.nv, pre.base.nf, pre.base.faceStart, pre.base.faceIdx, 0, &err);
-  CHECKF(tc, hrc == 0, "hierarchy: %s", err.msg);
-  if (rc == 0 && hrc == 0 && m.ipos && m.nv == h.nVerts[L]) {
-    int32_t *x = malloc(3 * (size_t)m.nv * sizeof *x);
-    for (int si = 0; si < (int)(sizeof k_presetSchemes / sizeof *k_presetSchemes); si++) {
-      lift_Scheme sch[MESH_MAX_LEVELS];
-      for (int k = 0; k < L; k++) sch[k] = k_presetSchemes[si];
-      lift_Plan *plan = NULL;
-      CHECK(tc, lift_planCreate(&plan, h.lev, L, sch) == LIFT_OK);
-      memcpy(x, m.ipos, 3 * (size_t)m.nv * sizeof *x);
-      CHECK(tc, lift_analyze(plan, x) == LIFT_OK);
-      double kb = entropyKB(x, 3 * (size_t)m.nv);
-      lift_synthesize(plan, x, L);
-      CHECK(tc, memcmp(x, m.ipos, 3 * (size_t)m.nv * sizeof *x) == 0);
-      printf("two-blobs %s, L=%d, %u vertices: %s order-0 %.2f KB (%.3f bits/vertex)\n", "dual", L, m.nv,
-             lift_schemeName(k_presetSchemes[si]), kb, kb * 8192 / m.nv);
-      lift_planFree(plan);
-    }
-    free(x);
-  } else {
-    CHECK(tc, 0);
-  }
-  if (hrc == 0) mesh_freeHier(&h);
-  mesh_free(&m);
-  rm_freePreset(&pre);
-}
-
 #endif
 
 /* ---- tests --------------------------------------------------------------------------------------- */
@@ -454,7 +399,7 @@ int main(int argc, char **argv) {
   testErrors(&tc);
   testEntropy(&tc);
 #ifndef T_NO_REMESH
-  testPreset(&tc);
+  lt_testPreset(&tc, LIFT_TOPO_DUAL, "dual", k_presetSchemes, (int)(sizeof k_presetSchemes / sizeof *k_presetSchemes));
 #endif
   free(meshes);
   return t_report("t_lift_ds", &tc);

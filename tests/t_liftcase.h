@@ -97,4 +97,63 @@ static inline double bitsPerVertex(const t_Setup *s, const int32_t *coef) {
   return bits / s->nFine;
 }
 
+#ifndef T_NO_REMESH /* needs remesh.h and test.h, included before */
+/* The two-blobs preset (remesh/, CORPUS.md) at 5 levels in topology topo: exact round trip with each scheme
+ * and the order-0 entropy of all coefficients in one histogram (t_lift_entropy's measure). */
+static inline double lt_entropyKB(const int32_t *x, size_t n) {
+  int32_t lo = x[0], hi = x[0];
+  for (size_t i = 0; i < n; i++) lo = x[i] < lo ? x[i] : lo, hi = x[i] > hi ? x[i] : hi;
+  size_t range = (size_t)((int64_t)hi - lo + 1);
+  if (range > (1u << 26)) return -1;
+  uint32_t *cnt = calloc(range, sizeof *cnt);
+  for (size_t i = 0; i < n; i++) cnt[x[i] - lo]++;
+  double bits = 0;
+  for (size_t i = 0; i < range; i++)
+    if (cnt[i]) bits -= cnt[i] * log2((double)cnt[i] / (double)n);
+  free(cnt);
+  return bits / 8 / 1024;
+}
+static inline void lt_testPreset(t_Counts *tc, lift_Topology topo, const char *topoName, const lift_Scheme *schemes,
+                                 int nSchemes) {
+  const int L = 5;
+  mesh_Err err = {{0}};
+  rm_Preset pre;
+  mesh_Mesh m;
+  memset(&m, 0, sizeof m);
+  if (rm_preset(&pre, "two-blobs", &err)) {
+    CHECKF(tc, 0, "preset: %s", err.msg);
+    return;
+  }
+  int rc = rm_presetMesh("two-blobs", topo, L, &m, NULL, &err);
+  CHECKF(tc, rc == 0 && m.ipos, "preset mesh: %s", err.msg);
+  mesh_Hier h;
+  int hrc = mesh_buildHier(&h, topo, L, pre.base.nv, pre.base.nf, pre.base.faceStart, pre.base.faceIdx, 0, &err);
+  CHECKF(tc, hrc == 0, "hierarchy: %s", err.msg);
+  if (rc == 0 && hrc == 0 && m.ipos && m.nv == h.nVerts[L]) {
+    int32_t *x = malloc(3 * (size_t)m.nv * sizeof *x);
+    for (int si = 0; si < nSchemes; si++) {
+      lift_Scheme sch[MESH_MAX_LEVELS];
+      for (int k = 0; k < L; k++) sch[k] = schemes[si];
+      lift_Plan *plan = NULL;
+      CHECK(tc, lift_planCreate(&plan, h.lev, L, sch) == LIFT_OK);
+      memcpy(x, m.ipos, 3 * (size_t)m.nv * sizeof *x);
+      CHECK(tc, lift_analyze(plan, x) == LIFT_OK);
+      double kb = lt_entropyKB(x, 3 * (size_t)m.nv);
+      lift_synthesize(plan, x, L);
+      CHECK(tc, memcmp(x, m.ipos, 3 * (size_t)m.nv * sizeof *x) == 0);
+      printf("two-blobs %s, L=%d, %u vertices: %s order-0 %.2f KB (%.3f bits/vertex)\n", topoName, L, m.nv,
+             lift_schemeName(schemes[si]), kb, kb * 8192 / m.nv);
+      lift_planFree(plan);
+    }
+    free(x);
+  } else {
+    CHECK(tc, 0);
+  }
+  if (hrc == 0) mesh_freeHier(&h);
+  mesh_free(&m);
+  rm_freePreset(&pre);
+}
+
+#endif
+
 #endif
