@@ -5,23 +5,10 @@
 #include "remesh.h"
 #include "sublift.h"
 #include "test.h"
+#include "t_slview.h"
 #include "t_gen.h"
 
 /* ---- helpers ------------------------------------------------------------------------------------------ */
-static sl_Mesh view(const mesh_Mesh *m) {
-  sl_Mesh s;
-  memset(&s, 0, sizeof s);
-  s.vertexCount = m->nv;
-  s.pos = m->ipos;
-  s.faceCount = m->nf;
-  s.faceStart = m->faceStart;
-  s.faceIndex = m->faceIdx;
-  s.hasQuant = m->hasQuant;
-  memcpy(s.origin, m->origin, sizeof s.origin);
-  s.step = m->step;
-  return s;
-}
-
 /* Refine base L times (topology topo) and give the finest level coordinates: random within +-range, or a
  * fixed pattern of the slot with distinct positions when range == 0. Caller frees with mesh_free. */
 static int refined(mesh_Mesh *out, const mesh_Mesh *base, lift_Topology topo, int L, int32_t range,
@@ -107,7 +94,7 @@ static int sameUpToOrder(const sl_Mesh *a, const sl_Mesh *b) {
 }
 
 static uint8_t *encode(const mesh_Mesh *m, int scheme, int keepOrder, size_t *n, sl_encodeInfo *info, int *rc) {
-  sl_Mesh s = view(m);
+  sl_Mesh s = t_slView(m);
   sl_cParams p;
   sl_defaultCParams(&p);
   p.scheme = scheme;
@@ -129,7 +116,7 @@ static void roundTrip(t_Counts *tc, const mesh_Mesh *m, int scheme, const char *
     CHECKF(tc, rc == SL_OK, "%s scheme %d keep %d: %s", what, scheme, keep, sl_errorName(rc));
     if (rc != SL_OK) continue;
     CHECK(tc, info.totalBytes == n);
-    sl_Mesh d, s = view(m);
+    sl_Mesh d, s = t_slView(m);
     rc = sl_decompress(&d, buf, n, NULL);
     CHECKF(tc, rc == SL_OK, "%s scheme %d: decode %s", what, scheme, sl_errorName(rc));
     if (rc == SL_OK) {
@@ -478,7 +465,7 @@ static void testRefusals(t_Counts *tc) {
   b = encode(&m, SL_SCHEME_LOOP, 0, &n, NULL, &rc); /* loop on a quad hierarchy */
   CHECK(tc, rc < 0 && b == NULL);
   /* caller buffer too small */
-  sl_Mesh s = view(&m);
+  sl_Mesh s = t_slView(&m);
   uint8_t small[16];
   size_t got;
   CHECK(tc, sl_compress(small, sizeof small, &got, &s, NULL, NULL, NULL, 0) == SL_ERR_DST_SMALL);

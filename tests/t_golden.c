@@ -16,6 +16,7 @@
 #include "remesh.h"
 #include "sublift.h"
 #include "test.h"
+#include "t_slview.h"
 
 #define GOLDEN_DIR "tests/golden"
 #define ERRORS_DIR "tests/golden-errors"
@@ -87,20 +88,6 @@ static uint64_t g_hash(const sl_Mesh *m) {
       h = g_fnv32(g_fnv32(h, (uint32_t)u), (uint32_t)(u >> 32));
     }
   return h;
-}
-
-static sl_Mesh g_view(const mesh_Mesh *m) {
-  sl_Mesh s;
-  memset(&s, 0, sizeof s);
-  s.vertexCount = m->nv;
-  s.pos = m->ipos;
-  s.faceCount = m->nf;
-  s.faceStart = m->faceStart;
-  s.faceIndex = m->faceIdx;
-  s.hasQuant = m->hasQuant;
-  memcpy(s.origin, m->origin, sizeof s.origin);
-  s.step = m->step;
-  return s;
 }
 
 static int g_encode(const sl_Mesh *m, const g_Case *c, uint8_t **buf, size_t *n, sl_encodeInfo *info) {
@@ -340,7 +327,7 @@ static int g_update(void) {
     mesh_Err err;
     memset(&pm, 0, sizeof pm);
     CHECKF(&tc, rm_presetMesh("two-blobs", c->topo, G_LEVELS, &pm, NULL, &err) == 0, "preset: %s", err.msg);
-    sl_Mesh v = g_view(&pm);
+    sl_Mesh v = t_slView(&pm);
     uint8_t *buf;
     size_t n;
     sl_encodeInfo info;
@@ -545,7 +532,7 @@ static void g_goldens(t_Counts *tc) {
     rc = rm_presetMesh("two-blobs", c->topo, G_LEVELS, &pm, NULL, &err);
     CHECKF(tc, rc == 0, "preset: %s", err.msg);
     if (rc == 0) {
-      sl_Mesh v = g_view(&pm);
+      sl_Mesh v = t_slView(&pm);
       uint8_t *e;
       size_t en;
       sl_encodeInfo info;
