@@ -45,6 +45,19 @@ static int readFile(const char *path, uint8_t **buf, size_t *n, char *why, size_
   return 0;
 }
 
+/* Read a whole stream file and parse its frame header; on failure prints cmd's error and returns its exit
+ * status (the buffer is freed), else 0 with *buf owned by the caller. */
+static int readStream(const char *cmd, const char *path, uint8_t **buf, size_t *n, sl_frameInfo *fi) {
+  char why[512];
+  if (readFile(path, buf, n, why, sizeof why)) return cli_fail(cmd, "%s", why);
+  int rc = sl_getFrameInfo(fi, *buf, *n);
+  if (rc != SL_OK) {
+    free(*buf);
+    return cli_fail(cmd, "%s: %s", path, rc == SL_AGAIN ? sl_errorName(SL_ERR_TRUNCATED) : sl_errorName(rc));
+  }
+  return 0;
+}
+
 /* Write via path.tmp + rename, so no half-written output is left behind. */
 static int writeFile(const char *path, const void *buf, size_t n, char *why, size_t whyCap) {
   char tmp[4096];
@@ -363,18 +376,14 @@ int cmd_decode(int argc, char **argv) {
   if (!in || !out) return cli_fail("decode", "need an input stream and -o OUT.{ply,obj,off} (see sublift decode --help)"), 2;
   uint8_t *buf;
   size_t n;
-  char why[512];
-  if (readFile(in, &buf, &n, why, sizeof why)) return cli_fail("decode", "%s", why);
   sl_frameInfo fi;
-  int rc = sl_getFrameInfo(&fi, buf, n);
-  if (rc != SL_OK) {
-    free(buf);
-    return cli_fail("decode", "%s: %s", in, rc == SL_AGAIN ? sl_errorName(SL_ERR_TRUNCATED) : sl_errorName(rc));
-  }
+  int rc = readStream("decode", in, &buf, &n, &fi);
+  if (rc) return rc;
   mesh_Mesh m;
   memset(&m, 0, sizeof m);
   if (level >= 0 && level < (int)fi.levels) {
     int L;
+    char why[512];
     if (decodeLevel(buf, n, level, &m, &L, why, sizeof why)) {
       free(buf);
       return cli_fail("decode", "%s: %s", in, why);
@@ -452,14 +461,9 @@ int cmd_verify(int argc, char **argv) {
 int cmd_infoStream(const char *path) {
   uint8_t *buf;
   size_t n;
-  char why[512];
-  if (readFile(path, &buf, &n, why, sizeof why)) return cli_fail("info", "%s", why);
   sl_frameInfo fi;
-  int rc = sl_getFrameInfo(&fi, buf, n);
-  if (rc != SL_OK) {
-    free(buf);
-    return cli_fail("info", "%s: %s", path, rc == SL_AGAIN ? sl_errorName(SL_ERR_TRUNCATED) : sl_errorName(rc));
-  }
+  int rc = readStream("info", path, &buf, &n, &fi);
+  if (rc) return rc;
   printf("file:         %s (%zu bytes)\n", path, n);
   printf("format:       sublift stream, version %u\n", fi.formatVersion);
   printf("topology:     %s, %u levels%s\n", topoName((int)fi.topology), fi.levels,
