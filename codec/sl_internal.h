@@ -92,7 +92,7 @@ static inline void sl_slotFinish(int ctxBase, const int64_t sum[3], const uint64
       int64_t d = 8 * (int64_t)ns, t = sum[a] * alphaQ + d / 2, q = t / d;
       pred[a] = (int32_t)(q - ((t % d != 0) & (t < 0)));
     }
-    /* |sum|, |csum| < 2^62 and |pred| <= 2^30 with ns <= 2^24 (limits of the callers): no overflow */
+    /* ns < 2^32 and |pred| <= 2^30, so |ns * pred| < 2^62; |sum| < ns * 2^31 likewise: no int64 overflow */
     sctx[a] = sl_sign3(sum[a] - (int64_t)ns * pred[a]) * 3 + sl_sign3(csum[a]);
   }
 }
