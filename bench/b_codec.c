@@ -134,6 +134,7 @@ static int bc_benchMesh(const char *name, const bn_Mesh *in, int runs, double bu
     {"linear", SL_SCHEME_LINEAR, 0}, {"cubic", SL_SCHEME_CUBIC, 0}, {"quintic", SL_SCHEME_QUINTIC, 0},
     {"catmull-clark", SL_SCHEME_CATMULL_CLARK, 0}, {"loop", SL_SCHEME_LOOP, 0}, {"doo-sabin", SL_SCHEME_DOO_SABIN, 0},
     {"interp-quad", SL_SCHEME_INTERP_QUAD, 0}, {"interp-tri", SL_SCHEME_INTERP_TRI, 0},
+    {"interp-dual", SL_SCHEME_INTERP_DUAL, 0},
     {"auto", SL_SCHEME_AUTO, 0}, {"auto-best", SL_SCHEME_AUTO, 1}};
   int bad = 0;
   bc_Job j;

@@ -78,7 +78,7 @@ static int bd_mesh(const char *preset, lift_Topology topo, int levels, int runs,
   static const int quad[] = {SL_SCHEME_LINEAR, SL_SCHEME_CUBIC, SL_SCHEME_QUINTIC, SL_SCHEME_CATMULL_CLARK,
                              SL_SCHEME_INTERP_QUAD, SL_SCHEME_AUTO, -1};
   static const int tri[] = {SL_SCHEME_LOOP, SL_SCHEME_INTERP_TRI, SL_SCHEME_AUTO, -1};
-  static const int dual[] = {SL_SCHEME_DOO_SABIN, -1};
+  static const int dual[] = {SL_SCHEME_DOO_SABIN, SL_SCHEME_INTERP_DUAL, SL_SCHEME_AUTO, -1};
   const int *schemes = topo == LIFT_TOPO_QUAD ? quad : topo == LIFT_TOPO_TRI ? tri : dual;
   mesh_Mesh m;
   mesh_Err err = {{0}};

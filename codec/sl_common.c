@@ -26,9 +26,9 @@ const char *sl_errorName(int code) {
 }
 
 static const char *const k_schemeNames[] = {"auto", "linear", "cubic", "quintic", "loop", "cc", "ds",
-                                            "interp-quad", "interp-tri"};
+                                            "interp-quad", "interp-tri", "interp-dual"};
 static const int k_schemeTopo[] = {0, SL_TOPO_QUAD, SL_TOPO_QUAD, SL_TOPO_QUAD, SL_TOPO_TRI, SL_TOPO_QUAD,
-                                   SL_TOPO_DUAL, SL_TOPO_QUAD, SL_TOPO_TRI};
+                                   SL_TOPO_DUAL, SL_TOPO_QUAD, SL_TOPO_TRI, SL_TOPO_DUAL};
 #define SCHEME_IDS ((int)(sizeof k_schemeNames / sizeof k_schemeNames[0]))
 
 const char *sl_schemeName(int scheme) {

@@ -213,6 +213,7 @@ static int candidates(int topo, int out[8]) {
     out[n++] = SL_SCHEME_INTERP_TRI;
     out[n++] = SL_SCHEME_LOOP;
   } else {
+    out[n++] = SL_SCHEME_INTERP_DUAL;
     out[n++] = SL_SCHEME_DOO_SABIN;
   }
   return n;

@@ -33,7 +33,6 @@ double sl_getF64(const uint8_t *p);
 void sl_setWhy(char *why, size_t cap, const char *fmt, ...);
 
 /* Counts of a hierarchy as the header records them. */
-int sl_topologyOfScheme(int scheme);     /* SL_TOPO_* of a scheme id, 0 if unknown */
 
 /* ---- coefficient context model (FORMAT.md#coefficients) -------------------------------------------- */
 #define SL_CTX_LEVELS 3   /* finest, next finest, all coarser                                     */

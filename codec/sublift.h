@@ -55,10 +55,12 @@ typedef enum {
   SL_SCHEME_LOOP = 4,                                               /* triangles                   */
   SL_SCHEME_CATMULL_CLARK = 5,                                      /* quad                        */
   SL_SCHEME_DOO_SABIN = 6,                                          /* dual                        */
-  SL_SCHEME_INTERP_QUAD = 7, SL_SCHEME_INTERP_TRI = 8               /* predict-only interpolating  */
+  SL_SCHEME_INTERP_QUAD = 7, SL_SCHEME_INTERP_TRI = 8,              /* predict-only interpolating  */
+  SL_SCHEME_INTERP_DUAL = 9                                         /* average-interpolating, dual */
 } sl_Scheme;
 const char *sl_schemeName(int scheme);        /* "cubic", ...; NULL if unknown        */
 int sl_schemeFromName(const char *name);      /* scheme id, SL_SCHEME_AUTO for "auto", <0 if unknown */
+int sl_topologyOfScheme(int scheme);          /* SL_TOPO_* a scheme runs on; 0 for auto or unknown */
 
 typedef enum { SL_TOPO_ANY = 0, SL_TOPO_QUAD = 1, SL_TOPO_TRI = 2, SL_TOPO_DUAL = 3 } sl_Topology;
 

@@ -80,7 +80,8 @@ typedef enum {
   LIFT_DOO_SABIN = 6,      /* Doo-Sabin wavelets (LDL^T face lifts + V-face ladder), dual            */
   LIFT_INTERP_QUAD = 7,    /* predict-only interpolating (Kobbelt-style 4-point / tensor), quad      */
   LIFT_INTERP_TRI = 8,     /* predict-only interpolating (modified butterfly), tri                   */
-  LIFT_SCHEME_COUNT = 9
+  LIFT_INTERP_DUAL = 9,    /* average-interpolating (corner means + predicted differences), dual     */
+  LIFT_SCHEME_COUNT = 10
 } lift_Scheme;
 
 enum { LIFT_OK = 0, LIFT_ERR_PARAM = -1, LIFT_ERR_MEMORY = -2, LIFT_ERR_RANGE = -3, LIFT_ERR_TOPOLOGY = -4 };

@@ -36,8 +36,8 @@ static int64_t ds_fix(double w) {
   return x > 4e15 ? (int64_t)4e15 : x < -4e15 ? -(int64_t)4e15 : (int64_t)x; /* caught by the row check */
 }
 
-/* Doo-Sabin weights a_0 .. a_{n-1} of an n-gon. */
-static void ds_weights(int n, double *a) {
+/* Doo-Sabin weights a_0 .. a_{n-1} of an n-gon (lift_impl.h). */
+void lift_dooSabinWeights(int n, double *a) {
   for (int j = 0; j < n; j++) {
     a[j] = j == 0 ? (n + 5.0) / (4.0 * n) : (3.0 + 2.0 * lift_cos2pi((uint32_t)j, (uint32_t)n)) / (4.0 * n);
   }
@@ -46,7 +46,7 @@ static void ds_weights(int n, double *a) {
 /* C_n = L D L^T, L unit lower triangular (row-major n*n), plain Cholesky-style recurrence. */
 static void ds_ldl(int n, double *L, double *D) {
   double a[DS_MAX_DEGREE];
-  ds_weights(n, a);
+  lift_dooSabinWeights(n, a);
   memset(L, 0, sizeof(double) * (size_t)n * (size_t)n);
   for (int j = 0; j < n; j++) {
     double d = a[0];
@@ -331,7 +331,7 @@ static void ds_refineZero(const void *state, const lift_Level *lv, double *pos) 
     uint32_t o = lv->faceCorners.start[f];
     int n = (int)(lv->faceCorners.start[f + 1] - o);
     double a[DS_MAX_DEGREE];
-    ds_weights(n, a);
+    lift_dooSabinWeights(n, a);
     for (int i = 0; i < n; i++) {
       double acc[3] = {0, 0, 0};
       for (int j = 0; j < n; j++) {

@@ -1,5 +1,6 @@
 /* lift_impl.h -- internal: the per-scheme function table that lift_plan.c dispatches through.
- * One scheme per file (lift_bspline.c, lift_loop.c, lift_cc.c, lift_ds.c, lift_interp.c); each file
+ * One scheme per file (lift_bspline.c, lift_loop.c, lift_cc.c, lift_ds.c, lift_interp.c,
+ * lift_avgdual.c); each file
  * defines its `const lift_SchemeOps lift_ops<Name>` and nothing else with external linkage except
  * shared helpers declared here. */
 #ifndef LIFT_IMPL_H
@@ -74,6 +75,10 @@ static inline int32_t lift_store(int64_t v, int *ovf) {
  * j = 1, n <= 32, otherwise octant reduction and Taylor series (lift_plan.c). */
 double lift_cos2pi(uint32_t j, uint32_t n);
 
+/* Doo-Sabin weights of an n-gon, n = 3..64 (lift_ds.c): corner i of the refined face is
+ * sum_j a[(j - i) mod n] v_j, a_0 = (n+5)/(4n), a_j = (3 + 2 cos(2 pi j/n))/(4n). */
+void lift_dooSabinWeights(int n, double *a);
+
 /* Test hook (lift_loop.c): Loop update weights of edge e in true units; writes up to 4 vertices and
  * weights, returns their count (0: singular system, no update), -1 on bad arguments. */
 int lift_loopUpdateWeights(const lift_Level *lv, uint32_t e, uint32_t *verts, double *w);
@@ -82,5 +87,6 @@ int lift_loopUpdateWeights(const lift_Level *lv, uint32_t e, uint32_t *verts, do
 extern const lift_SchemeOps lift_opsLinear, lift_opsCubic, lift_opsQuintic, lift_opsLoop;
 extern const lift_SchemeOps lift_opsCatmullClark, lift_opsDooSabin; /* lift_cc.c, lift_ds.c */
 extern const lift_SchemeOps lift_opsInterpQuad, lift_opsInterpTri;  /* lift_interp.c */
+extern const lift_SchemeOps lift_opsInterpDual;                      /* lift_avgdual.c */
 
 #endif

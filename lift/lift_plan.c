@@ -19,17 +19,18 @@ static const lift_SchemeOps *const k_ops[LIFT_SCHEME_COUNT] = {
   [LIFT_DOO_SABIN] = &lift_opsDooSabin,
   [LIFT_INTERP_QUAD] = &lift_opsInterpQuad,
   [LIFT_INTERP_TRI] = &lift_opsInterpTri,
+  [LIFT_INTERP_DUAL] = &lift_opsInterpDual,
 };
 
 static const char *const k_names[LIFT_SCHEME_COUNT] = {
   [LIFT_LINEAR] = "linear", [LIFT_CUBIC] = "cubic", [LIFT_QUINTIC] = "quintic", [LIFT_LOOP] = "loop",
   [LIFT_CATMULL_CLARK] = "catmull-clark", [LIFT_DOO_SABIN] = "doo-sabin",
-  [LIFT_INTERP_QUAD] = "interp-quad", [LIFT_INTERP_TRI] = "interp-tri",
+  [LIFT_INTERP_QUAD] = "interp-quad", [LIFT_INTERP_TRI] = "interp-tri", [LIFT_INTERP_DUAL] = "interp-dual",
 };
 static const int k_topos[LIFT_SCHEME_COUNT] = {
   [LIFT_LINEAR] = LIFT_TOPO_QUAD, [LIFT_CUBIC] = LIFT_TOPO_QUAD, [LIFT_QUINTIC] = LIFT_TOPO_QUAD,
   [LIFT_LOOP] = LIFT_TOPO_TRI, [LIFT_CATMULL_CLARK] = LIFT_TOPO_QUAD, [LIFT_DOO_SABIN] = LIFT_TOPO_DUAL,
-  [LIFT_INTERP_QUAD] = LIFT_TOPO_QUAD, [LIFT_INTERP_TRI] = LIFT_TOPO_TRI,
+  [LIFT_INTERP_QUAD] = LIFT_TOPO_QUAD, [LIFT_INTERP_TRI] = LIFT_TOPO_TRI, [LIFT_INTERP_DUAL] = LIFT_TOPO_DUAL,
 };
 
 struct lift_Plan {

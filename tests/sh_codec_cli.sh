@@ -34,7 +34,7 @@ for s in auto linear cubic quintic cc interp-quad; do
   run verify q.ply q_$s.slift
 done
 for s in auto loop interp-tri; do run encode t.ply -o t_$s.slift --scheme $s -q; run verify t.ply t_$s.slift; done
-for s in auto ds; do run encode d.ply -o d_$s.slift --scheme $s -q; run verify d.ply d_$s.slift; done
+for s in auto ds interp-dual; do run encode d.ply -o d_$s.slift --scheme $s -q; run verify d.ply d_$s.slift; done
 
 # decode to every format; integers kept with --int, read back, re-encoded, and still the input mesh
 for ext in ply obj off; do

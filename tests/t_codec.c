@@ -166,7 +166,7 @@ static void shuffle(mesh_Mesh *m, unsigned long long *seed) {
 static const int k_quadSchemes[] = {SL_SCHEME_LINEAR, SL_SCHEME_CUBIC, SL_SCHEME_QUINTIC, SL_SCHEME_CATMULL_CLARK,
                                     SL_SCHEME_INTERP_QUAD, SL_SCHEME_AUTO};
 static const int k_triSchemes[] = {SL_SCHEME_LOOP, SL_SCHEME_INTERP_TRI, SL_SCHEME_AUTO};
-static const int k_dualSchemes[] = {SL_SCHEME_DOO_SABIN, SL_SCHEME_AUTO};
+static const int k_dualSchemes[] = {SL_SCHEME_DOO_SABIN, SL_SCHEME_INTERP_DUAL, SL_SCHEME_AUTO};
 
 /* A scheme this build does not implement must be refused cleanly; skip it then. */
 static int available(const mesh_Mesh *m, int scheme) {

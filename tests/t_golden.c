@@ -35,6 +35,7 @@ static const g_Case k_cases[] = {
   {"two-blobs-tri-loop", LIFT_TOPO_TRI, SL_SCHEME_LOOP, 0},
   {"two-blobs-dual-auto", LIFT_TOPO_DUAL, SL_SCHEME_AUTO, 0},
   {"two-blobs-dual-ds", LIFT_TOPO_DUAL, SL_SCHEME_DOO_SABIN, 0},
+  {"two-blobs-dual-interp", LIFT_TOPO_DUAL, SL_SCHEME_INTERP_DUAL, 0},
 };
 #define N_CASES (sizeof k_cases / sizeof k_cases[0])
 #define G_LEVELS 3

@@ -1,8 +1,11 @@
-/* t_lift_ds.c -- Doo-Sabin integer lifting wavelets (lift/lift_ds.c) on dual hierarchies:
- * exact round trips (random, +-2^24 extremes, smooth data) over closed meshes with face degrees and
- * valences 3..12, L = 1..5; zero-detail synthesis == Doo-Sabin subdivision by an independent oracle;
- * the LDL^T pivots of MATH.md §5 from the scales; small details on Doo-Sabin surfaces; errors; the
- * order-0 entropy of the coefficients. `t_lift_ds --dump` prints a coefficient hash (bit-exactness). */
+/* t_lift_ds.c -- the dual-topology schemes: Doo-Sabin integer lifting wavelets (lift/lift_ds.c) and the
+ * average-interpolating interp-dual (lift/lift_avgdual.c). Both: exact round trips (random, +-2^24
+ * extremes, smooth data) over closed meshes with face degrees and valences 3..12, L = 1..5, also with the
+ * two schemes mixed per level; worst-case input; errors. Doo-Sabin: zero-detail synthesis == Doo-Sabin
+ * subdivision by an independent oracle; the LDL^T pivots of MATH.md §5 from the scales; small details on
+ * Doo-Sabin surfaces; the order-0 entropy. interp-dual: coarse values are the corners' means; the
+ * prediction error on Doo-Sabin surfaces falls with the level as the Neumann series predicts; zero-detail
+ * synthesis against refineZero. `t_lift_ds --dump` prints coefficient hashes (bit-exactness). */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -41,9 +44,10 @@ static void o_doosabin(const lift_Level *lv, const double *X, double *Y) {
 }
 
 
-static int setup(t_Setup *s, const g_Mesh *m, int L) {
-  return lt_setup(s, m, L, LIFT_TOPO_DUAL, LIFT_DOO_SABIN);
+static int setupWith(t_Setup *s, const g_Mesh *m, int L, lift_Scheme sch) {
+  return lt_setup(s, m, L, LIFT_TOPO_DUAL, sch);
 }
+static int setup(t_Setup *s, const g_Mesh *m, int L) { return setupWith(s, m, L, LIFT_DOO_SABIN); }
 
 static double *refineAll(const t_Setup *s, const g_Mesh *m) {
   double *X = malloc(3 * (size_t)s->nFine * sizeof *X), *Y = malloc(3 * (size_t)s->nFine * sizeof *Y);
@@ -61,9 +65,9 @@ static double *refineAll(const t_Setup *s, const g_Mesh *m) {
 
 /* Worst-case input: the analysis is linear up to rounding, so the input that maximizes coefficient i
  * is sign(M_ij) * 2^24, M from impulse responses. Its result must fit (and invert exactly). */
-static void testWorstCase(t_Counts *tc, const g_Mesh *m, int L) {
+static void testWorstCase(t_Counts *tc, const g_Mesh *m, int L, lift_Scheme sch) {
   t_Setup s;
-  if (setup(&s, m, L)) {
+  if (setupWith(&s, m, L, sch)) {
     CHECK(tc, 0);
     return;
   }
@@ -96,13 +100,13 @@ static void testWorstCase(t_Counts *tc, const g_Mesh *m, int L) {
     lift_synthesize(s.plan, x, L);
     CHECK(tc, memcmp(x, in, 3 * (size_t)n * sizeof *x) == 0);
   }
-  printf("worst case %s L=%d: gain %.1f, coefficient 2^%.2f\n", m->name, L, row[at], log2(got));
+  printf("worst case %s %s L=%d: gain %.1f, coefficient 2^%.2f\n", lift_schemeName(sch), m->name, L, row[at], log2(got));
   free(row), free(x), free(in);
   teardown(&s);
 }
 
 #ifndef T_NO_REMESH
-static const lift_Scheme k_presetSchemes[] = {LIFT_DOO_SABIN};
+static const lift_Scheme k_presetSchemes[] = {LIFT_DOO_SABIN, LIFT_INTERP_DUAL};
 #endif
 
 /* ---- tests --------------------------------------------------------------------------------------- */
@@ -115,14 +119,27 @@ static int g_count(g_Mesh *list) {
   return n;
 }
 
-static void testRoundTrips(t_Counts *tc, g_Mesh *meshes, int nm) {
+/* sch = 0: the two dual schemes alternating per level */
+static int setupMixed(t_Setup *s, const g_Mesh *m, int L, lift_Scheme sch) {
+  if (sch) return setupWith(s, m, L, sch);
+  if (setupWith(s, m, L, LIFT_DOO_SABIN)) return -1;
+  lift_Scheme mix[MESH_MAX_LEVELS];
+  for (int k = 0; k < L; k++) mix[k] = (k & 1) ? LIFT_DOO_SABIN : LIFT_INTERP_DUAL;
+  lift_planFree(s->plan);
+  s->plan = NULL;
+  if (lift_planCreate(&s->plan, s->h.lev, L, mix) == LIFT_OK) return 0;
+  mesh_freeHier(&s->h);
+  return -1;
+}
+
+static void testRoundTrips(t_Counts *tc, g_Mesh *meshes, int nm, lift_Scheme sch) {
   unsigned long long seed = 11;
   int32_t maxAbs = 0;
   int runs = 0;
   for (int i = 0; i < nm; i++) {
     for (int L = 1; L <= 5; L++) {
       t_Setup s;
-      if (setup(&s, &meshes[i], L)) {
+      if (setupMixed(&s, &meshes[i], L, sch)) {
         CHECKF(tc, 0, "%s L=%d: no hierarchy/plan", meshes[i].name, L);
         continue;
       }
@@ -153,7 +170,8 @@ static void testRoundTrips(t_Counts *tc, g_Mesh *meshes, int nm) {
       teardown(&s);
     }
   }
-  printf("round trips: %d runs, largest |coefficient| %ld (2^%.2f)\n", runs, (long)maxAbs, log2((double)maxAbs));
+  printf("round trips (%s): %d runs, largest |coefficient| %ld (2^%.2f)\n", sch ? lift_schemeName(sch) : "mixed", runs,
+         (long)maxAbs, log2((double)maxAbs));
 }
 
 static void testRefineZero(t_Counts *tc, g_Mesh *meshes, int nm) {
@@ -279,19 +297,19 @@ static void testSubdivisionSurface(t_Counts *tc, g_Mesh *meshes, int nm) {
   printf("Doo-Sabin surfaces (4 levels, scale 2e6): max |detail| %d, base preview deviation %.1f\n", worstDetail, worstBase);
 }
 
-static void testErrors(t_Counts *tc) {
+static void testErrors(t_Counts *tc, lift_Scheme sch) {
+  const lift_SchemeOps *ops = sch == LIFT_DOO_SABIN ? &lift_opsDooSabin : &lift_opsInterpDual;
   g_Mesh m;
   g_cube(&m);
   mesh_Hier h;
   mesh_Err err = {{0}};
   CHECK(tc, mesh_buildHier(&h, LIFT_TOPO_QUAD, 1, m.nv, m.nf, m.start, m.idx, 1u << 20, &err) == 0);
-  lift_Scheme sch = LIFT_DOO_SABIN;
   lift_Plan *p = NULL;
   CHECK(tc, lift_planCreate(&p, h.lev, 1, &sch) == LIFT_ERR_TOPOLOGY && p == NULL);
   double sf[64], sc[64];
   void *st = NULL;
   for (int i = 0; i < 64; i++) sf[i] = 1;
-  CHECK(tc, lift_opsDooSabin.prepare(&st, &h.lev[0], sf, sc) == LIFT_ERR_TOPOLOGY && st == NULL);
+  CHECK(tc, ops->prepare(&st, &h.lev[0], sf, sc) == LIFT_ERR_TOPOLOGY && st == NULL);
   mesh_freeHier(&h);
   /* faces up to degree 64 are supported, larger ones rejected by prepare */
   g_Mesh *big = calloc(1, sizeof *big);
@@ -309,7 +327,7 @@ static void testErrors(t_Counts *tc) {
   }
   free(big);
   t_Setup s;
-  if (setup(&s, &m, 1) == 0) {
+  if (setupWith(&s, &m, 1, sch) == 0) {
     int32_t *x = calloc(3 * (size_t)s.nFine, sizeof *x);
     x[4] = -LIFT_MAX_COORD - 1;
     CHECK(tc, lift_analyze(s.plan, x) == LIFT_ERR_RANGE);
@@ -344,13 +362,130 @@ static void testEntropy(t_Counts *tc) {
   teardown(&s);
 }
 
-static int dump(void) {
+/* ---- interp-dual ------------------------------------------------------------------------------- */
+/* The mean chain's rounding: e_(i+1) = i/(i+1) e_i + r, |r| <= 1/2, so |g - mean| <= (k+1)/4 - 1/(2k). */
+static void testAvgMeans(t_Counts *tc, g_Mesh *meshes, int nm) {
+  unsigned long long seed = 5;
+  double worst = 0;
+  int bad = 0, checked = 0;
+  for (int i = 0; i < nm; i++) {
+    t_Setup s;
+    if (setupWith(&s, &meshes[i], 2, LIFT_INTERP_DUAL)) {
+      CHECK(tc, 0);
+      continue;
+    }
+    const lift_Level *lv = &s.h.lev[1];
+    size_t n = 3 * (size_t)s.nFine;
+    int32_t *in = malloc(n * sizeof *in), *x = malloc(n * sizeof *x);
+    for (size_t j = 0; j < n; j++) in[j] = (int32_t)(t_rand(&seed) % 2000001) - 1000000;
+    memcpy(x, in, n * sizeof *x);
+    CHECK(tc, lift_analyzeStep(s.plan, 1, x) == LIFT_OK);
+    for (uint32_t v = 0; v < lv->nv; v++) {
+      uint32_t a = lv->vertCorners.start[v], k = lv->vertCorners.start[v + 1] - a;
+      for (int c = 0; c < 3; c++) {
+        double mean = 0;
+        for (uint32_t j = 0; j < k; j++) mean += in[3 * lv->vertCorners.idx[a + j] + c];
+        double e = fabs(x[3 * v + c] - mean / k);
+        worst = fmax(worst, e);
+        bad += e > (k + 1) / 4.0 - 1.0 / (2.0 * k) + 1e-9;
+        checked++;
+      }
+    }
+    free(in), free(x);
+    teardown(&s);
+  }
+  CHECKF(tc, bad == 0 && checked > 0, "interp-dual: %d of %d coarse values off their corners' mean", bad, checked);
+  printf("interp-dual means: %d coarse values, max |value - corners' mean| %.3f\n", checked, worst);
+}
+
+/* On Doo-Sabin surfaces the prediction DS (I + (I - M)) m misses only the (I - M)^2 term, which shrinks
+ * with the level: each finer level's largest detail is at most 0.6 of the previous one (measured: 0.48,
+ * set by the extraordinary vertices of these small bases), and the finest is below 0.4% of the size. */
+static void testAvgSurface(t_Counts *tc, g_Mesh *meshes, int nm) {
+  const int L = 4;
+  double worstRatio = 0;
+  int32_t worstFine = 0;
+  for (int i = 0; i < nm; i++) {
+    t_Setup s;
+    if (setupWith(&s, &meshes[i], L, LIFT_INTERP_DUAL)) {
+      CHECK(tc, 0);
+      continue;
+    }
+    size_t n = 3 * (size_t)s.nFine;
+    double *X = calloc(n, sizeof *X), *Y = calloc(n, sizeof *Y);
+    for (uint32_t j = 0; j < 3 * meshes[i].nv; j++) X[j] = 2000000.0 * meshes[i].pos[j];
+    for (int k = 0; k < L; k++) {
+      o_doosabin(&s.h.lev[k], X, Y);
+      memcpy(X, Y, 3 * (size_t)s.h.nVerts[k + 1] * sizeof *X);
+    }
+    int32_t *x = malloc(n * sizeof *x);
+    for (size_t j = 0; j < n; j++) x[j] = (int32_t)floor(X[j] + 0.5);
+    CHECK(tc, lift_analyze(s.plan, x) == 0);
+    int32_t md[MESH_MAX_LEVELS + 1] = {0};
+    for (int k = 1; k <= L; k++)
+      for (size_t j = 3 * (size_t)s.h.nVerts[k - 1]; j < 3 * (size_t)s.h.nVerts[k]; j++)
+        md[k] = abs(x[j]) > md[k] ? abs(x[j]) : md[k];
+    for (int k = 3; k <= L; k++) {
+      double r = (double)md[k] / (md[k - 1] > 0 ? md[k - 1] : 1);
+      CHECKF(tc, r <= 0.6, "%s: largest detail of level %d is %.2f of level %d's", meshes[i].name, k, r, k - 1);
+      worstRatio = fmax(worstRatio, r);
+    }
+    CHECKF(tc, md[L] <= 8000, "%s: details up to %d at level %d", meshes[i].name, md[L], L);
+    worstFine = md[L] > worstFine ? md[L] : worstFine;
+    free(X), free(Y), free(x);
+    teardown(&s);
+  }
+  printf("interp-dual on Doo-Sabin surfaces (scale 2e6, %d levels): finest |detail| <= %d, level-to-level ratio <= %.3f\n",
+         L, worstFine, worstRatio);
+}
+
+/* Zero details: integer synthesis lands within rounding of refineZero, which keeps each corner mean. */
+static void testAvgRefineZero(t_Counts *tc, g_Mesh *meshes, int nm) {
+  unsigned long long seed = 21;
+  double worst = 0, worstMean = 0;
+  for (int i = 0; i < nm; i++) {
+    t_Setup s;
+    if (setupWith(&s, &meshes[i], 1, LIFT_INTERP_DUAL)) {
+      CHECK(tc, 0);
+      continue;
+    }
+    const lift_Level *lv = &s.h.lev[0];
+    size_t n = 3 * (size_t)s.nFine;
+    int32_t *x = calloc(n, sizeof *x);
+    double *P = calloc(n, sizeof *P);
+    for (size_t j = 0; j < 3 * (size_t)lv->nv; j++) x[j] = (int32_t)(t_rand(&seed) % 200001) - 100000, P[j] = x[j];
+    double *coarse = malloc(3 * (size_t)lv->nv * sizeof *coarse);
+    memcpy(coarse, P, 3 * (size_t)lv->nv * sizeof *coarse);
+    lift_synthesizeStep(s.plan, 0, x);
+    lift_refineZero(s.plan, 0, P);
+    double e = 0;
+    for (size_t j = 0; j < n; j++) e = fmax(e, fabs(P[j] - x[j]));
+    for (uint32_t v = 0; v < lv->nv; v++) {
+      uint32_t a = lv->vertCorners.start[v], k = lv->vertCorners.start[v + 1] - a;
+      for (int c = 0; c < 3; c++) {
+        double mean = 0;
+        for (uint32_t j = 0; j < k; j++) mean += P[3 * lv->vertCorners.idx[a + j] + c] / k;
+        worstMean = fmax(worstMean, fabs(mean - coarse[3 * v + c]));
+      }
+    }
+    /* per corner: the chain's rounding (<= (k+1)/4, k <= 12) plus the predicted difference's (<= 1/2) */
+    CHECKF(tc, e <= 4.0, "%s: zero-detail synthesis %.2f off refineZero", meshes[i].name, e);
+    CHECKF(tc, worstMean < 1e-6, "%s: refineZero moved a corner mean by %g", meshes[i].name, worstMean);
+    worst = fmax(worst, e);
+    free(x), free(P), free(coarse);
+    teardown(&s);
+  }
+  printf("interp-dual zero details: integer synthesis within %.2f of refineZero; corner means kept to %.1e\n", worst,
+         worstMean);
+}
+
+static int dumpScheme(lift_Scheme sch) {
   g_Mesh *meshes = malloc(40 * sizeof *meshes);
   int nm = g_count(meshes);
   unsigned long long seed = 99, hash = 1469598103934665603ULL;
   for (int i = 0; i < nm; i++) {
     t_Setup s;
-    if (setup(&s, &meshes[i], 3)) return 1;
+    if (setupWith(&s, &meshes[i], 3, sch)) return 1;
     size_t n = 3 * (size_t)s.nFine;
     int32_t *x = malloc(n * sizeof *x);
     for (size_t j = 0; j < n; j++) x[j] = (int32_t)(t_rand(&seed) % 200001) - 100000;
@@ -377,27 +512,35 @@ static int dump(void) {
     teardown(&s);
   }
   free(meshes);
-  printf("ds %016llx\n", hash);
+  printf("%s %016llx\n", lift_schemeName(sch), hash);
   return 0;
 }
+static int dump(void) { return dumpScheme(LIFT_DOO_SABIN) || dumpScheme(LIFT_INTERP_DUAL); }
 
 int main(int argc, char **argv) {
   if (argc > 1 && strcmp(argv[1], "--dump") == 0) return dump();
   t_Counts tc = {0, 0};
   g_Mesh *meshes = malloc(40 * sizeof *meshes);
   int nm = g_count(meshes);
-  testRoundTrips(&tc, meshes, nm);
+  static const lift_Scheme dual[2] = {LIFT_DOO_SABIN, LIFT_INTERP_DUAL};
+  testRoundTrips(&tc, meshes, nm, 0); /* mixed per level */
+  for (int d = 0; d < 2; d++) {
+    testRoundTrips(&tc, meshes, nm, dual[d]);
+    g_Mesh *w = malloc(sizeof *w);
+    g_bipyramid(w, 12, 0);
+    testWorstCase(&tc, w, 2, dual[d]);
+    g_cube(w);
+    testWorstCase(&tc, w, 4, dual[d]);
+    free(w);
+    testErrors(&tc, dual[d]);
+  }
   testRefineZero(&tc, meshes, nm);
   testPivots(&tc);
   testSubdivisionSurface(&tc, meshes, nm);
-  g_Mesh *w = malloc(sizeof *w);
-  g_bipyramid(w, 12, 0);
-  testWorstCase(&tc, w, 2);
-  g_cube(w);
-  testWorstCase(&tc, w, 4);
-  free(w);
-  testErrors(&tc);
   testEntropy(&tc);
+  testAvgMeans(&tc, meshes, nm);
+  testAvgSurface(&tc, meshes, nm);
+  testAvgRefineZero(&tc, meshes, nm);
 #ifndef T_NO_REMESH
   lt_testPreset(&tc, LIFT_TOPO_DUAL, "dual", k_presetSchemes, (int)(sizeof k_presetSchemes / sizeof *k_presetSchemes));
 #endif

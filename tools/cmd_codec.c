@@ -227,7 +227,7 @@ static void printEncodeInfo(FILE *f, const sl_encodeInfo *in, uint32_t nv) {
 
 static int parseScheme(const char *cmd, const char *s, int *out) {
   int v = sl_schemeFromName(s);
-  if (v < 0) return cli_fail(cmd, "unknown scheme '%s' (auto, linear, cubic, quintic, loop, cc, ds, interp-quad, interp-tri)", s);
+  if (v < 0) return cli_fail(cmd, "unknown scheme '%s' (auto, linear, cubic, quintic, loop, cc, ds, interp-quad, interp-tri, interp-dual)", s);
   *out = v;
   return 0;
 }
@@ -245,7 +245,8 @@ static void encodeUsage(FILE *f) {
   fprintf(f, "usage: sublift encode IN.{ply,obj,off} -o OUT.slift [options]\n\n"
              "Detect the subdivision hierarchy of IN and compress it losslessly.\n"
              "  --scheme S     auto (default: per level, whatever codes smallest), linear, cubic, quintic,\n"
-             "                 cc (Catmull-Clark), interp-quad (quad); loop, interp-tri (triangles); ds (dual)\n"
+             "                 cc (Catmull-Clark), interp-quad (quad); loop, interp-tri (triangles);\n"
+             "                 ds (Doo-Sabin), interp-dual (dual)\n"
              "  --topology T   quad, tri, dual or any (default: the topology with most levels)\n"
              "  --levels N     use at most N levels (default %d)\n"
              "  --bits Q       quantize float input to Q bits over its bounding box\n"
@@ -504,8 +505,7 @@ int cmd_demo(int argc, char **argv) {
   }
   int topo = scheme == SL_SCHEME_AUTO ? SL_TOPO_QUAD : 0;
   if (!topo) {
-    const char *nm = sl_schemeName(scheme);
-    topo = !strcmp(nm, "loop") || !strcmp(nm, "interp-tri") ? SL_TOPO_TRI : !strcmp(nm, "ds") ? SL_TOPO_DUAL : SL_TOPO_QUAD;
+    topo = sl_topologyOfScheme(scheme);
   }
   mesh_Mesh m;
   mesh_Err err = {{0}};

@@ -10,7 +10,8 @@
 #include "sublift.h"
 
 static const int k_fzfTopo[] = {0, SL_TOPO_QUAD, SL_TOPO_QUAD, SL_TOPO_QUAD, SL_TOPO_TRI, SL_TOPO_QUAD, SL_TOPO_DUAL,
-                                SL_TOPO_QUAD, SL_TOPO_TRI};
+                                SL_TOPO_QUAD, SL_TOPO_TRI, SL_TOPO_DUAL};
+#define FZF_SCHEMES ((int)(sizeof k_fzfTopo / sizeof k_fzfTopo[0]))
 
 static int fzf_same(const sl_frameInfo *a, const sl_frameInfo *b) { /* field by field: the struct has padding */
   return a->formatVersion == b->formatVersion && a->topology == b->topology && a->levels == b->levels &&
@@ -35,7 +36,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   FZ_REQUIRE(fi.topology >= SL_TOPO_QUAD && fi.topology <= SL_TOPO_DUAL, "topology %u", fi.topology);
   for (uint32_t k = 0; k < fi.levels; k++) {
     int sc = fi.scheme[k];
-    FZ_REQUIRE(sc >= 1 && sc <= 8 && k_fzfTopo[sc] == (int)fi.topology, "scheme %d on topology %u", sc, fi.topology);
+    FZ_REQUIRE(sc >= 1 && sc < FZF_SCHEMES && k_fzfTopo[sc] == (int)fi.topology, "scheme %d on topology %u", sc, fi.topology);
     FZ_REQUIRE(sl_schemeName(sc) != NULL, "scheme name");
   }
   for (uint32_t k = 0; k <= fi.levels; k++) {

@@ -39,7 +39,7 @@ static int fzr_base(mesh_Mesh *b, int shape, int param) {
 static const int k_fzrQuad[] = {SL_SCHEME_AUTO, SL_SCHEME_LINEAR, SL_SCHEME_CUBIC, SL_SCHEME_QUINTIC,
                                 SL_SCHEME_CATMULL_CLARK, SL_SCHEME_INTERP_QUAD};
 static const int k_fzrTri[] = {SL_SCHEME_AUTO, SL_SCHEME_LOOP, SL_SCHEME_INTERP_TRI};
-static const int k_fzrDual[] = {SL_SCHEME_AUTO, SL_SCHEME_DOO_SABIN};
+static const int k_fzrDual[] = {SL_SCHEME_AUTO, SL_SCHEME_DOO_SABIN, SL_SCHEME_INTERP_DUAL};
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
@@ -54,7 +54,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   size_t nraw = size - 4;
   if (topo == LIFT_TOPO_DUAL && shape == 5) topo = LIFT_TOPO_QUAD; /* Doo-Sabin needs a closed base */
   const int *list = topo == LIFT_TOPO_QUAD ? k_fzrQuad : topo == LIFT_TOPO_TRI ? k_fzrTri : k_fzrDual;
-  int nlist = topo == LIFT_TOPO_QUAD ? 6 : topo == LIFT_TOPO_TRI ? 3 : 2;
+  int nlist = topo == LIFT_TOPO_QUAD ? 6 : topo == LIFT_TOPO_TRI ? 3 : 3;
   int scheme = list[data[2] % nlist];
 
   mesh_Mesh b0, base;
