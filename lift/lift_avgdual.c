@@ -9,87 +9,43 @@
  *   2. Predict, from the coarse means m only: every corner gets a predicted position P_i, and the same
  *      chain of differences applied to P gives the predicted d_i, which is subtracted.
  * The prediction: if the fine level is the Doo-Sabin refinement of coarse vertices x, then m = M x (M: the
- * mean of v's Doo-Sabin corner rules) and corner (v, f) = DS_f x. So P = DS_f R m with R = I + (I - M), the
- * first Neumann term of M^-1: exact on Doo-Sabin data up to (I - M)^2, which is small on smooth data, and
- * it never amplifies the (high-frequency) rounding noise of m by more than 3. The means are smoother than
- * any subset of the fine vertices, which is what beats the Doo-Sabin wavelet on dense, noise-bound levels.
- * Integers: each corner's row of DS_f R is a plan-time fixed-point stencil over the coarse slots (units
- * 2^-AD_FRAC, about 16 terms on a regular grid); docs/SCHEMES.md §9 gives the exact arithmetic. */
+ * mean of v's Doo-Sabin corner rules) and corner (v, f) = DS_f x. So the scheme estimates the control
+ * points as xh = (I + (I - M)) m, the first Neumann term of M^-1 (exact on Doo-Sabin data up to (I - M)^2,
+ * small on smooth data, and it never amplifies the high-frequency rounding noise of m by more than 3), and
+ * predicts P = DS_f xh. The means are smoother than any subset of the fine vertices, which is what beats the
+ * Doo-Sabin wavelet on dense, noise-bound levels.
+ * Integers (docs/SCHEMES.md §9): M rows and Doo-Sabin weights are Q14 constants; xh is evaluated per vertex
+ * for the distinct corners of its faces (9 on a regular grid), rounded to Q6, and P to Q12. */
 #include <math.h>
 #include <stdlib.h>
 
 #include "lift_impl.h"
 
-#define AD_FRAC 14       /* fraction bits of the offset weights */
-#define AD_ORDER 1       /* order of the Neumann series for the inverse of the mean operator (see top) */
-#define AD_MAX_DEGREE 64 /* largest face degree (as Doo-Sabin's) */
-/* sum of |weights| of a corner's row: M is a mean of convex combinations, so |I - M| < 2 in the max norm and
- * the order-1 series I + (I - M) is below 3 (a Doo-Sabin row adds no norm); plus rounding */
-#define AD_ROW_LIMIT ((int64_t)4 << AD_FRAC)
+#define AD_MAX_DEGREE 64  /* largest face degree (as Doo-Sabin's) */
+#define AD_MAX_FACEVERTS 512 /* distinct vertices of one vertex's faces; more: the plan is refused */
 
 typedef struct {
-  uint32_t nv;
-  uint32_t *start;  /* per vertCorners entry (nFine + 1): range of its offset terms */
-  uint32_t *src;    /* coarse slot of each term */
-  int32_t *w;       /* weight of each term, in units of 2^-AD_FRAC */
+  uint32_t *mStart, *mSrc; /* per coarse vertex: its mean rule M (coarse slots, Q14 weights mW) */
+  int32_t *mW;
+  uint32_t *uStart, *uList; /* per coarse vertex v: the distinct vertices of v's faces, first seen first */
+  uint32_t *cStart;         /* per vertCorners entry: its Doo-Sabin terms (cPos: index into v's uList) */
+  uint16_t *cPos;
+  int32_t *cW;              /* Q14 Doo-Sabin weights */
 } ad_State;
 
 static void ad_free(void *state) {
   ad_State *s = state;
   if (!s) return;
-  free(s->start);
-  free(s->src);
-  free(s->w);
+  free(s->mStart), free(s->mSrc), free(s->mW);
+  free(s->uStart), free(s->uList);
+  free(s->cStart), free(s->cPos), free(s->cW);
   free(s);
 }
 
 /* R(a / d) = floor(a / d + 1/2) for d > 0. */
 static inline int64_t ad_roundDiv(int64_t a, int64_t d) { return lift_floorDiv(2 * a + d, 2 * d); }
-
-/* Sparse rows over the coarse vertices, built in double at plan time. */
-typedef struct {
-  uint32_t *start, *idx;
-  double *w;
-} ad_Rows;
-static void ad_rowsFree(ad_Rows *r) { free(r->start), free(r->idx), free(r->w); }
-
-/* Dense accumulator with a touched list: sums sparse rows into one. */
-typedef struct {
-  double *acc;
-  uint32_t *touched, n;
-  uint8_t *on;
-} ad_Acc;
-static void ad_add(ad_Acc *a, uint32_t u, double w) {
-  if (!a->on[u]) a->on[u] = 1, a->acc[u] = 0, a->touched[a->n++] = u;
-  a->acc[u] += w;
-}
-static void ad_addRow(ad_Acc *a, const ad_Rows *r, uint32_t u, double w) {
-  for (uint32_t t = r->start[u]; t < r->start[u + 1]; t++) ad_add(a, r->idx[t], w * r->w[t]);
-}
-
-/* Append row r = the accumulator's current content (then cleared) to rows, row count *n. */
-static int ad_pushRow(ad_Rows *rows, uint32_t *n, size_t *cap, ad_Acc *a) {
-  size_t at = rows->start[*n];
-  if (at + a->n > *cap) {
-    size_t c = 2 * (at + a->n) + 64;
-    uint32_t *i2 = realloc(rows->idx, c * sizeof *i2);
-    if (i2) rows->idx = i2;
-    double *w2 = realloc(rows->w, c * sizeof *w2);
-    if (w2) rows->w = w2;
-    if (!i2 || !w2) return 0;
-    *cap = c;
-  }
-  for (uint32_t t = 0; t < a->n; t++) {
-    uint32_t u = a->touched[t];
-    rows->idx[at + t] = u, rows->w[at + t] = a->acc[u], a->on[u] = 0;
-  }
-  rows->start[++*n] = (uint32_t)(at + a->n);
-  a->n = 0;
-  return 1;
-}
-
-/* Doo-Sabin weight of corner position pu for the child at position pv of an n-gon. */
-static double ad_dsWeight(const double *a, uint32_t n, uint32_t pv, uint32_t pu) { return a[(pu + n - pv) % n]; }
+/* Q14(w) = floor(fl(fl(w * 2^14) + 0.5)). */
+static inline int32_t ad_q14(double w) { return (int32_t)floor(w * 16384.0 + 0.5); }
 
 static int ad_prepare(void **state, const lift_Level *lv, double *sigmaFine, double *sigmaCoarse) {
   *state = NULL;
@@ -98,12 +54,14 @@ static int ad_prepare(void **state, const lift_Level *lv, double *sigmaFine, dou
       lv->vertCorners.start[lv->nv] != lv->nFine)
     return LIFT_ERR_TOPOLOGY;
   const uint32_t nFine = lv->nFine, nv = lv->nv;
+  size_t sq = 0; /* sum of squared face degrees: the terms of M and of the corner rules */
   for (uint32_t f = 0; f < lv->nf; f++) {
     uint32_t n = lv->faceCorners.start[f + 1] - lv->faceCorners.start[f];
     if (n < 3 || n > AD_MAX_DEGREE || lv->faceVerts.start[f + 1] - lv->faceVerts.start[f] != n)
       return LIFT_ERR_TOPOLOGY;
     for (uint32_t i = lv->faceVerts.start[f]; i < lv->faceVerts.start[f + 1]; i++)
       if (lv->faceVerts.idx[i] >= nv) return LIFT_ERR_TOPOLOGY;
+    sq += (size_t)n * n;
   }
   for (uint32_t v = 0; v < nv; v++) {
     uint32_t a = lv->vertCorners.start[v], k = lv->vertCorners.start[v + 1] - a;
@@ -112,17 +70,22 @@ static int ad_prepare(void **state, const lift_Level *lv, double *sigmaFine, dou
   int rc = LIFT_ERR_MEMORY;
   ad_State *st = calloc(1, sizeof *st);
   uint32_t *cf = malloc(((size_t)nFine + 1) * sizeof *cf), *cp = malloc(((size_t)nFine + 1) * sizeof *cp);
-  ad_Acc acc = {calloc((size_t)nv + 1, sizeof(double)), malloc(((size_t)nv + 1) * sizeof(uint32_t)), 0,
-                calloc((size_t)nv + 1, 1)};
-  ad_Rows M = {calloc((size_t)nv + 1, sizeof(uint32_t)), NULL, NULL}, R[2] = {{0}};
-  size_t capM = 0, capR[2] = {0, 0}, capS = 0;
-  for (int i = 0; i < 2; i++) R[i].start = calloc((size_t)nv + 1, sizeof(uint32_t));
+  double *acc = calloc((size_t)nv + 1, sizeof *acc);
+  int32_t *at = malloc(((size_t)nv + 1) * sizeof *at); /* position of a vertex in the row being built, or -1 */
+  double (*dsw)[AD_MAX_DEGREE] = calloc(AD_MAX_DEGREE + 1, sizeof *dsw); /* Doo-Sabin weights per degree */
+  uint8_t have[AD_MAX_DEGREE + 1] = {0};
   if (st) {
-    st->nv = nv;
-    st->start = calloc((size_t)nFine + 1, sizeof *st->start);
+    st->mStart = malloc(((size_t)nv + 1) * sizeof *st->mStart);
+    st->mSrc = malloc((sq + 1) * sizeof *st->mSrc);
+    st->mW = malloc((sq + 1) * sizeof *st->mW);
+    st->uStart = malloc(((size_t)nv + 1) * sizeof *st->uStart);
+    st->uList = malloc((sq + 1) * sizeof *st->uList);
+    st->cStart = malloc(((size_t)nFine + 1) * sizeof *st->cStart);
+    st->cPos = malloc((sq + 1) * sizeof *st->cPos);
+    st->cW = malloc((sq + 1) * sizeof *st->cW);
   }
-  if (!st || !cf || !cp || !acc.acc || !acc.touched || !acc.on || !M.start || !R[0].start || !R[1].start ||
-      !st->start)
+  if (!st || !cf || !cp || !acc || !at || !dsw || !st->mStart || !st->mSrc || !st->mW || !st->uStart ||
+      !st->uList || !st->cStart || !st->cPos || !st->cW)
     goto fail;
   rc = LIFT_ERR_TOPOLOGY;
   /* face and position of every corner slot */
@@ -135,73 +98,40 @@ static int ad_prepare(void **state, const lift_Level *lv, double *sigmaFine, dou
     }
   for (uint32_t s = 0; s < nFine; s++)
     if (cf[s] == LIFT_NONE) goto fail;
-  rc = LIFT_ERR_MEMORY;
-  double a[AD_MAX_DEGREE];
-  /* M: the mean of v's Doo-Sabin corners as a combination of the coarse vertices */
-  uint32_t rows = 0;
+  for (uint32_t u = 0; u < nv; u++) at[u] = -1;
+  /* per vertex: the mean rule M[v] (doubles summed in corner-then-face order, then Q14) and the list of the
+   * distinct vertices of its faces, which is also the order in which M[v] meets its terms */
+  uint32_t nm = 0, nu = 0, nc = 0;
   for (uint32_t v = 0; v < nv; v++) {
-    uint32_t b = lv->vertCorners.start[v], k = lv->vertCorners.start[v + 1] - b;
+    uint32_t b = lv->vertCorners.start[v], k = lv->vertCorners.start[v + 1] - b, u0 = nu;
+    st->mStart[v] = nm, st->uStart[v] = nu;
     for (uint32_t j = 0; j < k; j++) {
       uint32_t s = lv->vertCorners.idx[b + j], f = cf[s], n = lv->faceVerts.start[f + 1] - lv->faceVerts.start[f];
       const uint32_t *fv = lv->faceVerts.idx + lv->faceVerts.start[f];
-      lift_dooSabinWeights((int)n, a);
-      for (uint32_t i = 0; i < n; i++) ad_add(&acc, fv[i], ad_dsWeight(a, n, cp[s], i) / (double)k);
+      if (!have[n]) lift_dooSabinWeights((int)n, dsw[n]), have[n] = 1;
+      st->cStart[b + j] = nc;
+      for (uint32_t i = 0; i < n; i++) {
+        uint32_t u = fv[i];
+        if (at[u] < 0) {
+          if (nu - u0 >= AD_MAX_FACEVERTS) goto fail;
+          at[u] = (int32_t)(nu - u0), st->uList[nu++] = u, acc[u] = 0;
+        }
+        double w = dsw[n][(i + n - cp[s]) % n];
+        acc[u] += w / (double)k;
+        st->cPos[nc] = (uint16_t)at[u], st->cW[nc] = ad_q14(w), nc++;
+      }
     }
-    if (!ad_pushRow(&M, &rows, &capM, &acc)) goto fail;
-  }
-  /* R ~ M^-1 by a Neumann series: R_0 = I, R_t = I + (I - M) R_(t-1) */
-  int cur = 0;
-  rows = 0;
-  for (uint32_t u = 0; u < nv; u++) {
-    ad_add(&acc, u, 1.0);
-    if (!ad_pushRow(&R[0], &rows, &capR[0], &acc)) goto fail;
-  }
-  for (int t = 1; t <= AD_ORDER; t++) {
-    int nx = 1 - cur;
-    rows = 0;
-    for (uint32_t u = 0; u < nv; u++) {
-      ad_add(&acc, u, 1.0);
-      ad_addRow(&acc, &R[cur], u, 1.0);
-      for (uint32_t q = M.start[u]; q < M.start[u + 1]; q++) ad_addRow(&acc, &R[cur], M.idx[q], -M.w[q]);
-      if (!ad_pushRow(&R[nx], &rows, &capR[nx], &acc)) goto fail;
-    }
-    cur = nx;
-  }
-  /* corner (v, f): the Doo-Sabin rule of f applied to the estimated coarse vertices R m */
-  ad_Rows S = {st->start, NULL, NULL};
-  rows = 0;
-  for (uint32_t v = 0; v < nv; v++) {
-    uint32_t b = lv->vertCorners.start[v], k = lv->vertCorners.start[v + 1] - b;
-    for (uint32_t j = 0; j < k; j++) {
-      uint32_t s = lv->vertCorners.idx[b + j], f = cf[s], n = lv->faceVerts.start[f + 1] - lv->faceVerts.start[f];
-      const uint32_t *fv = lv->faceVerts.idx + lv->faceVerts.start[f];
-      lift_dooSabinWeights((int)n, a);
-      for (uint32_t i = 0; i < n; i++) ad_addRow(&acc, &R[cur], fv[i], ad_dsWeight(a, n, cp[s], i));
-      /* rows are numbered by vertCorners entry, which is b + j: the loops visit them in that order */
-      if (!ad_pushRow(&S, &rows, &capS, &acc)) { st->src = S.idx, st->w = NULL, free(S.w); goto fail; }
-    }
-  }
-  /* fixed point; terms that round to zero are dropped */
-  st->src = S.idx;
-  st->w = malloc(((size_t)S.start[nFine] + 1) * sizeof *st->w);
-  if (!st->w) { free(S.w); goto fail; }
-  uint32_t at = 0;
-  rc = LIFT_ERR_RANGE;
-  for (uint32_t e = 0; e < nFine; e++) {
-    uint32_t from = S.start[e];
     int64_t l1 = 0;
-    st->start[e] = at;
-    for (uint32_t t = from; t < S.start[e + 1]; t++) {
-      double x = floor(S.w[t] * (double)(1 << AD_FRAC) + 0.5);
-      if (x == 0) continue;
-      if (!(x > -(double)AD_ROW_LIMIT && x < (double)AD_ROW_LIMIT)) { free(S.w); goto fail; }
-      st->src[at] = S.idx[t], st->w[at] = (int32_t)x, at++;
-      l1 += x < 0 ? -(int64_t)x : (int64_t)x;
+    for (uint32_t t = u0; t < nu; t++) {
+      uint32_t u = st->uList[t];
+      int32_t q = ad_q14(acc[u]);
+      at[u] = -1;
+      if (q) st->mSrc[nm] = u, st->mW[nm] = q, nm++, l1 += q;
     }
-    if (l1 > AD_ROW_LIMIT) { free(S.w); goto fail; }
+    /* the weights are positive and sum to 1: a larger sum can only come from corrupt tables */
+    if (l1 > 2 * 16384) { rc = LIFT_ERR_RANGE; goto fail; }
   }
-  st->start[nFine] = at;
-  free(S.w);
+  st->mStart[nv] = nm, st->uStart[nv] = nu, st->cStart[nFine] = nc;
   /* stored coarse values are means of the corners' stored values: their scale is the corners' mean scale */
   for (uint32_t v = 0; v < nv; v++) {
     uint32_t b = lv->vertCorners.start[v], e = lv->vertCorners.start[v + 1];
@@ -213,38 +143,67 @@ static int ad_prepare(void **state, const lift_Level *lv, double *sigmaFine, dou
   *state = st;
   st = NULL;
 fail:
-  free(cf), free(cp), free(acc.acc), free(acc.touched), free(acc.on);
-  ad_rowsFree(&M), ad_rowsFree(&R[0]), ad_rowsFree(&R[1]);
+  free(cf), free(cp), free(acc), free(at), free(dsw);
   ad_free(st);
   return rc;
 }
 
-/* Predictions P of v's k corners (units 2^-AD_FRAC), per axis, from the coarse values in xyz[0, 3 nv).
- * |m| < 2^31 and a row's |weights| sum to at most AD_ROW_LIMIT: |P| < 2^(33 + AD_FRAC) = 2^47, so the chain
- * below (i <= LIFT_MAX_ROW = 2^10) stays under 2^59. */
-static void ad_offsets(const ad_State *st, const lift_Level *lv, uint32_t v, const int32_t *xyz, int64_t *q) {
-  uint32_t a = lv->vertCorners.start[v], k = lv->vertCorners.start[v + 1] - a;
-  for (uint32_t j = 0; j < k; j++) {
-    uint32_t e = a + j;
-    int64_t s[3] = {0, 0, 0};
-    for (uint32_t t = st->start[e]; t < st->start[e + 1]; t++) {
-      const int32_t *x = xyz + 3 * (size_t)st->src[t];
-      int64_t w = st->w[t];
-      s[0] += w * x[0], s[1] += w * x[1], s[2] += w * x[2];
+/* Predictions P (Q12) of v's k corners, per axis, from the coarse values in xyz[0, 3 nv):
+ * xh[u] = R_8(2^15 m[u] - sum M[u] m) (Q6), P_j = R_8(sum of corner j's Q14 Doo-Sabin weights times xh).
+ * Bounds: |m| < 2^31 and M's Q14 weights sum to at most 2^15 (prepare checks), so the sum is below 2^47 and
+ * |xh| < 2^39; the Q14 Doo-Sabin weights sum to 2^14 + 32 at most, so |P| < 2^46 and the chain below
+ * (i <= 2^10) stays under 2^58. */
+static void ad_predict(const ad_State *st, const lift_Level *lv, uint32_t v, const int32_t *xyz, int64_t *xh,
+                       int64_t *p) {
+  const uint32_t u0 = st->uStart[v], nu = st->uStart[v + 1] - u0;
+  for (uint32_t q = 0; q < nu; q++) {
+    const uint32_t u = st->uList[u0 + q];
+    int64_t s0 = (int64_t)xyz[3 * (size_t)u] * 32768, s1 = (int64_t)xyz[3 * (size_t)u + 1] * 32768,
+            s2 = (int64_t)xyz[3 * (size_t)u + 2] * 32768;
+    for (uint32_t t = st->mStart[u]; t < st->mStart[u + 1]; t++) {
+      const int32_t *x = xyz + 3 * (size_t)st->mSrc[t];
+      const int64_t w = st->mW[t];
+      s0 -= w * x[0], s1 -= w * x[1], s2 -= w * x[2];
     }
-    for (int c = 0; c < 3; c++) q[3 * j + c] = s[c];
+    xh[3 * q] = lift_roundShift(s0, 8), xh[3 * q + 1] = lift_roundShift(s1, 8), xh[3 * q + 2] = lift_roundShift(s2, 8);
+  }
+  const uint32_t a = lv->vertCorners.start[v], k = lv->vertCorners.start[v + 1] - a;
+  for (uint32_t j = 0; j < k; j++) {
+    int64_t s0 = 0, s1 = 0, s2 = 0;
+    for (uint32_t t = st->cStart[a + j]; t < st->cStart[a + j + 1]; t++) {
+      const int64_t *x = xh + 3 * (size_t)st->cPos[t], w = st->cW[t];
+      s0 += w * x[0], s1 += w * x[1], s2 += w * x[2];
+    }
+    p[3 * j] = lift_roundShift(s0, 8), p[3 * j + 1] = lift_roundShift(s1, 8), p[3 * j + 2] = lift_roundShift(s2, 8);
   }
 }
 
-/* Predicted differences of the mean chain: pd_i = R((i P_i - sum_{j<i} P_j) / (i 2^AD_FRAC)), per axis. */
-static inline int64_t ad_predDiff(const int64_t *q, uint32_t i, int c, int64_t *prefix) {
-  int64_t pd = ad_roundDiv((int64_t)i * q[3 * i + c] - prefix[c], (int64_t)i << AD_FRAC);
-  prefix[c] += q[3 * i + c];
+/* Predicted differences of the mean chain: pd_i = R((i P_i - sum_{j<i} P_j) / (i 2^12)), per axis. */
+static inline int64_t ad_predDiff(const int64_t *p, uint32_t i, int c, int64_t *prefix) {
+  int64_t pd = ad_roundDiv((int64_t)i * p[3 * i + c] - prefix[c], (int64_t)i << 12);
+  prefix[c] += p[3 * i + c];
   return pd;
 }
 
+/* Adds sign * pd_i to v's detail slots. */
+static int ad_applyPrediction(const ad_State *st, const lift_Level *lv, int32_t *xyz, int sign) {
+  int ovf = 0;
+  int64_t xh[3 * AD_MAX_FACEVERTS], p[3 * LIFT_MAX_ROW];
+  for (uint32_t v = 0; v < lv->nv; v++) {
+    const uint32_t *cs = lv->vertCorners.idx + lv->vertCorners.start[v];
+    uint32_t k = lv->vertCorners.start[v + 1] - lv->vertCorners.start[v];
+    ad_predict(st, lv, v, xyz, xh, p);
+    int64_t prefix[3] = {p[0], p[1], p[2]};
+    for (uint32_t i = 1; i < k; i++)
+      for (int c = 0; c < 3; c++) {
+        int64_t pd = ad_predDiff(p, i, c, prefix);
+        xyz[3 * (size_t)cs[i] + c] = lift_store(xyz[3 * (size_t)cs[i] + c] + sign * pd, &ovf);
+      }
+  }
+  return ovf;
+}
+
 static int ad_fwd(const void *state, const lift_Level *lv, int32_t *xyz) {
-  const ad_State *st = state;
   int ovf = 0;
   /* 1. mean chain: reads and writes only v's own corners */
   for (uint32_t v = 0; v < lv->nv; v++) {
@@ -262,36 +221,12 @@ static int ad_fwd(const void *state, const lift_Level *lv, int32_t *xyz) {
   }
   if (ovf) return ovf;
   /* 2. predict: reads the coarse slots, writes only detail slots */
-  int64_t q[3 * LIFT_MAX_ROW];
-  for (uint32_t v = 0; v < lv->nv; v++) {
-    const uint32_t *cs = lv->vertCorners.idx + lv->vertCorners.start[v];
-    uint32_t k = lv->vertCorners.start[v + 1] - lv->vertCorners.start[v];
-    ad_offsets(st, lv, v, xyz, q);
-    int64_t prefix[3] = {q[0], q[1], q[2]};
-    for (uint32_t i = 1; i < k; i++)
-      for (int c = 0; c < 3; c++) {
-        int64_t pd = ad_predDiff(q, i, c, prefix);
-        xyz[3 * (size_t)cs[i] + c] = lift_store(xyz[3 * (size_t)cs[i] + c] - pd, &ovf);
-      }
-  }
-  return ovf;
+  return ad_applyPrediction(state, lv, xyz, -1);
 }
 
 static void ad_inv(const void *state, const lift_Level *lv, int32_t *xyz) {
-  const ad_State *st = state;
   int ovf = 0; /* a valid stream never overflows; a corrupt one wraps (lift_store) */
-  int64_t q[3 * LIFT_MAX_ROW];
-  for (uint32_t v = 0; v < lv->nv; v++) {
-    const uint32_t *cs = lv->vertCorners.idx + lv->vertCorners.start[v];
-    uint32_t k = lv->vertCorners.start[v + 1] - lv->vertCorners.start[v];
-    ad_offsets(st, lv, v, xyz, q);
-    int64_t prefix[3] = {q[0], q[1], q[2]};
-    for (uint32_t i = 1; i < k; i++)
-      for (int c = 0; c < 3; c++) {
-        int64_t pd = ad_predDiff(q, i, c, prefix);
-        xyz[3 * (size_t)cs[i] + c] = lift_store(xyz[3 * (size_t)cs[i] + c] + pd, &ovf);
-      }
-  }
+  ad_applyPrediction(state, lv, xyz, 1);
   for (uint32_t v = 0; v < lv->nv; v++) {
     const uint32_t *cs = lv->vertCorners.idx + lv->vertCorners.start[v];
     uint32_t k = lv->vertCorners.start[v + 1] - lv->vertCorners.start[v];
@@ -307,24 +242,31 @@ static void ad_inv(const void *state, const lift_Level *lv, int32_t *xyz) {
   }
 }
 
-/* Zero details in floating point: corner i = m[v] + P_i - mean(P) (the corners' mean stays m[v]). The other corners first (they read only
- * coarse slots), then the designated one, from the mean. */
+/* Zero details in floating point: corner j = m[v] + P_j - mean(P) (the corners' mean stays m[v]). The other
+ * corners first (they read only coarse slots), then the designated one, from the mean. */
 static void ad_refineZero(const void *state, const lift_Level *lv, double *pos) {
   const ad_State *st = state;
+  double xh[3 * AD_MAX_FACEVERTS];
   for (uint32_t v = 0; v < lv->nv; v++) {
-    uint32_t a = lv->vertCorners.start[v], k = lv->vertCorners.start[v + 1] - a;
+    const uint32_t u0 = st->uStart[v], nu = st->uStart[v + 1] - u0;
+    for (uint32_t q = 0; q < nu; q++) {
+      const uint32_t u = st->uList[u0 + q];
+      for (int c = 0; c < 3; c++) {
+        double s = 2.0 * pos[3 * (size_t)u + c];
+        for (uint32_t t = st->mStart[u]; t < st->mStart[u + 1]; t++) s -= st->mW[t] / 16384.0 * pos[3 * (size_t)st->mSrc[t] + c];
+        xh[3 * q + c] = s;
+      }
+    }
+    const uint32_t a = lv->vertCorners.start[v], k = lv->vertCorners.start[v + 1] - a;
     double mean[3] = {0, 0, 0};
     for (int pass = 0; pass < 2; pass++)
-      for (uint32_t j = 0; j < k; j++) {
-        uint32_t e = a + j, s = lv->vertCorners.idx[e];
+      for (uint32_t j = 0; j < k; j++)
         for (int c = 0; c < 3; c++) {
-          double sum = 0;
-          for (uint32_t t = st->start[e]; t < st->start[e + 1]; t++) sum += st->w[t] * pos[3 * (size_t)st->src[t] + c];
-          double qv = sum / (double)(1 << AD_FRAC);
-          if (!pass) mean[c] += qv / (double)k;
-          else if (j > 0) pos[3 * (size_t)s + c] = pos[3 * (size_t)v + c] + qv - mean[c];
+          double p = 0;
+          for (uint32_t t = st->cStart[a + j]; t < st->cStart[a + j + 1]; t++) p += st->cW[t] / 16384.0 * xh[3 * st->cPos[t] + c];
+          if (!pass) mean[c] += p / (double)k;
+          else if (j > 0) pos[3 * (size_t)lv->vertCorners.idx[a + j] + c] = pos[3 * (size_t)v + c] + p - mean[c];
         }
-      }
   }
   for (uint32_t v = 0; v < lv->nv; v++) {
     uint32_t a = lv->vertCorners.start[v], k = lv->vertCorners.start[v + 1] - a;
