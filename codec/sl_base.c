@@ -1,5 +1,6 @@
 /* sl_base.c -- prediction of the base coefficients from base vertices decoded before them
  * (FORMAT.md#base_block). Shared by the encoder and the decoder. */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include "sl_internal.h"
@@ -68,26 +69,41 @@ oom:
   return SL_ERR_MEMORY;
 }
 
-static int32_t floor_mean(int64_t sum, int64_t n) {
+
+static int64_t floor_mean(int64_t sum, int64_t n) {
   int64_t t = 2 * sum + n, d = 2 * n, q = t / d; /* floor(sum / n + 1/2) */
-  return (int32_t)(q - ((t % d != 0) & (t < 0)));
+  return q - ((t % d != 0) & (t < 0));
 }
 
-void sl_basePredict(const sl_BasePred *bp, uint32_t s, const int32_t *coef, int32_t pred[3]) {
+/* Coefficient of u on s's scale: scale-tracked schemes store sigma * position with sigma varying by valence,
+ * so neighbours are compared in true units. Ratio q = Q24(sigma_s / sigma_u) clamped to [2^-6, 2^6]; then
+ * R_24(q * c), exact (q = 2^24 when the scales are equal). |q c| <= 2^30 * 2^31, |result| < 2^37. */
+static int64_t rescaled(const double *scale, uint32_t s, uint32_t u, const int32_t *coef, int a) {
+  int64_t c = coef[3 * (size_t)u + a];
+  if (!scale || scale[s] == scale[u]) return c;
+  double r = scale[s] / scale[u];
+  r = r < 0x1p-6 ? 0x1p-6 : r > 0x1p6 ? 0x1p6 : r;
+  int64_t q = (int64_t)floor(r * 16777216.0 + 0.5);
+  return floor_mean(q * c, 16777216);
+}
+
+void sl_basePredict(const sl_BasePred *bp, uint32_t s, const int32_t *coef, const double *scale, int32_t pred[3]) {
   uint32_t p0 = bp->pstart[s], p1 = bp->pstart[s + 1], n0 = bp->nstart[s], n1 = bp->nstart[s + 1];
   for (int a = 0; a < 3; a++) {
     int64_t sum = 0;
     if (p1 > p0) {
       for (uint32_t k = p0; k < p1; k++) {
         const uint32_t *t = bp->par + 3 * (size_t)k;
-        sum += (int64_t)coef[3 * (size_t)t[0] + a] + coef[3 * (size_t)t[2] + a] - coef[3 * (size_t)t[1] + a];
+        sum += rescaled(scale, s, t[0], coef, a) + rescaled(scale, s, t[2], coef, a) - rescaled(scale, s, t[1], coef, a);
       }
-      pred[a] = floor_mean(sum, p1 - p0);
+      sum = floor_mean(sum, p1 - p0);
     } else if (n1 > n0) {
-      for (uint32_t k = n0; k < n1; k++) sum += coef[3 * (size_t)bp->nbr[k] + a];
-      pred[a] = floor_mean(sum, n1 - n0);
+      for (uint32_t k = n0; k < n1; k++) sum += rescaled(scale, s, bp->nbr[k], coef, a);
+      sum = floor_mean(sum, n1 - n0);
     } else {
-      pred[a] = s ? coef[3 * (size_t)(s - 1) + a] : 0;
+      sum = s ? rescaled(scale, s, s - 1, coef, a) : 0;
     }
+    /* a prediction only has to be deterministic: clamp it to the coefficient range */
+    pred[a] = (int32_t)(sum > (1 << 30) ? (1 << 30) : sum < -(1 << 30) ? -(1 << 30) : sum);
   }
 }

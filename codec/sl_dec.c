@@ -195,6 +195,28 @@ static int dec_finish(const ent_Dec *e, size_t n) {
 }
 
 /* Base block: faces (canonical numbering) and base coefficients; then build hierarchy and plan. */
+/* The hierarchy and the plan over the decoded base connectivity; checks the header's counts against them. */
+static int build_hierarchy(sl_DCtx *d, uint32_t nv, uint32_t nf, const uint32_t *fs, const uint32_t *fx) {
+  const sl_frameInfo *fi = &d->fi;
+  mesh_Err err;
+  int L = (int)fi->levels;
+  int hr = mesh_buildHier(&d->h, (lift_Topology)fi->topology, L, nv, nf, fs, fx, d->dp.maxVertices, &err);
+  if (hr < 0) return hr == MESH_ERR_MEMORY ? SL_ERR_MEMORY : hr == MESH_ERR_LIMIT ? SL_ERR_LIMIT : SL_ERR_CORRUPT;
+  for (int k = 0; k <= L; k++) {
+    const lift_Csr *f = mesh_hierFaces(&d->h, k);
+    if (d->h.nVerts[k] != fi->vertexCount[k] || d->h.nFaces[k] != fi->faceCount[k] ||
+        f->start[f->rows] != fi->cornerCount[k])
+      return SL_ERR_CORRUPT;
+  }
+  lift_Scheme sc[SL_MAX_LEVELS];
+  for (int k = 0; k < L; k++) sc[k] = (lift_Scheme)fi->scheme[k];
+  int pr = L ? lift_planCreate(&d->plan, d->h.lev, L, sc) : LIFT_OK;
+  if (pr != LIFT_OK) return pr == LIFT_ERR_MEMORY ? SL_ERR_MEMORY : SL_ERR_CORRUPT;
+  return SL_OK;
+}
+
+/* Base block (FORMAT.md#base_block): connectivity, then the hierarchy and plan (the coefficients are
+ * predicted in the units of the plan's base scales), then the coefficients. */
 static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
   const sl_frameInfo *fi = &d->fi;
   uint32_t nv = fi->vertexCount[0], nf = fi->faceCount[0], nh = fi->cornerCount[0];
@@ -206,11 +228,14 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
     return SL_ERR_CORRUPT;
   uint32_t *fs = malloc(((size_t)nf + 1) * sizeof *fs), *fx = malloc((size_t)nh * sizeof *fx);
   int32_t *coef = malloc(3 * (size_t)nv * sizeof *coef);
-  int rc = SL_OK;
-  if (!fs || !fx || !coef) { rc = SL_ERR_MEMORY; goto done; }
+  double *scale = malloc(((size_t)nv + 1) * sizeof *scale);
+  int rc = SL_OK, L = (int)fi->levels;
+  size_t at = 0; /* raw mode: read position */
+  ent_Dec e;
+  sl_BaseModels bm;
+  if (!fs || !fx || !coef || !scale) { rc = SL_ERR_MEMORY; goto done; }
   uint32_t corners = 0;
   if (mode == SL_BLOCK_RAW) {
-    size_t at = 0;
     for (uint32_t f = 0; f < nf; f++) {
       if (at >= n) { rc = SL_ERR_CORRUPT; goto done; }
       uint32_t deg = p[at++];
@@ -219,11 +244,8 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
       for (uint32_t k = 0; k < deg; k++, at += 4) fx[corners++] = sl_get32(p + at);
     }
     if (corners != nh || n - at != 12 * (size_t)nv) { rc = SL_ERR_CORRUPT; goto done; }
-    for (size_t i = 0; i < 3 * (size_t)nv; i++, at += 4) coef[i] = (int32_t)sl_get32(p + at);
   } else {
-    sl_BaseModels bm;
     sl_initBaseModels(&bm);
-    ent_Dec e;
     ent_decInit(&e, p, n);
     sl_PredLists pl;
     if (sl_predInit(&pl, nv, nh) != SL_OK) { rc = SL_ERR_MEMORY; goto done; }
@@ -260,12 +282,20 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
     sl_predFree(&pl);
     if (rc != SL_OK) goto done;
     if (corners != nh || next != nv) { rc = SL_ERR_CORRUPT; goto done; }
-    fs[nf] = corners;
-    sl_BasePred bp; /* indices are < next <= nv by construction */
+  }
+  fs[nf] = corners;
+  for (uint32_t k = 0; k < nh; k++)
+    if (fx[k] >= nv) { rc = SL_ERR_CORRUPT; goto done; }
+  if ((rc = build_hierarchy(d, nv, nf, fs, fx)) != SL_OK) goto done;
+  if (mode == SL_BLOCK_RAW) {
+    for (size_t i = 0; i < 3 * (size_t)nv; i++, at += 4) coef[i] = (int32_t)sl_get32(p + at);
+  } else {
+    if (L) lift_levelScale(d->plan, 0, scale);
+    sl_BasePred bp; /* indices are < nv (checked above) */
     if (sl_buildBasePred(&bp, nv, nf, fs, fx) != SL_OK) { rc = SL_ERR_MEMORY; goto done; }
     for (uint32_t s = 0; s < nv && rc == SL_OK; s++) {
       int32_t pred[3];
-      sl_basePredict(&bp, s, coef, pred);
+      sl_basePredict(&bp, s, coef, L ? scale : NULL, pred);
       for (int a = 0; a < 3; a++) {
         int64_t x = (int64_t)pred[a] + ent_decSInt(&e, &bm.coord[a]);
         if (x > DEC_MAX_COEF || x < -DEC_MAX_COEF) { rc = SL_ERR_CORRUPT; break; }
@@ -276,24 +306,8 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
     if (rc != SL_OK) goto done;
     if ((rc = dec_finish(&e, n)) != SL_OK) goto done;
   }
-  fs[nf] = corners;
-  for (uint32_t k = 0; k < nh; k++)
-    if (fx[k] >= nv) { rc = SL_ERR_CORRUPT; goto done; }
   for (size_t i = 0; i < 3 * (size_t)nv; i++)
     if (coef[i] > DEC_MAX_COEF || coef[i] < -DEC_MAX_COEF) { rc = SL_ERR_CORRUPT; goto done; }
-  mesh_Err err;
-  int L = (int)fi->levels;
-  int hr = mesh_buildHier(&d->h, (lift_Topology)fi->topology, L, nv, nf, fs, fx, d->dp.maxVertices, &err);
-  if (hr < 0) { rc = hr == MESH_ERR_MEMORY ? SL_ERR_MEMORY : hr == MESH_ERR_LIMIT ? SL_ERR_LIMIT : SL_ERR_CORRUPT; goto done; }
-  for (int k = 0; k <= L; k++) {
-    const lift_Csr *f = mesh_hierFaces(&d->h, k);
-    if (d->h.nVerts[k] != fi->vertexCount[k] || d->h.nFaces[k] != fi->faceCount[k] ||
-        f->start[f->rows] != fi->cornerCount[k]) { rc = SL_ERR_CORRUPT; goto done; }
-  }
-  lift_Scheme sc[SL_MAX_LEVELS];
-  for (int k = 0; k < L; k++) sc[k] = (lift_Scheme)fi->scheme[k];
-  int pr = L ? lift_planCreate(&d->plan, d->h.lev, L, sc) : LIFT_OK;
-  if (pr != LIFT_OK) { rc = pr == LIFT_ERR_MEMORY ? SL_ERR_MEMORY : SL_ERR_CORRUPT; goto done; }
   size_t n3 = 3 * (size_t)fi->vertexCount[L];
   d->coef = malloc(n3 * sizeof *d->coef);
   d->xyz = malloc(n3 * sizeof *d->xyz);
@@ -306,6 +320,7 @@ done:
   free(fs);
   free(fx);
   free(coef);
+  free(scale);
   return rc;
 }
 

@@ -30,6 +30,7 @@ typedef struct {
   lift_Plan *plan;
   int scheme[SL_MAX_LEVELS];
   int32_t *coef;            /* 3 * finest vertices: base coefficients then level details      */
+  double *baseScale;        /* base slots' scales under the plan of the last transform         */
   uint32_t *vertSlot;       /* input vertex -> finest slot (canonical base numbering)          */
   uint32_t *faceSlot;       /* input face -> finest face                                       */
   uint8_t *faceRot;
@@ -41,6 +42,7 @@ static void enc_free(enc_State *st) {
   mesh_freeHier(&st->h);
   lift_planFree(st->plan);
   free(st->coef);
+  free(st->baseScale);
   free(st->vertSlot);
   free(st->faceSlot);
   free(st->faceRot);
@@ -122,7 +124,8 @@ static int choose_pred(const sl_LevelCtx *c, int levelClass, const int32_t *coef
   return best;
 }
 
-static size_t code_base(const mesh_Hier *h, const int32_t *coef, uint8_t *buf, size_t cap) {
+/* scale: the base slots' scales under the plan that made coef (NULL without levels). */
+static size_t code_base(const mesh_Hier *h, const int32_t *coef, const double *scale, uint8_t *buf, size_t cap) {
   sl_BaseModels bm;
   sl_initBaseModels(&bm);
   ent_Enc e;
@@ -168,7 +171,7 @@ static size_t code_base(const mesh_Hier *h, const int32_t *coef, uint8_t *buf, s
   if (sl_buildBasePred(&bp, h->nVerts[0], f->rows, f->start, f->idx) != SL_OK) return 0;
   for (uint32_t s = 0; s < h->nVerts[0]; s++) {
     int32_t pred[3];
-    sl_basePredict(&bp, s, coef, pred);
+    sl_basePredict(&bp, s, coef, scale, pred);
     for (int a = 0; a < 3; a++) /* |coef|, |pred| <= 2^30: no overflow */
       ent_encSInt(&e, &bm.coord[a], (int32_t)((int64_t)coef[3 * (size_t)s + a] - pred[a]));
   }
@@ -237,6 +240,7 @@ static int transform(enc_State *st, const int32_t *pos, char *why, size_t whyCap
     return rc == LIFT_ERR_MEMORY ? SL_ERR_MEMORY : SL_ERR_TOPOLOGY;
   }
   rc = lift_analyze(pl, st->coef);
+  lift_levelScale(pl, 0, st->baseScale); /* the base block predicts in these units */
   lift_planFree(pl);
   if (rc != LIFT_OK) {
     sl_setWhy(why, whyCap, "the lifting transform left the int32 range (coordinates too large)");
@@ -295,7 +299,11 @@ static int choose_schemes(enc_State *st, const sl_cParams *p, const int32_t *pos
           if (n && n < size) size = n;
         }
         if (k == 0) { /* the coarsest step also makes the base coefficients: count their block too */
-          size_t nb = code_base(h, trial, scratch, scratchCap);
+          double *bsc = malloc(((size_t)h->nVerts[0] + 1) * sizeof *bsc); /* scales of this estimate's plan */
+          if (!bsc) { lift_planFree(pl); sl_freeLevelCtx(&c); rc = SL_ERR_MEMORY; goto done; }
+          lift_levelScale(pl, 0, bsc);
+          size_t nb = code_base(h, trial, bsc, scratch, scratchCap);
+          free(bsc);
           size = nb && size < SIZE_MAX / 2 ? size + nb : SIZE_MAX - 1;
         }
       }
@@ -411,7 +419,8 @@ static int prepare(enc_State *st, const sl_Mesh *m, const sl_cParams *p, char *w
   }
   size_t n3 = 3 * (size_t)m->vertexCount;
   st->coef = malloc(n3 * sizeof *st->coef);
-  if (!st->coef) return SL_ERR_MEMORY;
+  st->baseScale = malloc(((size_t)st->h.nVerts[0] + 1) * sizeof *st->baseScale);
+  if (!st->coef || !st->baseScale) return SL_ERR_MEMORY;
   for (uint32_t i = 0; i < m->vertexCount; i++)
     memcpy(st->coef + 3 * (size_t)st->vertSlot[i], m->pos + 3 * (size_t)i, 3 * sizeof(int32_t));
   return SL_OK;
@@ -478,7 +487,7 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
 
   /* base block: coded unless the raw form is smaller */
   size_t rawN = raw_base(h, st->coef, buf, cap);
-  size_t codedN = code_base(h, st->coef, buf + rawN, cap - rawN);
+  size_t codedN = code_base(h, st->coef, L ? st->baseScale : NULL, buf + rawN, cap - rawN);
   if (codedN && codedN < rawN) write_block(o, SL_BLOCK_CODED, buf + rawN, codedN);
   else write_block(o, SL_BLOCK_RAW, buf, rawN);
   if (info) info->baseBytes = o->pos - mark;

@@ -168,6 +168,8 @@ typedef struct {
 } sl_BasePred;
 int sl_buildBasePred(sl_BasePred *bp, uint32_t nv, uint32_t nf, const uint32_t *faceStart, const uint32_t *faceIdx);
 void sl_freeBasePred(sl_BasePred *bp);
-void sl_basePredict(const sl_BasePred *bp, uint32_t s, const int32_t *coef, int32_t pred[3]);
+/* scale: the base slots' scales (lift_levelScale of level 0), or NULL for none (no levels): a neighbour's
+ * coefficient enters s's prediction rescaled to s's scale (FORMAT.md#base_block). */
+void sl_basePredict(const sl_BasePred *bp, uint32_t s, const int32_t *coef, const double *scale, int32_t pred[3]);
 
 #endif
