@@ -67,7 +67,7 @@ int main(void) {
   t_Counts tc = {0, 0};
   mesh_Mesh m;
   if (!tg_cube(&m)) { testMesh(&tc, "cube (quads: parallelograms)", &m, 3); mesh_free(&m); } else CHECK(&tc, 0);
-  if (!tg_icosa(&m)) { testMesh(&tc, "icosahedron (neighbour means)", &m, 5); mesh_free(&m); } else CHECK(&tc, 0);
+  if (!tg_icosa(&m)) { testMesh(&tc, "icosahedron (triangle parallelograms)", &m, 5); mesh_free(&m); } else CHECK(&tc, 0);
   if (!tg_genus2(&m)) { testMesh(&tc, "genus 2", &m, 7); mesh_free(&m); } else CHECK(&tc, 0);
   return t_report("t_basepred", &tc);
 }
