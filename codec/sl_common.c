@@ -182,41 +182,65 @@ void sl_initBaseModels(sl_BaseModels *bm) {
 }
 
 int sl_predInit(sl_PredLists *pl, uint32_t nv, uint32_t corners) {
-  pl->n = 0;
-  pl->head = malloc(((size_t)nv + 1) * sizeof *pl->head);
-  pl->link = malloc(((size_t)corners + 1) * sizeof *pl->link);
-  pl->from = malloc(((size_t)corners + 1) * sizeof *pl->from);
-  if (!pl->head || !pl->link || !pl->from) {
+  memset(pl, 0, sizeof *pl);
+  size_t cap = 16;
+  while (cap < 2 * (size_t)corners + 16) cap *= 2;
+  pl->cap = cap;
+  pl->edge = malloc(cap * sizeof *pl->edge);
+  for (int d = 0; d < 2; d++) {
+    pl->head[d] = malloc(((size_t)nv + 1) * sizeof *pl->head[d]);
+    pl->link[d] = malloc(((size_t)corners + 1) * sizeof *pl->link[d]);
+    pl->other[d] = malloc(((size_t)corners + 1) * sizeof *pl->other[d]);
+  }
+  if (!pl->edge || !pl->head[0] || !pl->link[0] || !pl->other[0] || !pl->head[1] || !pl->link[1] || !pl->other[1]) {
     sl_predFree(pl);
     return SL_ERR_MEMORY;
   }
-  for (uint32_t v = 0; v < nv; v++) pl->head[v] = LIFT_NONE;
+  for (uint32_t v = 0; v < nv; v++) pl->head[0][v] = pl->head[1][v] = LIFT_NONE;
+  for (size_t i = 0; i < cap; i++) pl->edge[i] = UINT64_MAX;
   return SL_OK;
 }
 void sl_predFree(sl_PredLists *pl) {
-  free(pl->head);
-  free(pl->link);
-  free(pl->from);
+  free(pl->edge);
+  for (int d = 0; d < 2; d++) free(pl->head[d]), free(pl->link[d]), free(pl->other[d]);
   memset(pl, 0, sizeof *pl);
 }
+static size_t edge_slot(const sl_PredLists *pl, uint64_t key) {
+  size_t h = (size_t)((key * 0x9E3779B97F4A7C15u) >> 20) & (pl->cap - 1);
+  while (pl->edge[h] != UINT64_MAX && pl->edge[h] != key) h = (h + 1) & (pl->cap - 1);
+  return h;
+}
+static int has_edge(const sl_PredLists *pl, uint32_t x, uint32_t y) {
+  return pl->edge[edge_slot(pl, (uint64_t)x << 32 | y)] != UINT64_MAX;
+}
 void sl_predAddFace(sl_PredLists *pl, const uint32_t *corner, uint32_t n) {
-  for (uint32_t j = 0; j < n; j++) { /* half-edge corner[j] -> corner[j + 1] */
-    uint32_t v = corner[j + 1 < n ? j + 1 : 0];
-    pl->from[pl->n] = corner[j];
-    pl->link[pl->n] = pl->head[v];
-    pl->head[v] = pl->n++;
+  for (uint32_t j = 0; j < n; j++) { /* half-edge x = corner[j] -> y = corner[j + 1] */
+    uint32_t x = corner[j], y = corner[j + 1 < n ? j + 1 : 0], k = pl->n++;
+    pl->other[0][k] = x, pl->link[0][k] = pl->head[0][y], pl->head[0][y] = k;
+    pl->other[1][k] = y, pl->link[1][k] = pl->head[1][x], pl->head[1][x] = k;
+    uint64_t key = (uint64_t)x << 32 | y;
+    pl->edge[edge_slot(pl, key)] = key; /* at most one entry per corner: the table stays half empty */
   }
 }
-int sl_predFind(const sl_PredLists *pl, uint32_t v, uint32_t x) {
-  uint32_t k = pl->head[v];
-  for (int u = 0; u < SL_PRED_SEARCH && k != LIFT_NONE; u++, k = pl->link[k])
-    if (pl->from[k] == x) return u;
+/* open: pred entry x of v while v -> x is absent; succ entry y of v while y -> v is absent */
+static int is_open(const sl_PredLists *pl, int dir, uint32_t v, uint32_t o) {
+  return dir == 0 ? !has_edge(pl, v, o) : !has_edge(pl, o, v);
+}
+int sl_openFind(const sl_PredLists *pl, int dir, uint32_t v, uint32_t x) {
+  uint32_t k = pl->head[dir][v];
+  int u = 0;
+  for (int scanned = 0; scanned < SL_PRED_SEARCH && k != LIFT_NONE; scanned++, k = pl->link[dir][k])
+    if (is_open(pl, dir, v, pl->other[dir][k])) {
+      if (pl->other[dir][k] == x) return u;
+      u++;
+    }
   return -1;
 }
-uint32_t sl_predAt(const sl_PredLists *pl, uint32_t v, uint32_t u) {
-  uint32_t k = pl->head[v];
-  for (; u > 0 && k != LIFT_NONE; u--) k = pl->link[k];
-  return k == LIFT_NONE ? LIFT_NONE : pl->from[k];
+uint32_t sl_openAt(const sl_PredLists *pl, int dir, uint32_t v, uint32_t u) {
+  uint32_t k = pl->head[dir][v];
+  for (int scanned = 0; scanned < SL_PRED_SEARCH && k != LIFT_NONE; scanned++, k = pl->link[dir][k])
+    if (is_open(pl, dir, v, pl->other[dir][k]) && u-- == 0) return pl->other[dir][k];
+  return LIFT_NONE;
 }
 
 void sl_freeLevelCtx(sl_LevelCtx *c) {

@@ -269,7 +269,10 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
           v = next < nv ? next++ : LIFT_NONE;
         } else if (j > 0 && ent_decBit(&e, &bm.inPred)) {
           u = ent_decUInt(&e, &bm.predIndex);
-          if (u < SL_PRED_SEARCH) v = sl_predAt(&pl, fx[corners - 1], u);
+          if (u < SL_PRED_SEARCH) v = sl_openAt(&pl, 0, fx[corners - 1], u);
+        } else if (j == deg - 1 && ent_decBit(&e, &bm.inSucc)) {
+          u = ent_decUInt(&e, &bm.succIndex);
+          if (u < SL_PRED_SEARCH) v = sl_openAt(&pl, 1, fx[fs[f]], u);
         } else {
           u = ent_decUInt(&e, &bm.oldIndex);
           if (u < next) v = next - 1 - u;

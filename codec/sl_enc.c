@@ -157,10 +157,15 @@ static size_t code_base(const mesh_Hier *h, const int32_t *coef, const double *s
         continue;
       }
       int u = -1;
-      if (j > 0) {
-        u = sl_predFind(&pl, f->idx[b + j - 1], v);
+      if (j > 0) { /* along the boundary after corner j - 1 ... */
+        u = sl_openFind(&pl, 0, f->idx[b + j - 1], v);
         ent_encBit(&e, &bm.inPred, u >= 0);
         if (u >= 0) ent_encUInt(&e, &bm.predIndex, (uint32_t)u);
+      }
+      if (u < 0 && j == n - 1) { /* ... or, for the last corner, before corner 0 */
+        u = sl_openFind(&pl, 1, f->idx[b], v);
+        ent_encBit(&e, &bm.inSucc, u >= 0);
+        if (u >= 0) ent_encUInt(&e, &bm.succIndex, (uint32_t)u);
       }
       if (u < 0) ent_encUInt(&e, &bm.oldIndex, next - 1 - v);
     }

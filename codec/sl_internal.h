@@ -136,29 +136,34 @@ static inline int sl_levelClass(int level, int levels) {
 
 /* ---- base mesh models (FORMAT.md#base_block) -------------------------------------------------------- */
 typedef struct {
-  ent_IntModel degree, oldIndex, prevIndex, predIndex, coord[3];
-  ent_Bit isNew[2];  /* [0]: corner 0 of a face, [1]: the others              */
-  ent_Bit inPrev;    /* corners 0, 1: an edge of the previous face, reversed  */
-  ent_Bit inPred;    /* corner j > 0: one of corner j-1's predecessors        */
+  ent_IntModel degree, oldIndex, prevIndex, predIndex, succIndex, coord[3];
+  ent_Bit isNew[2];  /* [0]: corner 0 of a face, [1]: the others                    */
+  ent_Bit inPrev;    /* corners 0, 1: an edge of the previous face, reversed        */
+  ent_Bit inPred;    /* corner j > 0: an open predecessor of corner j-1             */
+  ent_Bit inSucc;    /* the last corner, not inPred: an open successor of corner 0  */
 } sl_BaseModels;
 void sl_initBaseModels(sl_BaseModels *bm);
 
-/* Predecessor lists of the base connectivity coding (FORMAT.md#base_block): pred(v) = the vertices x of the
- * half-edges x -> v of the faces coded so far, newest first. One entry per corner. */
-#define SL_PRED_SEARCH 64 /* positions 0..63 of a list can be referenced */
+/* Boundary lists of the base connectivity coding (FORMAT.md#base_block), over the half-edges of the faces
+ * coded so far: pred(v) = the x of the half-edges x -> v, succ(v) = the y of the half-edges v -> y, newest
+ * first. An entry is open while its twin (v -> x, resp. y -> v) has not been coded: the open entries run
+ * along the boundary of the coded region, where a face's next old corner almost always lies. */
+#define SL_PRED_SEARCH 64 /* a lookup scans at most the 64 newest entries of a list */
 typedef struct {
-  uint32_t *head; /* per vertex: newest entry, or LIFT_NONE */
-  uint32_t *link; /* per entry: the next older entry        */
-  uint32_t *from; /* per entry: x                           */
+  uint32_t *head[2];  /* per vertex: newest entry of pred (0) and succ (1), or LIFT_NONE */
+  uint32_t *link[2];  /* per entry: the next older entry of the same list               */
+  uint32_t *other[2]; /* per entry: x (pred), y (succ)                                  */
+  uint64_t *edge;     /* set of the half-edges so far, x << 32 | y (UINT64_MAX: empty)  */
+  size_t cap;         /* edge table size, a power of two >= 2 * corners                 */
   uint32_t n;
 } sl_PredLists;
 int sl_predInit(sl_PredLists *pl, uint32_t nv, uint32_t corners); /* SL_OK or SL_ERR_MEMORY */
 void sl_predFree(sl_PredLists *pl);
 void sl_predAddFace(sl_PredLists *pl, const uint32_t *corner, uint32_t n); /* its n half-edges */
-/* Position of x in pred(v) (< SL_PRED_SEARCH), or -1. */
-int sl_predFind(const sl_PredLists *pl, uint32_t v, uint32_t x);
-/* Entry at position u of pred(v), or LIFT_NONE if the list is shorter. */
-uint32_t sl_predAt(const sl_PredLists *pl, uint32_t v, uint32_t u);
+/* Position of x among the open entries of list dir (0 pred, 1 succ) of v, within the scan limit, or -1. */
+int sl_openFind(const sl_PredLists *pl, int dir, uint32_t v, uint32_t x);
+/* Open entry u of list dir of v, or LIFT_NONE if there is none within the scan limit. */
+uint32_t sl_openAt(const sl_PredLists *pl, int dir, uint32_t v, uint32_t u);
 
 /* ---- base coefficient prediction (sl_base.c, FORMAT.md#base_block) --------------------------------- */
 typedef struct {
