@@ -250,22 +250,25 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
     sl_PredLists pl;
     if (sl_predInit(&pl, nv, nh) != SL_OK) { rc = SL_ERR_MEMORY; goto done; }
     uint32_t next = 0;
+    int lastNew = 0; /* the previous face's last corner was new */
     for (uint32_t f = 0; f < nf && !e.over && rc == SL_OK; f++) {
       uint32_t deg = ent_decUInt(&e, &bm.degree);
       if (deg > MESH_MAX_FACE_DEGREE - 3 || deg + 3 > nh - corners) { rc = SL_ERR_CORRUPT; break; }
       deg += 3;
       fs[f] = corners;
       uint32_t j = 0;
-      if (f > 0 && ent_decBit(&e, &bm.inPrev)) { /* gate: edge u of the previous face, reversed */
-        uint32_t u = ent_decUInt(&e, &bm.prevIndex), pb = fs[f - 1], pn = fs[f] - pb;
+      if (f > 0 && ent_decBit(&e, &bm.inPrev[lastNew])) { /* gate: edge u of the previous face, reversed */
+        uint32_t u = ent_decUInt(&e, &bm.prevIndex[lastNew]), pb = fs[f - 1], pn = fs[f] - pb;
         if (u >= pn) { rc = SL_ERR_CORRUPT; break; }
         fx[corners++] = fx[pb + (u + 1) % pn];
         fx[corners++] = fx[pb + u];
         j = 2;
       }
+      lastNew = 0;
       for (; j < deg; j++) {
         uint32_t v = LIFT_NONE, u;
-        if (ent_decBit(&e, &bm.isNew[j > 0])) {
+        lastNew = ent_decBit(&e, &bm.isNew[j > 0]);
+        if (lastNew) {
           v = next < nv ? next++ : LIFT_NONE;
         } else if (j > 0 && ent_decBit(&e, &bm.inPred)) {
           u = ent_decUInt(&e, &bm.predIndex);

@@ -134,6 +134,7 @@ static size_t code_base(const mesh_Hier *h, const int32_t *coef, const double *s
   sl_PredLists pl;
   if (sl_predInit(&pl, h->nVerts[0], f->start[f->rows]) != SL_OK) return 0;
   uint32_t next = 0;
+  int lastNew = 0; /* the previous face's last corner was new */
   for (uint32_t i = 0; i < f->rows; i++) {
     uint32_t b = f->start[i], n = f->start[i + 1] - b;
     ent_encUInt(&e, &bm.degree, n - 3);
@@ -143,15 +144,17 @@ static size_t code_base(const mesh_Hier *h, const int32_t *coef, const double *s
       int u = -1;
       for (uint32_t k = 0; k < pn && u < 0; k++)
         if (f->idx[pb + k] == f->idx[b + 1] && f->idx[pb + (k + 1) % pn] == f->idx[b]) u = (int)k;
-      ent_encBit(&e, &bm.inPrev, u >= 0);
+      ent_encBit(&e, &bm.inPrev[lastNew], u >= 0);
       if (u >= 0) {
-        ent_encUInt(&e, &bm.prevIndex, (uint32_t)u);
+        ent_encUInt(&e, &bm.prevIndex[lastNew], (uint32_t)u);
         j = 2;
       }
     }
+    lastNew = 0;
     for (; j < n; j++) { /* first appearance numbering: a vertex not seen yet is `next` */
       uint32_t v = f->idx[b + j];
       ent_encBit(&e, &bm.isNew[j > 0], v == next);
+      lastNew = v == next;
       if (v == next) {
         next++;
         continue;
