@@ -257,8 +257,10 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
       deg += 3;
       fs[f] = corners;
       uint32_t j = 0;
+      int gate1 = 0; /* the gate is edge 1 of the previous face */
       if (f > 0 && ent_decBit(&e, &bm.inPrev[lastNew])) { /* gate: edge u of the previous face, reversed */
         uint32_t u = ent_decUInt(&e, &bm.prevIndex[lastNew]), pb = fs[f - 1], pn = fs[f] - pb;
+        gate1 = u == 1;
         if (u >= pn) { rc = SL_ERR_CORRUPT; break; }
         fx[corners++] = fx[pb + (u + 1) % pn];
         fx[corners++] = fx[pb + u];
@@ -267,7 +269,7 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
       lastNew = 0;
       for (; j < deg; j++) {
         uint32_t v = LIFT_NONE, u;
-        lastNew = ent_decBit(&e, &bm.isNew[j > 0]);
+        lastNew = ent_decBit(&e, &bm.isNew[j == 0 ? 0 : 1 + gate1]);
         if (lastNew) {
           v = next < nv ? next++ : LIFT_NONE;
         } else if (j > 0 && ent_decBit(&e, &bm.inPred)) {

@@ -139,6 +139,7 @@ static size_t code_base(const mesh_Hier *h, const int32_t *coef, const double *s
     uint32_t b = f->start[i], n = f->start[i + 1] - b;
     ent_encUInt(&e, &bm.degree, n - 3);
     uint32_t j = 0;
+    int gate1 = 0; /* the gate is edge 1 of the previous face (the strip went straight on) */
     if (i > 0) { /* gate: corners 0, 1 are edge u (corner u -> u + 1) of the previous face, reversed */
       uint32_t pb = f->start[i - 1], pn = b - pb;
       int u = -1;
@@ -149,11 +150,12 @@ static size_t code_base(const mesh_Hier *h, const int32_t *coef, const double *s
         ent_encUInt(&e, &bm.prevIndex[lastNew], (uint32_t)u);
         j = 2;
       }
+      gate1 = u == 1;
     }
     lastNew = 0;
     for (; j < n; j++) { /* first appearance numbering: a vertex not seen yet is `next` */
       uint32_t v = f->idx[b + j];
-      ent_encBit(&e, &bm.isNew[j > 0], v == next);
+      ent_encBit(&e, &bm.isNew[j == 0 ? 0 : 1 + (gate1 != 0)], v == next);
       lastNew = v == next;
       if (v == next) {
         next++;

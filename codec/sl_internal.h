@@ -139,7 +139,7 @@ typedef struct {
   /* [c] of inPrev and prevIndex: c = 1 if the previous face's last corner was a new vertex (the strip then
    * goes on through the first free edge; after an old corner it mostly turns to the next one) */
   ent_IntModel degree, oldIndex, prevIndex[2], predIndex, succIndex, coord[3];
-  ent_Bit isNew[2];  /* [0]: corner 0 of a face, [1]: the others                    */
+  ent_Bit isNew[3];  /* corner 0 of a face; the others: after a gate at edge 1, otherwise */
   ent_Bit inPrev[2]; /* corners 0, 1: an edge of the previous face, reversed        */
   ent_Bit inPred;    /* corner j > 0: an open predecessor of corner j-1             */
   ent_Bit inSucc;    /* the last corner, not inPred: an open successor of corner 0  */
