@@ -139,6 +139,11 @@ void sl_basePredict(const sl_BasePred *bp, uint32_t s, const int32_t *coef, cons
         sum += rescaled(scale, s, t[0], coef, a) + rescaled(scale, s, t[2], coef, a) - rescaled(scale, s, t[1], coef, a);
       }
       sum = floor_mean(sum, p1 - p0);
+      if (n1 > n0) { /* a quarter of the neighbour mean smooths the parallelograms (-0.4% on elephant) */
+        int64_t nm = 0;
+        for (uint32_t k = n0; k < n1; k++) nm += rescaled(scale, s, bp->nbr[k], coef, a);
+        sum = floor_mean(3 * sum + floor_mean(nm, n1 - n0), 4);
+      }
     } else if (n1 > n0) {
       for (uint32_t k = n0; k < n1; k++) sum += rescaled(scale, s, bp->nbr[k], coef, a);
       sum = floor_mean(sum, n1 - n0);
