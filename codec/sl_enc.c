@@ -441,18 +441,35 @@ static int cmp_i32(const void *a, const void *b) {
   int32_t x = *(const int32_t *)a, y = *(const int32_t *)b;
   return (x > y) - (x < y);
 }
+/* Order-0 entropy of v in bytes (the paper's measure, for sl_encodeInfo). Values in [-2^15, 2^15) are counted
+ * in a table, the rare others sorted; the counts are summed in value order either way. */
 static double order0_bytes(const int32_t *v, size_t n) {
-  int32_t *t = malloc(n * sizeof *t + 1);
-  if (!t) return 0;
-  memcpy(t, v, n * sizeof *t);
-  qsort(t, n, sizeof *t, cmp_i32);
-  double bits = 0;
-  for (size_t i = 0, j; i < n; i = j) {
-    for (j = i; j < n && t[j] == t[i]; j++) {}
-    double c = (double)(j - i);
-    bits -= c * log2(c / (double)n);
+  enum { H = 1 << 15 };
+  uint32_t *hist = calloc(2 * H, sizeof *hist);
+  int32_t *far = malloc(n * sizeof *far + 1);
+  if (!hist || !far) {
+    free(hist), free(far);
+    return 0;
   }
-  free(t);
+  size_t nf = 0;
+  for (size_t i = 0; i < n; i++) {
+    if (v[i] >= -H && v[i] < H) hist[v[i] + H]++;
+    else far[nf++] = v[i];
+  }
+  qsort(far, nf, sizeof *far, cmp_i32);
+  double bits = 0;
+  size_t i = 0, j;
+  for (; i < nf && far[i] < 0; i = j) { /* below -2^15 */
+    for (j = i; j < nf && far[j] == far[i]; j++) {}
+    bits -= (double)(j - i) * log2((double)(j - i) / (double)n);
+  }
+  for (size_t k = 0; k < 2 * H; k++)
+    if (hist[k]) bits -= (double)hist[k] * log2((double)hist[k] / (double)n);
+  for (; i < nf; i = j) { /* 2^15 and above */
+    for (j = i; j < nf && far[j] == far[i]; j++) {}
+    bits -= (double)(j - i) * log2((double)(j - i) / (double)n);
+  }
+  free(hist), free(far);
   return bits / 8;
 }
 
