@@ -36,6 +36,7 @@ typedef struct {
   uint8_t *faceRot;
   uint32_t inputNv, inputNf;
   int codedLevels;           /* write_frame codes levels 1..codedLevels (trials: fewer), then stops */
+  int quickPred;             /* write_frame picks predictor bytes by estimate only (trial frames)   */
 } enc_State;
 
 static void enc_free(enc_State *st) {
@@ -97,9 +98,10 @@ static void residual_l1(const sl_LevelCtx *c, const int32_t *coef, int type, dou
 }
 
 /* Choose the predictor byte: per type, the L1-best weight and its two neighbours are trial coded (type 0
- * first, then type 1 with type 0 fixed); the smallest coding wins. cm is left as it was. */
+ * first, then type 1 with type 0 fixed); the smallest coding wins. cm is left as it was. quick: take the
+ * L1-best weights without trial coding (the scheme search's estimate frames). */
 static int choose_pred(const sl_LevelCtx *c, int levelClass, const int32_t *coef, const sl_CoefModels *cm,
-                       sl_CoefModels *trial, uint8_t *buf, size_t cap) {
+                       sl_CoefModels *trial, uint8_t *buf, size_t cap, int quick) {
   int best = 0;
   size_t bestN = SIZE_MAX;
   int types = c->typeSplit < c->end ? 2 : 1;
@@ -110,6 +112,10 @@ static int choose_pred(const sl_LevelCtx *c, int levelClass, const int32_t *coef
     for (int q = 1; q <= SL_PRED_MAX; q++)
       if (l1[q] < l1[qBest]) qBest = q;
     int base = best;
+    if (quick) {
+      best = (base & ~(15 << (4 * t))) | (qBest << (4 * t));
+      continue;
+    }
     for (int q = qBest - 1; q <= qBest + 1; q++) {
       if (q < 0 || q > SL_PRED_MAX) continue;
       int pred = (base & ~(15 << (4 * t))) | (q << (4 * t));
@@ -529,7 +535,7 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
      * far) give up early, and no choice changes for a frame that fits (its payloads are below the limit) */
     size_t lcap = raw < cap ? raw : cap;
     if (lcap > o->cap - o->pos) lcap = o->cap - o->pos;
-    int pred = choose_pred(&c, sl_levelClass(j, L), st->coef, cm, saved, buf, lcap);
+    int pred = choose_pred(&c, sl_levelClass(j, L), st->coef, cm, saved, buf, lcap, st->quickPred);
     memcpy(saved, cm, sizeof *cm);
     size_t n = code_level(&c, sl_levelClass(j, L), st->coef, cm, pred, buf, lcap);
     if (n && n < raw) {
@@ -644,6 +650,7 @@ static int refine_choice(enc_State *st, const sl_Mesh *m, const sl_cParams *p, c
     size_t coarseBest = SIZE_MAX;
     int pick[SL_MAX_LEVELS];
     st->codedLevels = L - 1;
+    st->quickPred = 1; /* these frames only rank candidates: predictor bytes by estimate */
     for (int a = -1; a < nc && rc == SL_OK; a++) { /* a = -1: the greedy choice itself */
       for (int k = 0; k < L; k++) trial[k] = a < 0 || k == L - 1 ? greedy[k] : cand[a];
       memcpy(st->scheme, trial, sizeof trial);
@@ -656,6 +663,7 @@ static int refine_choice(enc_State *st, const sl_Mesh *m, const sl_cParams *p, c
       }
     }
     st->codedLevels = L;
+    st->quickPred = 0;
     if (rc == SL_OK && coarseBest != SIZE_MAX && memcmp(pick, greedy, (size_t)L * sizeof *pick)) {
       memcpy(st->scheme, pick, sizeof pick);
       size_t n;
