@@ -181,23 +181,17 @@ void sl_initBaseModels(sl_BaseModels *bm) {
   memset(bm, 0, sizeof *bm); /* zeroed models are fresh (ent.h) */
 }
 
-int sl_predInit(sl_PredLists *pl, uint32_t nv, uint32_t corners) {
+int sl_predInit(sl_PredLists *pl, uint32_t nv) {
   memset(pl, 0, sizeof *pl);
-  size_t cap = 16;
-  while (cap < 2 * (size_t)corners + 16) cap *= 2;
-  pl->cap = cap;
-  pl->edge = malloc(cap * sizeof *pl->edge);
+  pl->nv = nv;
   for (int d = 0; d < 2; d++) {
     pl->head[d] = malloc(((size_t)nv + 1) * sizeof *pl->head[d]);
-    pl->link[d] = malloc(((size_t)corners + 1) * sizeof *pl->link[d]);
-    pl->other[d] = malloc(((size_t)corners + 1) * sizeof *pl->other[d]);
+    if (!pl->head[d]) {
+      sl_predFree(pl);
+      return SL_ERR_MEMORY;
+    }
+    for (uint32_t v = 0; v < nv; v++) pl->head[d][v] = LIFT_NONE;
   }
-  if (!pl->edge || !pl->head[0] || !pl->link[0] || !pl->other[0] || !pl->head[1] || !pl->link[1] || !pl->other[1]) {
-    sl_predFree(pl);
-    return SL_ERR_MEMORY;
-  }
-  for (uint32_t v = 0; v < nv; v++) pl->head[0][v] = pl->head[1][v] = LIFT_NONE;
-  for (size_t i = 0; i < cap; i++) pl->edge[i] = UINT64_MAX;
   return SL_OK;
 }
 void sl_predFree(sl_PredLists *pl) {
@@ -205,22 +199,57 @@ void sl_predFree(sl_PredLists *pl) {
   for (int d = 0; d < 2; d++) free(pl->head[d]), free(pl->link[d]), free(pl->other[d]);
   memset(pl, 0, sizeof *pl);
 }
-static size_t edge_slot(const sl_PredLists *pl, uint64_t key) {
-  size_t h = (size_t)((key * 0x9E3779B97F4A7C15u) >> 20) & (pl->cap - 1);
-  while (pl->edge[h] != UINT64_MAX && pl->edge[h] != key) h = (h + 1) & (pl->cap - 1);
+static size_t edge_hash(uint32_t x, uint32_t y) {
+  return (size_t)((((uint64_t)x << 32 | y) * 0x9E3779B97F4A7C15u) >> 20);
+}
+/* Slot of half-edge x -> y in the set: its entry's slot, or the empty slot where it would go. */
+static size_t edge_slot(const sl_PredLists *pl, uint32_t x, uint32_t y) {
+  size_t h = edge_hash(x, y) & pl->mask;
+  for (uint32_t k; (k = pl->edge[h]) != UINT32_MAX; h = (h + 1) & pl->mask)
+    if (pl->other[0][k] == x && pl->other[1][k] == y) break;
   return h;
 }
 static int has_edge(const sl_PredLists *pl, uint32_t x, uint32_t y) {
-  return pl->edge[edge_slot(pl, (uint64_t)x << 32 | y)] != UINT64_MAX;
+  return pl->edge && pl->edge[edge_slot(pl, x, y)] != UINT32_MAX;
 }
-void sl_predAddFace(sl_PredLists *pl, const uint32_t *corner, uint32_t n) {
+/* Room for m more entries: the entry arrays double, the set stays at most half full. */
+static int pred_reserve(sl_PredLists *pl, uint32_t m) {
+  size_t need = (size_t)pl->n + m;
+  if (need > pl->cap) {
+    size_t cap = pl->cap ? pl->cap : 256;
+    while (cap < need) cap *= 2;
+    for (int d = 0; d < 2; d++) {
+      uint32_t *l = realloc(pl->link[d], cap * sizeof *l);
+      if (l) pl->link[d] = l;
+      uint32_t *o = realloc(pl->other[d], cap * sizeof *o);
+      if (o) pl->other[d] = o;
+      if (!l || !o) return SL_ERR_MEMORY;
+    }
+    pl->cap = cap;
+  }
+  if (!pl->edge || 2 * need > pl->mask + 1) {
+    size_t size = pl->edge ? 2 * (pl->mask + 1) : 512;
+    while (size < 2 * need) size *= 2;
+    uint32_t *t = malloc(size * sizeof *t);
+    if (!t) return SL_ERR_MEMORY;
+    free(pl->edge);
+    pl->edge = t;
+    pl->mask = size - 1;
+    for (size_t i = 0; i < size; i++) t[i] = UINT32_MAX;
+    for (uint32_t k = 0; k < pl->n; k++) t[edge_slot(pl, pl->other[0][k], pl->other[1][k])] = k;
+  }
+  return SL_OK;
+}
+int sl_predAddFace(sl_PredLists *pl, const uint32_t *corner, uint32_t n) {
+  if (pred_reserve(pl, n) != SL_OK) return SL_ERR_MEMORY;
   for (uint32_t j = 0; j < n; j++) { /* half-edge x = corner[j] -> y = corner[j + 1] */
     uint32_t x = corner[j], y = corner[j + 1 < n ? j + 1 : 0], k = pl->n++;
     pl->other[0][k] = x, pl->link[0][k] = pl->head[0][y], pl->head[0][y] = k;
     pl->other[1][k] = y, pl->link[1][k] = pl->head[1][x], pl->head[1][x] = k;
-    uint64_t key = (uint64_t)x << 32 | y;
-    pl->edge[edge_slot(pl, key)] = key; /* at most one entry per corner: the table stays half empty */
+    size_t h = edge_slot(pl, x, y);
+    if (pl->edge[h] == UINT32_MAX) pl->edge[h] = k; /* a repeated half-edge (corrupt input) keeps the first */
   }
+  return SL_OK;
 }
 /* open: pred entry x of v while v -> x is absent; succ entry y of v while y -> v is absent */
 static int is_open(const sl_PredLists *pl, int dir, uint32_t v, uint32_t o) {

@@ -248,7 +248,7 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
     sl_initBaseModels(&bm);
     ent_decInit(&e, p, n);
     sl_PredLists pl;
-    if (sl_predInit(&pl, nv, nh) != SL_OK) { rc = SL_ERR_MEMORY; goto done; }
+    if (sl_predInit(&pl, nv) != SL_OK) { rc = SL_ERR_MEMORY; goto done; }
     uint32_t next = 0;
     int lastNew = 0; /* the previous face's last corner was new */
     for (uint32_t f = 0; f < nf && !e.over && rc == SL_OK; f++) {
@@ -285,7 +285,7 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
         if (v == LIFT_NONE) { rc = SL_ERR_CORRUPT; break; }
         fx[corners++] = v;
       }
-      if (rc == SL_OK) sl_predAddFace(&pl, fx + fs[f], deg);
+      if (rc == SL_OK) rc = sl_predAddFace(&pl, fx + fs[f], deg);
     }
     sl_predFree(&pl);
     if (rc != SL_OK) goto done;

@@ -138,7 +138,7 @@ static size_t code_base(const mesh_Hier *h, const int32_t *coef, const double *s
   ent_encInit(&e, buf, cap);
   const lift_Csr *f = &h->baseFaces;
   sl_PredLists pl;
-  if (sl_predInit(&pl, h->nVerts[0], f->start[f->rows]) != SL_OK) return 0;
+  if (sl_predInit(&pl, h->nVerts[0]) != SL_OK) return 0; /* 0: the raw block is written instead */
   uint32_t next = 0;
   int lastNew = 0; /* the previous face's last corner was new */
   for (uint32_t i = 0; i < f->rows; i++) {
@@ -180,7 +180,10 @@ static size_t code_base(const mesh_Hier *h, const int32_t *coef, const double *s
       }
       if (u < 0) ent_encUInt(&e, &bm.oldIndex, next - 1 - v);
     }
-    sl_predAddFace(&pl, f->idx + b, n);
+    if (sl_predAddFace(&pl, f->idx + b, n) != SL_OK) {
+      sl_predFree(&pl);
+      return 0;
+    }
   }
   sl_predFree(&pl);
   sl_BasePred bp;

@@ -154,14 +154,15 @@ void sl_initBaseModels(sl_BaseModels *bm);
 typedef struct {
   uint32_t *head[2];  /* per vertex: newest entry of pred (0) and succ (1), or LIFT_NONE */
   uint32_t *link[2];  /* per entry: the next older entry of the same list               */
-  uint32_t *other[2]; /* per entry: x (pred), y (succ)                                  */
-  uint64_t *edge;     /* set of the half-edges so far, x << 32 | y (UINT64_MAX: empty)  */
-  size_t cap;         /* edge table size, a power of two >= 2 * corners                 */
-  uint32_t n;
+  uint32_t *other[2]; /* per entry k, half-edge x -> y: other[0][k] = x, other[1][k] = y  */
+  uint32_t *edge;     /* hash set of the entries by (x, y), UINT32_MAX: empty slot       */
+  size_t cap, mask;   /* entries allocated; edge table size - 1 (a power of two, >= 2n)  */
+  uint32_t n, nv;
 } sl_PredLists;
-int sl_predInit(sl_PredLists *pl, uint32_t nv, uint32_t corners); /* SL_OK or SL_ERR_MEMORY */
+/* Tables grow with the faces added (a hostile header's corner count allocates nothing). */
+int sl_predInit(sl_PredLists *pl, uint32_t nv); /* SL_OK or SL_ERR_MEMORY */
 void sl_predFree(sl_PredLists *pl);
-void sl_predAddFace(sl_PredLists *pl, const uint32_t *corner, uint32_t n); /* its n half-edges */
+int sl_predAddFace(sl_PredLists *pl, const uint32_t *corner, uint32_t n); /* its n half-edges; SL_ERR_MEMORY */
 /* Position of x among the open entries of list dir (0 pred, 1 succ) of v, within the scan limit, or -1. */
 int sl_openFind(const sl_PredLists *pl, int dir, uint32_t v, uint32_t x);
 /* Open entry u of list dir of v, or LIFT_NONE if there is none within the scan limit. */
