@@ -1,4 +1,7 @@
-/* t_basepred.c -- the base coefficient predictor (codec/sl_base.c, FORMAT.md#base_block):
+/* t_basepred.c -- the base block's predictors (FORMAT.md#base_block):
+ *  - boundary lists (codec/sl_common.c): after every face of a mesh, sl_openFind / sl_openAt agree with the
+ *    definition (open pred entry x of v: x -> v coded, v -> x not; open succ likewise), through table growth;
+ * the base coefficient predictor (codec/sl_base.c):
  *  - without scales, and with all scales equal, it is the plain neighbour predictor (bit for bit);
  *  - with scales, it predicts in true units: coefficients sigma_v * X_v are predicted as sigma_s times the
  *    unscaled prediction of X, up to rounding, where the unscaled predictor is off by the scale differences;
@@ -63,9 +66,64 @@ static void testMesh(t_Counts *tc, const char *name, const mesh_Mesh *m, unsigne
   free(X), free(coef), free(a), free(b), free(px), free(ones), free(sc);
 }
 
+/* Brute force over the half-edges coded so far (faces [0, f)): the open entries of list dir of v, newest
+ * first, among its 64 newest entries. */
+static int openRef(const mesh_Mesh *m, uint32_t f, int dir, uint32_t v, uint32_t *out) {
+  int n = 0, scanned = 0;
+  for (uint32_t g = f; g-- > 0 && scanned < SL_PRED_SEARCH;) {
+    uint32_t b = m->faceStart[g], d = m->faceStart[g + 1] - b;
+    for (uint32_t j = d; j-- > 0 && scanned < SL_PRED_SEARCH;) { /* newest first: later corners first */
+      uint32_t x = m->faceIdx[b + j], y = m->faceIdx[b + (j + 1) % d];
+      if ((dir == 0 ? y : x) != v) continue;
+      scanned++;
+      uint32_t o = dir == 0 ? x : y;
+      int twin = 0; /* v -> x (pred) or y -> v (succ) coded already? */
+      for (uint32_t h = 0; h < f && !twin; h++)
+        for (uint32_t k = m->faceStart[h]; k < m->faceStart[h + 1]; k++) {
+          uint32_t a = m->faceIdx[k], c = m->faceIdx[k + 1 < m->faceStart[h + 1] ? k + 1 : m->faceStart[h]];
+          twin |= dir == 0 ? (a == v && c == o) : (a == o && c == v);
+        }
+      if (!twin) out[n++] = o;
+    }
+  }
+  return n;
+}
+
+static void testOpenLists(t_Counts *tc, const char *name, const mesh_Mesh *m) {
+  sl_PredLists pl;
+  if (sl_predInit(&pl, m->nv) != SL_OK) {
+    CHECK(tc, 0);
+    return;
+  }
+  int bad = 0, checks = 0, opens = 0;
+  for (uint32_t f = 0; f < m->nf; f++) {
+    for (uint32_t v = 0; v < m->nv; v++)
+      for (int dir = 0; dir < 2; dir++) {
+        uint32_t ref[SL_PRED_SEARCH];
+        int n = openRef(m, f, dir, v, ref);
+        for (int u = 0; u < n; u++) bad += sl_openAt(&pl, dir, v, (uint32_t)u) != ref[u] ||
+                                           sl_openFind(&pl, dir, v, ref[u]) != u;
+        bad += sl_openAt(&pl, dir, v, (uint32_t)n) != LIFT_NONE;
+        checks++, opens += n;
+      }
+    if (sl_predAddFace(&pl, m->faceIdx + m->faceStart[f], m->faceStart[f + 1] - m->faceStart[f]) != SL_OK) bad++;
+  }
+  /* all faces coded: a closed mesh has no open entry left */
+  int left = 0;
+  for (uint32_t v = 0; v < m->nv; v++) left += sl_openAt(&pl, 0, v, 0) != LIFT_NONE || sl_openAt(&pl, 1, v, 0) != LIFT_NONE;
+  CHECKF(tc, bad == 0, "%s: %d of %d open-list lookups differ from the definition", name, bad, checks);
+  CHECKF(tc, left == 0, "%s: %d vertices keep open entries after the last face", name, left);
+  printf("%s: %u faces, %d open-list lookups (%d open entries) match the definition\n", name, m->nf, checks, opens);
+  sl_predFree(&pl);
+}
+
 int main(void) {
   t_Counts tc = {0, 0};
   mesh_Mesh m;
+  if (!tg_genus2(&m)) { testOpenLists(&tc, "genus 2 (open lists)", &m); mesh_free(&m); } else CHECK(&tc, 0);
+  if (!tg_icosa(&m)) { testOpenLists(&tc, "icosahedron (open lists)", &m); mesh_free(&m); } else CHECK(&tc, 0);
+  /* 1024 half-edges: the entry arrays and the half-edge set grow several times */
+  if (!tg_torus(&m, 16, 16)) { testOpenLists(&tc, "torus 16x16 (open lists)", &m); mesh_free(&m); } else CHECK(&tc, 0);
   if (!tg_cube(&m)) { testMesh(&tc, "cube (quads: parallelograms)", &m, 3); mesh_free(&m); } else CHECK(&tc, 0);
   if (!tg_icosa(&m)) { testMesh(&tc, "icosahedron (triangle parallelograms)", &m, 5); mesh_free(&m); } else CHECK(&tc, 0);
   if (!tg_genus2(&m)) { testMesh(&tc, "genus 2", &m, 7); mesh_free(&m); } else CHECK(&tc, 0);
