@@ -13,10 +13,6 @@ void sl_freeBasePred(sl_BasePred *bp) {
   memset(bp, 0, sizeof *bp);
 }
 
-/* Parallelograms: quad faces in which vertex s has its two face neighbours a, c and the opposite corner b
- * all below s, and triangles (s, a, c) whose neighbour across edge (a, c) has its third vertex b below s
- * (prediction a + c - b). Neighbours: face neighbours below s (once per face shared with s).
- * Two passes over the faces: count, then fill through cursors. */
 /* Triangles by half-edge: x -> y maps to the triangle's third vertex (open addressing, load <= 1/2). */
 typedef struct {
   uint64_t *key; /* x << 32 | y, UINT64_MAX: empty */
@@ -24,7 +20,7 @@ typedef struct {
   size_t cap;    /* a power of two */
 } he_Tab;
 static size_t he_slot(const he_Tab *t, uint64_t k) {
-  size_t h = (size_t)((k * 0x9E3779B97F4A7C15u) >> 20) & (t->cap - 1);
+  size_t h = (size_t)sl_mix64(k) & (t->cap - 1);
   while (t->key[h] != UINT64_MAX && t->key[h] != k) h = (h + 1) & (t->cap - 1);
   return h;
 }
@@ -47,6 +43,10 @@ static int he_build(he_Tab *t, uint32_t nf, const uint32_t *fs, const uint32_t *
   return 1;
 }
 
+/* Parallelograms: quad faces in which vertex s has its two face neighbours a, c and the opposite corner b
+ * all below s, and triangles (a, s, c) whose neighbour across edge (a, c) has its third vertex b below s
+ * (prediction a + c - b). Neighbours: face neighbours below s (once per face shared with s).
+ * Two passes over the faces: count, then fill through cursors. */
 int sl_buildBasePred(sl_BasePred *bp, uint32_t nv, uint32_t nf, const uint32_t *fs, const uint32_t *fx) {
   memset(bp, 0, sizeof *bp);
   he_Tab ht = {NULL, NULL, 0};
@@ -124,7 +124,7 @@ static int64_t rescaled(const double *scale, uint32_t s, uint32_t u, const int32
   int64_t c = coef[3 * (size_t)u + a];
   if (!scale || scale[s] == scale[u]) return c;
   double r = scale[s] / scale[u];
-  r = r < 0x1p-6 ? 0x1p-6 : r > 0x1p6 ? 0x1p6 : r;
+  r = !(r >= 0x1p-6) ? 0x1p-6 : r > 0x1p6 ? 0x1p6 : r; /* a NaN ratio would take the lower clamp */
   int64_t q = (int64_t)floor(r * 16777216.0 + 0.5);
   return floor_mean(q * c, 16777216);
 }
@@ -138,12 +138,11 @@ void sl_basePredict(const sl_BasePred *bp, uint32_t s, const int32_t *coef, cons
         const uint32_t *t = bp->par + 3 * (size_t)k;
         sum += rescaled(scale, s, t[0], coef, a) + rescaled(scale, s, t[2], coef, a) - rescaled(scale, s, t[1], coef, a);
       }
-      sum = floor_mean(sum, p1 - p0);
-      if (n1 > n0) { /* a quarter of the neighbour mean smooths the parallelograms (-0.4% on elephant) */
-        int64_t nm = 0;
-        for (uint32_t k = n0; k < n1; k++) nm += rescaled(scale, s, bp->nbr[k], coef, a);
-        sum = floor_mean(3 * sum + floor_mean(nm, n1 - n0), 4);
-      }
+      /* a quarter of the neighbour mean smooths the parallelograms (-0.4% on elephant); a parallelogram's
+       * a and c are face neighbours below s, so the neighbour list is not empty */
+      int64_t nm = 0;
+      for (uint32_t k = n0; k < n1; k++) nm += rescaled(scale, s, bp->nbr[k], coef, a);
+      sum = floor_mean(3 * floor_mean(sum, p1 - p0) + floor_mean(nm, n1 - n0), 4);
     } else if (n1 > n0) {
       for (uint32_t k = n0; k < n1; k++) sum += rescaled(scale, s, bp->nbr[k], coef, a);
       sum = floor_mean(sum, n1 - n0);

@@ -199,9 +199,7 @@ void sl_predFree(sl_PredLists *pl) {
   for (int d = 0; d < 2; d++) free(pl->head[d]), free(pl->link[d]), free(pl->other[d]);
   memset(pl, 0, sizeof *pl);
 }
-static size_t edge_hash(uint32_t x, uint32_t y) {
-  return (size_t)((((uint64_t)x << 32 | y) * 0x9E3779B97F4A7C15u) >> 20);
-}
+static size_t edge_hash(uint32_t x, uint32_t y) { return (size_t)sl_mix64((uint64_t)x << 32 | y); }
 /* Slot of half-edge x -> y in the set: its entry's slot, or the empty slot where it would go. */
 static size_t edge_slot(const sl_PredLists *pl, uint32_t x, uint32_t y) {
   size_t h = edge_hash(x, y) & pl->mask;
@@ -247,7 +245,7 @@ int sl_predAddFace(sl_PredLists *pl, const uint32_t *corner, uint32_t n) {
     pl->other[0][k] = x, pl->link[0][k] = pl->head[0][y], pl->head[0][y] = k;
     pl->other[1][k] = y, pl->link[1][k] = pl->head[1][x], pl->head[1][x] = k;
     size_t h = edge_slot(pl, x, y);
-    if (pl->edge[h] == UINT32_MAX) pl->edge[h] = k; /* a repeated half-edge (corrupt input) keeps the first */
+    if (pl->edge[h] == UINT32_MAX) pl->edge[h] = k; /* a repeated half-edge (corrupt input): one entry is enough */
   }
   return SL_OK;
 }

@@ -8,7 +8,6 @@
 
 /* Coefficients beyond this cannot come from a valid encoder (inputs are within 2^24); rejecting them
  * keeps every synthesis intermediate far from int32/int64 limits. */
-#define DEC_MAX_COEF (1 << 30)
 
 enum { ST_HEADER, ST_BASE, ST_LEVEL, ST_ORDER, ST_DONE, ST_ERROR };
 
@@ -194,7 +193,6 @@ static int dec_finish(const ent_Dec *e, size_t n) {
   return ent_decStatus(e) == ENT_OK && ent_decConsumed(e) == n ? SL_OK : SL_ERR_CORRUPT;
 }
 
-/* Base block: faces (canonical numbering) and base coefficients; then build hierarchy and plan. */
 /* The hierarchy and the plan over the decoded base connectivity; checks the header's counts against them. */
 static int build_hierarchy(sl_DCtx *d, uint32_t nv, uint32_t nf, const uint32_t *fs, const uint32_t *fx) {
   const sl_frameInfo *fi = &d->fi;
@@ -306,7 +304,7 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
       sl_basePredict(&bp, s, coef, L ? scale : NULL, pred);
       for (int a = 0; a < 3; a++) {
         int64_t x = (int64_t)pred[a] + ent_decSInt(&e, &bm.coord[a]);
-        if (x > DEC_MAX_COEF || x < -DEC_MAX_COEF) { rc = SL_ERR_CORRUPT; break; }
+        if (x > SL_MAX_COEF || x < -SL_MAX_COEF) { rc = SL_ERR_CORRUPT; break; }
         coef[3 * (size_t)s + a] = (int32_t)x;
       }
     }
@@ -315,7 +313,7 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
     if ((rc = dec_finish(&e, n)) != SL_OK) goto done;
   }
   for (size_t i = 0; i < 3 * (size_t)nv; i++)
-    if (coef[i] > DEC_MAX_COEF || coef[i] < -DEC_MAX_COEF) { rc = SL_ERR_CORRUPT; goto done; }
+    if (coef[i] > SL_MAX_COEF || coef[i] < -SL_MAX_COEF) { rc = SL_ERR_CORRUPT; goto done; }
   size_t n3 = 3 * (size_t)fi->vertexCount[L];
   d->coef = malloc(n3 * sizeof *d->coef);
   d->xyz = malloc(n3 * sizeof *d->xyz);
@@ -367,7 +365,7 @@ static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_
   int32_t *x = coef + 3 * (size_t)s;
   for (int a = 0; a < 3; a++) {
     int32_t v = ent_decSIntS(e, &cm->m[ctx[a]], &cm->sign[ctx[a]][sctx[a]]) + pr[a]; /* |pr| <= 2^30: no overflow */
-    if (v > DEC_MAX_COEF || v < -DEC_MAX_COEF) return SL_ERR_CORRUPT;
+    if (v > SL_MAX_COEF || v < -SL_MAX_COEF) return SL_ERR_CORRUPT;
     x[a] = v;
   }
   return SL_OK;
@@ -463,7 +461,7 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
     if (n != 4 * count) return SL_ERR_CORRUPT;
     for (size_t i = 0; i < count; i++) {
       dst[i] = (int32_t)sl_get32(p + 4 * i);
-      if (dst[i] > DEC_MAX_COEF || dst[i] < -DEC_MAX_COEF) return SL_ERR_CORRUPT;
+      if (dst[i] > SL_MAX_COEF || dst[i] < -SL_MAX_COEF) return SL_ERR_CORRUPT;
     }
   } else {
     if (n < 1 || (p[0] & 15) > SL_PRED_MAX || (p[0] >> 4) > SL_PRED_MAX) return SL_ERR_CORRUPT;

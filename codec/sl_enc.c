@@ -261,8 +261,11 @@ static int transform(enc_State *st, const int32_t *pos, char *why, size_t whyCap
   rc = lift_analyze(pl, st->coef);
   lift_levelScale(pl, 0, st->baseScale); /* the base block predicts in these units */
   lift_planFree(pl);
+  /* int32 is the transform's limit, +-2^30 the format's (quintic at L >= 2 can land in between) */
+  for (size_t i = 0; rc == LIFT_OK && i < 3 * (size_t)h->nVerts[h->levels]; i++)
+    if (st->coef[i] > SL_MAX_COEF || st->coef[i] < -SL_MAX_COEF) rc = LIFT_ERR_RANGE;
   if (rc != LIFT_OK) {
-    sl_setWhy(why, whyCap, "the lifting transform left the int32 range (coordinates too large)");
+    sl_setWhy(why, whyCap, "the lifting transform left the coefficient range of the format (coordinates too large)");
     return SL_ERR_RANGE;
   }
   return SL_OK;

@@ -31,8 +31,15 @@ uint32_t sl_get32(const uint8_t *p);
 void sl_putF64(uint8_t *p, double v);
 double sl_getF64(const uint8_t *p);
 void sl_setWhy(char *why, size_t cap, const char *fmt, ...);
+/* FORMAT.md: every coefficient (base and details) lies within +-SL_MAX_COEF; decoders reject anything else. */
+#define SL_MAX_COEF (1 << 30)
 
-/* Counts of a hierarchy as the header records them. */
+/* splitmix64's finalizer: hash tables keyed by vertex ids a stream chooses (no cheap clustering). */
+static inline uint64_t sl_mix64(uint64_t x) {
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9u;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebu;
+  return x ^ (x >> 31);
+}
 
 /* ---- coefficient context model (FORMAT.md#coefficients) -------------------------------------------- */
 #define SL_CTX_LEVELS 3   /* finest, next finest, all coarser                                     */
@@ -139,7 +146,7 @@ typedef struct {
   /* [c] of inPrev and prevIndex: c = 1 if the previous face's last corner was a new vertex (the strip then
    * goes on through the first free edge; after an old corner it mostly turns to the next one) */
   ent_IntModel degree, oldIndex, prevIndex[2], predIndex, succIndex, coord[3];
-  ent_Bit isNew[3];  /* corner 0 of a face; the others: after a gate at edge 1, otherwise */
+  ent_Bit isNew[3];  /* [0] corner 0 of a face; the others: [1] no gate at edge 1, [2] a gate at edge 1 */
   ent_Bit inPrev[2]; /* corners 0, 1: an edge of the previous face, reversed        */
   ent_Bit inPred;    /* corner j > 0: an open predecessor of corner j-1             */
   ent_Bit inSucc;    /* the last corner, not inPred: an open successor of corner 0  */

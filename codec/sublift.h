@@ -26,7 +26,7 @@
 extern "C" {
 #endif
 
-#define SL_FORMAT_VERSION 1
+#define SL_FORMAT_VERSION 2
 #define SL_MAX_LEVELS 12
 #define SL_MAX_COORD (1 << 24)
 

@@ -15,7 +15,7 @@
  * predicts P = DS_f xh. The means are smoother than any subset of the fine vertices, which is what beats the
  * Doo-Sabin wavelet on dense, noise-bound levels.
  * Integers (docs/SCHEMES.md §9): M rows and Doo-Sabin weights are Q14 constants; xh is evaluated per vertex
- * for the distinct corners of its faces (9 on a regular grid), rounded to Q6, and P to Q12. */
+ * for the distinct vertices of its faces (9 on a regular grid), rounded to Q6, and P to Q12. */
 #include <math.h>
 #include <stdlib.h>
 
@@ -23,6 +23,9 @@
 
 #define AD_MAX_DEGREE 64  /* largest face degree (as Doo-Sabin's) */
 #define AD_MAX_FACEVERTS 512 /* distinct vertices of one vertex's faces; more: the plan is refused */
+/* Work of one step, sum over v of sum over U(v) of (1 + |M[u]|) plus the corner rules' terms, at most
+ * AD_WORK_PER_SLOT per fine slot (about 27 on a regular grid): bounds decoding time on hostile meshes. */
+#define AD_WORK_PER_SLOT 256
 
 typedef struct {
   uint32_t *mStart, *mSrc; /* per coarse vertex: its mean rule M (coarse slots, Q14 weights mW) */
@@ -98,6 +101,12 @@ static int ad_prepare(void **state, const lift_Level *lv, double *sigmaFine, dou
     }
   for (uint32_t s = 0; s < nFine; s++)
     if (cf[s] == LIFT_NONE) goto fail;
+  for (uint32_t i = 0; i < nFine; i++) { /* vertCorners covers every slot once too (cp's top bit marks it) */
+    uint32_t s = lv->vertCorners.idx[i];
+    if (s >= nFine || (cp[s] & 0x80000000u)) goto fail;
+    cp[s] |= 0x80000000u;
+  }
+  for (uint32_t s = 0; s < nFine; s++) cp[s] &= 0x7fffffffu;
   for (uint32_t u = 0; u < nv; u++) at[u] = -1;
   /* per vertex: the mean rule M[v] (doubles summed in corner-then-face order, then Q14) and the list of the
    * distinct vertices of its faces, which is also the order in which M[v] meets its terms */
@@ -132,6 +141,9 @@ static int ad_prepare(void **state, const lift_Level *lv, double *sigmaFine, dou
     if (l1 > 2 * 16384) { rc = LIFT_ERR_RANGE; goto fail; }
   }
   st->mStart[nv] = nm, st->uStart[nv] = nu, st->cStart[nFine] = nc;
+  uint64_t work = nc;
+  for (uint32_t t = 0; t < nu; t++) work += 1 + (uint64_t)(st->mStart[st->uList[t] + 1] - st->mStart[st->uList[t]]);
+  if (work > (uint64_t)AD_WORK_PER_SLOT * nFine) goto fail; /* rc is LIFT_ERR_TOPOLOGY here */
   /* stored coarse values are means of the corners' stored values: their scale is the corners' mean scale */
   for (uint32_t v = 0; v < nv; v++) {
     uint32_t b = lv->vertCorners.start[v], e = lv->vertCorners.start[v + 1];

@@ -407,30 +407,30 @@ static void testHostile(t_Counts *tc) {
   int cubic[16] = {SL_SCHEME_CUBIC, SL_SCHEME_CUBIC}; /* 13 entries are read for the 13-level header */
   for (int k = 2; k < 16; k++) cubic[k] = SL_SCHEME_CUBIC;
   uint32_t ok[9] = {8, 6, 24, 26, 24, 96, 98, 96, 384};
-  size_t n = header(p, 1, 0, 1, 2, cubic, ok);
+  size_t n = header(p, SL_FORMAT_VERSION, 0, 1, 2, cubic, ok);
   CHECK(tc, sl_getFrameInfo(&fi, p, n) == SL_OK && fi.levels == 2 && fi.vertexCount[2] == 98);
   CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_TRUNCATED);
   CHECK(tc, sl_getFrameInfo(&fi, p, n - 1) == SL_AGAIN);
-  n = header(p, 2, 0, 1, 2, cubic, ok);
+  n = header(p, SL_FORMAT_VERSION + 1, 0, 1, 2, cubic, ok);
   CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_VERSION);
-  n = header(p, 1, 4, 1, 2, cubic, ok);
+  n = header(p, SL_FORMAT_VERSION, 4, 1, 2, cubic, ok);
   CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_CORRUPT);
-  n = header(p, 1, 0, 2, 2, cubic, ok); /* cubic on triangles */
+  n = header(p, SL_FORMAT_VERSION, 0, 2, 2, cubic, ok); /* cubic on triangles */
   CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_CORRUPT);
   int bad[2] = {99, 2};
-  n = header(p, 1, 0, 1, 2, bad, ok);
+  n = header(p, SL_FORMAT_VERSION, 0, 1, 2, bad, ok);
   CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_CORRUPT);
   uint32_t many[42] = {0};
-  n = header(p, 1, 0, 1, 13, cubic, many);
+  n = header(p, SL_FORMAT_VERSION, 0, 1, 13, cubic, many);
   CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_CORRUPT);
   uint32_t huge[9] = {8, 6, 24, 26, 24, 96, 4000000000u, 96, 384};
-  n = header(p, 1, 0, 1, 2, cubic, huge);
+  n = header(p, SL_FORMAT_VERSION, 0, 1, 2, cubic, huge);
   CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_LIMIT);
   uint32_t zero[3] = {0, 0, 0};
-  n = header(p, 1, 0, 1, 0, cubic, zero);
+  n = header(p, SL_FORMAT_VERSION, 0, 1, 0, cubic, zero);
   CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_CORRUPT);
   uint32_t shrink[9] = {8, 6, 24, 6, 24, 96, 98, 96, 384}; /* V_1 < V_0 */
-  n = header(p, 1, 0, 1, 2, cubic, shrink);
+  n = header(p, SL_FORMAT_VERSION, 0, 1, 2, cubic, shrink);
   CHECK(tc, sl_decompress(&d, p, n, NULL) == SL_ERR_CORRUPT);
   CHECK(tc, sl_decompress(&d, "NOPE", 4, NULL) == SL_ERR_VERSION);
   CHECK(tc, sl_decompress(&d, "", 0, NULL) == SL_ERR_TRUNCATED);

@@ -311,14 +311,19 @@ static void testErrors(t_Counts *tc, lift_Scheme sch) {
   for (int i = 0; i < 64; i++) sf[i] = 1;
   CHECK(tc, ops->prepare(&st, &h.lev[0], sf, sc) == LIFT_ERR_TOPOLOGY && st == NULL);
   mesh_freeHier(&h);
-  /* faces up to degree 64 are supported, larger ones rejected by prepare */
+  /* faces up to degree 64 are supported, larger ones rejected by prepare; interp-dual refuses the 64-gon
+   * prism already by its work budget (each corner's estimate reads about 66 rows of 66 terms) but takes the
+   * 16-gon one */
   g_Mesh *big = calloc(1, sizeof *big);
-  for (int n = 64; n <= 65; n++) {
+  static const int degrees[3] = {16, 64, 65};
+  for (int i = 0; i < 3; i++) {
+    int n = degrees[i];
     g_prism(big, n, 1);
     int rh = mesh_buildHier(&h, LIFT_TOPO_DUAL, 1, big->nv, big->nf, big->start, big->idx, 1u << 20, &err);
     if (rh == 0) {
       int rp = lift_planCreate(&p, h.lev, 1, &sch);
-      CHECKF(tc, rp == (n <= 64 ? LIFT_OK : LIFT_ERR_TOPOLOGY), "degree %d: planCreate %d", n, rp);
+      int ok = n <= (sch == LIFT_INTERP_DUAL ? 16 : 64);
+      CHECKF(tc, rp == (ok ? LIFT_OK : LIFT_ERR_TOPOLOGY), "%s, degree %d: planCreate %d", lift_schemeName(sch), n, rp);
       lift_planFree(p);
       mesh_freeHier(&h);
     } else {
