@@ -536,12 +536,14 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
     mark = o->pos;
     sl_LevelCtx c;
     if (sl_buildLevelCtx(&c, &h->lev[j - 1], h->nVerts[0]) != SL_OK) { rc = SL_ERR_MEMORY; goto done; }
-    size_t raw = 12 * (size_t)(c.end - c.first);
-    /* a payload larger than what is left of o cannot be written: trial frames (o->cap = the best size so
-     * far) give up early, and no choice changes for a frame that fits (its payloads are below the limit) */
-    size_t lcap = raw < cap ? raw : cap;
+    size_t raw = 12 * (size_t)(c.end - c.first), tcap = raw < cap ? raw : cap;
+    /* The predictor trials get the whole scratch: they try one type's weight with the other's not chosen
+     * yet, which may code larger than the final payload, so a limit there would change the choice. The final
+     * payload cannot be larger than what is left of o: trial frames (o->cap = the best size so far) give up
+     * there, and a frame that fits (an exact-size destination) comes out the same. */
+    size_t lcap = tcap;
     if (lcap > o->cap - o->pos) lcap = o->cap - o->pos;
-    int pred = choose_pred(&c, sl_levelClass(j, L), st->coef, cm, saved, buf, lcap, st->quickPred);
+    int pred = choose_pred(&c, sl_levelClass(j, L), st->coef, cm, saved, buf, tcap, st->quickPred);
     memcpy(saved, cm, sizeof *cm);
     size_t n = code_level(&c, sl_levelClass(j, L), st->coef, cm, pred, buf, lcap);
     if (n && n < raw) {
