@@ -13,47 +13,19 @@ void sl_freeBasePred(sl_BasePred *bp) {
   memset(bp, 0, sizeof *bp);
 }
 
-/* Triangles by half-edge: x -> y maps to the triangle's third vertex (open addressing, load <= 1/2). */
-typedef struct {
-  uint64_t *key; /* x << 32 | y, UINT64_MAX: empty */
-  uint32_t *val;
-  size_t cap;    /* a power of two */
-} he_Tab;
-static size_t he_slot(const he_Tab *t, uint64_t k) {
-  size_t h = (size_t)sl_mix64(k) & (t->cap - 1);
-  while (t->key[h] != UINT64_MAX && t->key[h] != k) h = (h + 1) & (t->cap - 1);
-  return h;
-}
-static int he_build(he_Tab *t, uint32_t nf, const uint32_t *fs, const uint32_t *fx) {
-  size_t c = 16;
-  while (c < 2 * (size_t)fs[nf] + 16) c *= 2;
-  t->cap = c;
-  t->key = malloc(c * sizeof *t->key);
-  t->val = malloc(c * sizeof *t->val);
-  if (!t->key || !t->val) return 0;
-  for (size_t i = 0; i < c; i++) t->key[i] = UINT64_MAX;
-  for (uint32_t f = 0; f < nf; f++) {
-    if (fs[f + 1] - fs[f] != 3) continue;
-    for (int k = 0; k < 3; k++) {
-      uint64_t key = (uint64_t)fx[fs[f] + k] << 32 | fx[fs[f] + (k + 1) % 3];
-      size_t h = he_slot(t, key);
-      t->key[h] = key, t->val[h] = fx[fs[f] + (k + 2) % 3];
-    }
-  }
-  return 1;
-}
-
 /* Parallelograms: quad faces in which vertex s has its two face neighbours a, c and the opposite corner b
  * all below s, and triangles (a, s, c) whose neighbour across edge (a, c) has its third vertex b below s
  * (prediction a + c - b). Neighbours: face neighbours below s (once per face shared with s).
  * Two passes over the faces: count, then fill through cursors. */
 int sl_buildBasePred(sl_BasePred *bp, uint32_t nv, uint32_t nf, const uint32_t *fs, const uint32_t *fx) {
   memset(bp, 0, sizeof *bp);
-  he_Tab ht = {NULL, NULL, 0};
-  if (!he_build(&ht, nf, fs, fx)) {
-    free(ht.key), free(ht.val);
-    return SL_ERR_MEMORY;
-  }
+  sl_HeMap third = {0}; /* triangles by half-edge: x -> y => the third vertex */
+  for (uint32_t f = 0; f < nf; f++)
+    for (uint32_t k = 0; k < 3 && fs[f + 1] - fs[f] == 3; k++)
+      if (sl_heMapPut(&third, fx[fs[f] + k], fx[fs[f] + (k + 1) % 3], fx[fs[f] + (k + 2) % 3]) != SL_OK) {
+        sl_heMapFree(&third);
+        return SL_ERR_MEMORY;
+      }
   bp->nv = nv;
   bp->pstart = calloc((size_t)nv + 1, sizeof *bp->pstart);
   bp->nstart = calloc((size_t)nv + 1, sizeof *bp->nstart);
@@ -65,10 +37,7 @@ int sl_buildBasePred(sl_BasePred *bp, uint32_t nv, uint32_t nf, const uint32_t *
       for (uint32_t k = 0; k < n; k++) {
         uint32_t s = fx[a0 + k], prev = fx[a0 + (k + n - 1) % n], next = fx[a0 + (k + 1) % n];
         uint32_t opp = n == 4 ? fx[a0 + (k + 2) % 4] : LIFT_NONE;
-        if (n == 3) { /* the triangle across s's opposite edge next -> prev holds prev -> next */
-          size_t h = he_slot(&ht, (uint64_t)prev << 32 | next);
-          if (ht.key[h] != UINT64_MAX) opp = ht.val[h];
-        }
+        if (n == 3) opp = sl_heMapGet(&third, prev, next); /* the triangle across the edge next -> prev */
         int para = (n == 4 || n == 3) && prev < s && next < s && opp < s;
         if (pass == 0) {
           bp->nstart[s + 1] += (prev < s) + (next < s);
@@ -101,12 +70,12 @@ int sl_buildBasePred(sl_BasePred *bp, uint32_t nv, uint32_t nf, const uint32_t *
   }
   free(pcur);
   free(ncur);
-  free(ht.key), free(ht.val);
+  sl_heMapFree(&third);
   return SL_OK;
 oom:
   free(pcur);
   free(ncur);
-  free(ht.key), free(ht.val);
+  sl_heMapFree(&third);
   sl_freeBasePred(bp);
   return SL_ERR_MEMORY;
 }

@@ -195,47 +195,64 @@ int sl_predInit(sl_PredLists *pl, uint32_t nv) {
   return SL_OK;
 }
 void sl_predFree(sl_PredLists *pl) {
-  free(pl->edge);
+  sl_heMapFree(&pl->edges);
   for (int d = 0; d < 2; d++) free(pl->head[d]), free(pl->link[d]), free(pl->other[d]);
   memset(pl, 0, sizeof *pl);
 }
-static size_t edge_hash(uint32_t x, uint32_t y) { return (size_t)sl_mix64((uint64_t)x << 32 | y); }
-/* Slot of half-edge x -> y in the set: its entry's slot, or the empty slot where it would go. */
-static size_t edge_slot(const sl_PredLists *pl, uint32_t x, uint32_t y) {
-  size_t h = edge_hash(x, y) & pl->mask;
-  for (uint32_t k; (k = pl->edge[h]) != UINT32_MAX; h = (h + 1) & pl->mask)
-    if (pl->other[0][k] == x && pl->other[1][k] == y) break;
+
+static size_t he_slot(const sl_HeMap *m, uint64_t key) {
+  size_t h = (size_t)sl_mix64(key) & m->mask;
+  while (m->key[h] != UINT64_MAX && m->key[h] != key) h = (h + 1) & m->mask;
   return h;
 }
-static int has_edge(const sl_PredLists *pl, uint32_t x, uint32_t y) {
-  return pl->edge && pl->edge[edge_slot(pl, x, y)] != UINT32_MAX;
+int sl_heMapPut(sl_HeMap *m, uint32_t x, uint32_t y, uint32_t val) {
+  if (!m->key || 2 * (m->n + 1) > m->mask + 1) { /* double (first: 512 slots) and re-insert */
+    size_t size = m->key ? 2 * (m->mask + 1) : 512;
+    uint64_t *k = malloc(size * sizeof *k);
+    uint32_t *v = malloc(size * sizeof *v);
+    if (!k || !v) {
+      free(k), free(v);
+      return SL_ERR_MEMORY;
+    }
+    for (size_t i = 0; i < size; i++) k[i] = UINT64_MAX;
+    sl_HeMap g = {k, v, size - 1, m->n};
+    for (size_t i = 0; m->key && i <= m->mask; i++)
+      if (m->key[i] != UINT64_MAX) {
+        size_t h = he_slot(&g, m->key[i]);
+        k[h] = m->key[i], v[h] = m->val[i];
+      }
+    sl_heMapFree(m);
+    *m = g;
+  }
+  uint64_t key = (uint64_t)x << 32 | y;
+  size_t h = he_slot(m, key);
+  if (m->key[h] == UINT64_MAX) m->key[h] = key, m->val[h] = val, m->n++;
+  return SL_OK;
 }
-/* Room for m more entries: the entry arrays double, the set stays at most half full. */
+uint32_t sl_heMapGet(const sl_HeMap *m, uint32_t x, uint32_t y) {
+  if (!m->key) return LIFT_NONE;
+  size_t h = he_slot(m, (uint64_t)x << 32 | y);
+  return m->key[h] == UINT64_MAX ? LIFT_NONE : m->val[h];
+}
+void sl_heMapFree(sl_HeMap *m) {
+  free(m->key), free(m->val);
+  memset(m, 0, sizeof *m);
+}
+
+/* Room for m more entries: the entry arrays double. */
 static int pred_reserve(sl_PredLists *pl, uint32_t m) {
   size_t need = (size_t)pl->n + m;
-  if (need > pl->cap) {
-    size_t cap = pl->cap ? pl->cap : 256;
-    while (cap < need) cap *= 2;
-    for (int d = 0; d < 2; d++) {
-      uint32_t *l = realloc(pl->link[d], cap * sizeof *l);
-      if (l) pl->link[d] = l;
-      uint32_t *o = realloc(pl->other[d], cap * sizeof *o);
-      if (o) pl->other[d] = o;
-      if (!l || !o) return SL_ERR_MEMORY;
-    }
-    pl->cap = cap;
+  if (need <= pl->cap) return SL_OK;
+  size_t cap = pl->cap ? pl->cap : 256;
+  while (cap < need) cap *= 2;
+  for (int d = 0; d < 2; d++) {
+    uint32_t *l = realloc(pl->link[d], cap * sizeof *l);
+    if (l) pl->link[d] = l;
+    uint32_t *o = realloc(pl->other[d], cap * sizeof *o);
+    if (o) pl->other[d] = o;
+    if (!l || !o) return SL_ERR_MEMORY;
   }
-  if (!pl->edge || 2 * need > pl->mask + 1) {
-    size_t size = pl->edge ? 2 * (pl->mask + 1) : 512;
-    while (size < 2 * need) size *= 2;
-    uint32_t *t = malloc(size * sizeof *t);
-    if (!t) return SL_ERR_MEMORY;
-    free(pl->edge);
-    pl->edge = t;
-    pl->mask = size - 1;
-    for (size_t i = 0; i < size; i++) t[i] = UINT32_MAX;
-    for (uint32_t k = 0; k < pl->n; k++) t[edge_slot(pl, pl->other[0][k], pl->other[1][k])] = k;
-  }
+  pl->cap = cap;
   return SL_OK;
 }
 int sl_predAddFace(sl_PredLists *pl, const uint32_t *corner, uint32_t n) {
@@ -244,14 +261,13 @@ int sl_predAddFace(sl_PredLists *pl, const uint32_t *corner, uint32_t n) {
     uint32_t x = corner[j], y = corner[j + 1 < n ? j + 1 : 0], k = pl->n++;
     pl->other[0][k] = x, pl->link[0][k] = pl->head[0][y], pl->head[0][y] = k;
     pl->other[1][k] = y, pl->link[1][k] = pl->head[1][x], pl->head[1][x] = k;
-    size_t h = edge_slot(pl, x, y);
-    if (pl->edge[h] == UINT32_MAX) pl->edge[h] = k; /* a repeated half-edge (corrupt input): one entry is enough */
+    if (sl_heMapPut(&pl->edges, x, y, k) != SL_OK) return SL_ERR_MEMORY; /* a repeat (corrupt input) stays once */
   }
   return SL_OK;
 }
 /* open: pred entry x of v while v -> x is absent; succ entry y of v while y -> v is absent */
 static int is_open(const sl_PredLists *pl, int dir, uint32_t v, uint32_t o) {
-  return dir == 0 ? !has_edge(pl, v, o) : !has_edge(pl, o, v);
+  return sl_heMapGet(&pl->edges, dir == 0 ? v : o, dir == 0 ? o : v) == LIFT_NONE;
 }
 int sl_openFind(const sl_PredLists *pl, int dir, uint32_t v, uint32_t x) {
   uint32_t k = pl->head[dir][v];

@@ -158,12 +158,24 @@ void sl_initBaseModels(sl_BaseModels *bm);
  * first. An entry is open while its twin (v -> x, resp. y -> v) has not been coded: the open entries run
  * along the boundary of the coded region, where a face's next old corner almost always lies. */
 #define SL_PRED_SEARCH 64 /* a lookup scans at most the 64 newest entries of a list */
+
+/* Half-edge map x -> y => a value, open addressing kept at most half full, growing as entries come (a hostile
+ * header's counts allocate nothing). Zeroed = empty. */
+typedef struct {
+  uint64_t *key; /* x << 32 | y, UINT64_MAX: empty slot */
+  uint32_t *val;
+  size_t mask, n; /* table size - 1 (a power of two), entries */
+} sl_HeMap;
+int sl_heMapPut(sl_HeMap *m, uint32_t x, uint32_t y, uint32_t val); /* an existing entry stays; SL_ERR_MEMORY */
+uint32_t sl_heMapGet(const sl_HeMap *m, uint32_t x, uint32_t y);   /* LIFT_NONE if absent */
+void sl_heMapFree(sl_HeMap *m);
+
 typedef struct {
   uint32_t *head[2];  /* per vertex: newest entry of pred (0) and succ (1), or LIFT_NONE */
   uint32_t *link[2];  /* per entry: the next older entry of the same list               */
   uint32_t *other[2]; /* per entry k, half-edge x -> y: other[0][k] = x, other[1][k] = y  */
-  uint32_t *edge;     /* hash set of the entries by (x, y), UINT32_MAX: empty slot       */
-  size_t cap, mask;   /* entries allocated; edge table size - 1 (a power of two, >= 2n)  */
+  sl_HeMap edges;     /* the half-edges so far                                          */
+  size_t cap;         /* entries allocated                                               */
   uint32_t n, nv;
 } sl_PredLists;
 /* Tables grow with the faces added (a hostile header's corner count allocates nothing). */
