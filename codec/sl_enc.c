@@ -161,7 +161,7 @@ static size_t code_base(const mesh_Hier *h, const int32_t *coef, const double *s
     lastNew = 0;
     for (; j < n; j++) { /* first appearance numbering: a vertex not seen yet is `next` */
       uint32_t v = f->idx[b + j];
-      ent_encBit(&e, &bm.isNew[j == 0 ? 0 : 1 + (gate1 != 0)], v == next);
+      ent_encBit(&e, &bm.isNew[j == 0 ? 0 : 1 + gate1], v == next);
       lastNew = v == next;
       if (v == next) {
         next++;
