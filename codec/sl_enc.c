@@ -60,19 +60,36 @@ size_t sl_compressBound(const sl_Mesh *m) {
 
 /* ---- payloads --------------------------------------------------------------------------------------- */
 /* Coded payload of the details of one level into buf: the predictor byte, then the range-coded
- * residuals. Returns its size, or 0 if it did not fit (it stops as soon as it cannot). */
+ * shear flag and residuals, in shear frames if sh is not NULL. Returns its size, or 0 if it did not fit (it
+ * stops as soon as it cannot) or a sheared residual left the SInt range. */
 static size_t code_level(const sl_LevelCtx *c, int levelClass, const int32_t *coef, sl_CoefModels *cm,
-                         int pred, uint8_t *buf, size_t cap) {
+                         int pred, const sl_Shear *sh, uint8_t *buf, size_t cap) {
   if (cap < 1) return 0;
   buf[0] = (uint8_t)pred;
   ent_Enc e;
   ent_encInit(&e, buf + 1, cap - 1);
+  ent_encBypass(&e, sh != NULL, 1);
   for (uint32_t s = c->first; s < c->end; s++) {
     int ctx[3], sctx[3];
     int32_t p[3];
     if (((s - c->first) & 1023) == 1023 && ent_encSize(&e) > cap - 1) return 0;
     sl_slotModel(c, levelClass, s, coef, sl_predAlpha(pred, s, c), ctx, sctx, p);
-    for (int a = 0; a < 3; a++) ent_encSIntS(&e, &cm->m[ctx[a]], &cm->sign[ctx[a]][sctx[a]], coef[3 * (size_t)s + a] - p[a]);
+    const int32_t *x = coef + 3 * (size_t)s;
+    if (!sh) {
+      for (int a = 0; a < 3; a++) ent_encSIntS(&e, &cm->m[ctx[a]], &cm->sign[ctx[a]][sctx[a]], x[a] - p[a]);
+      continue;
+    }
+    const uint32_t i = s - c->first;
+    const int k = sh->lead[i];
+    const int64_t lead = (int64_t)x[k] - p[k];
+    ent_encSIntS(&e, &cm->m[ctx[k]], &cm->sign[ctx[k]][sctx[k]], (int32_t)lead);
+    for (int a = 0, t = 0; a < 3; a++) {
+      if (a == k) continue;
+      const int64_t v = (int64_t)x[a] - p[a] - sl_shearTerm(sh->ratio[2 * (size_t)i + t++], lead);
+      if (v > INT32_MAX || v < -INT32_MAX) return 0;
+      const int m = SL_CTX_SHEARED + ctx[a];
+      ent_encSIntS(&e, &cm->m[m], &cm->sign[m][sctx[a]], (int32_t)v);
+    }
   }
   size_t n;
   return ent_encFinish(&e, &n) == ENT_OK ? n + 1 : 0;
@@ -120,7 +137,7 @@ static int choose_pred(const sl_LevelCtx *c, int levelClass, const int32_t *coef
       if (q < 0 || q > SL_PRED_MAX) continue;
       int pred = (base & ~(15 << (4 * t))) | (q << (4 * t));
       memcpy(trial, cm, sizeof *trial);
-      size_t n = code_level(c, levelClass, coef, trial, pred, buf, cap);
+      size_t n = code_level(c, levelClass, coef, trial, pred, NULL, buf, cap);
       if (n && n < bestN) {
         bestN = n;
         best = pred;
@@ -317,7 +334,7 @@ static int choose_schemes(enc_State *st, const sl_cParams *p, const int32_t *pos
         /* without and with full-weight neighbour prediction: approximating schemes need the latter */
         for (int pred = 0; pred <= 0x88; pred += 0x88) {
           sl_initCoefModels(cm);
-          size_t n = code_level(&c, sl_levelClass(k + 1, L), trial, cm, pred, scratch, scratchCap);
+          size_t n = code_level(&c, sl_levelClass(k + 1, L), trial, cm, pred, NULL, scratch, scratchCap);
           if (n && n < size) size = n;
         }
         if (k == 0) { /* the coarsest step also makes the base coefficients: count their block too */
@@ -521,8 +538,17 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
                h->baseFaces.rows + 8 * ((size_t)st->inputNv + st->inputNf);
   uint8_t *buf = malloc(cap);
   sl_CoefModels *cm = malloc(sizeof *cm), *saved = malloc(sizeof *saved);
+  /* shear frames need each coarser level's values: synthesize a copy level by level, as the decoder does */
+  lift_Plan *plan = NULL;
+  int32_t *synth = NULL;
   int rc = SL_OK;
   if (!buf || !cm || !saved) { rc = SL_ERR_MEMORY; goto done; }
+  if (L > 0 && p->shear != SL_SHEAR_OFF && (p->shear == SL_SHEAR_ON || !st->quickPred)) {
+    size_t n3 = 3 * (size_t)h->nVerts[L];
+    rc = make_plan(&plan, h, L, st->scheme);
+    if (rc != LIFT_OK || !(synth = malloc(n3 * sizeof *synth))) { rc = SL_ERR_MEMORY; goto done; }
+    memcpy(synth, st->coef, n3 * sizeof *synth);
+  }
 
   /* base block: coded unless the raw form is smaller */
   size_t rawN = raw_base(h, st->coef, buf, cap);
@@ -544,8 +570,24 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
     size_t lcap = tcap;
     if (lcap > o->cap - o->pos) lcap = o->cap - o->pos;
     int pred = choose_pred(&c, sl_levelClass(j, L), st->coef, cm, saved, buf, tcap, st->quickPred);
+    /* shear frames where they code smaller (trial frames of the scheme search go without) */
+    sl_Shear shear = {NULL, NULL}, *sh = NULL;
+    if (synth && (p->shear == SL_SHEAR_ON || !st->quickPred)) {
+      if (sl_buildShear(&shear, plan, h, j, synth) != SL_OK) { sl_freeLevelCtx(&c); rc = SL_ERR_MEMORY; goto done; }
+      sh = &shear;
+      if (p->shear != SL_SHEAR_ON) {
+        memcpy(saved, cm, sizeof *cm);
+        size_t plain = code_level(&c, sl_levelClass(j, L), st->coef, saved, pred, NULL, buf, tcap);
+        memcpy(saved, cm, sizeof *cm);
+        size_t sheared = code_level(&c, sl_levelClass(j, L), st->coef, saved, pred, sh, buf, tcap);
+        if (!sheared || (plain && plain <= sheared)) sh = NULL;
+      }
+    }
     memcpy(saved, cm, sizeof *cm);
-    size_t n = code_level(&c, sl_levelClass(j, L), st->coef, cm, pred, buf, lcap);
+    size_t n = code_level(&c, sl_levelClass(j, L), st->coef, cm, pred, sh, buf, lcap);
+    sl_freeShear(&shear);
+    if (synth) lift_synthesizeStep(plan, j - 1, synth); /* level j's values, for the next level's frames */
+    if (info) info->levelShear[j - 1] = n && n < raw && sh;
     if (n && n < raw) {
       write_block(o, SL_BLOCK_CODED, buf, n);
     } else { /* stored: the decoder's models do not see this level, so neither may ours */
@@ -611,6 +653,8 @@ done:
   free(buf);
   free(cm);
   free(saved);
+  free(synth);
+  lift_planFree(plan);
   return rc;
 }
 
@@ -703,7 +747,7 @@ int sl_compress(void *dst, size_t dstCap, size_t *dstSize, const sl_Mesh *m, con
     return SL_ERR_PARAM;
   }
   if (p->scheme < 0 || (p->scheme != SL_SCHEME_AUTO && !sl_topologyOfScheme(p->scheme)) || p->topology < 0 ||
-      p->topology > SL_TOPO_DUAL || p->maxLevels < 1) {
+      p->topology > SL_TOPO_DUAL || p->maxLevels < 1 || p->shear < SL_SHEAR_AUTO || p->shear > SL_SHEAR_ON) {
     sl_setWhy(why, whyCap, "invalid parameters");
     return SL_ERR_PARAM;
   }

@@ -62,9 +62,12 @@ typedef struct {
 int sl_buildLevelCtx(sl_LevelCtx *c, const lift_Level *lv, uint32_t baseVerts);
 void sl_freeLevelCtx(sl_LevelCtx *c);
 
+/* Models [0, SL_CTX_COUNT) code plain residuals and a shear frame's lead axis; the two other axes of a shear
+ * frame use [SL_CTX_SHEARED + index): they are much smaller than their neighbours' raw magnitudes suggest. */
+#define SL_CTX_SHEARED SL_CTX_COUNT
 typedef struct {
-  ent_IntModel m[SL_CTX_COUNT];
-  ent_Bit sign[SL_CTX_COUNT][SL_CTX_SIGN]; /* the sign bits, instead of m[i].sign */
+  ent_IntModel m[2 * SL_CTX_COUNT];
+  ent_Bit sign[2 * SL_CTX_COUNT][SL_CTX_SIGN]; /* the sign bits, instead of m[i].sign */
 } sl_CoefModels;
 void sl_initCoefModels(sl_CoefModels *cm);
 
@@ -139,6 +142,25 @@ static inline int sl_predAlpha(int predByte, uint32_t s, const sl_LevelCtx *c) {
 }
 static inline int sl_levelClass(int level, int levels) {
   return level == levels ? 0 : level == levels - 1 ? 1 : 2;
+}
+
+/* ---- normal shear (FORMAT.md#normal-shear) ------------------------------------------------------------
+ * Details of noisy levels point mostly along the surface normal. A level coded in shear frames codes each slot's
+ * lead axis k (where the coarse normal n is largest) first, then each other axis c minus the share of the lead
+ * residual that n predicts for it: floor((r_c * residual_k + 128) / 256) with r_c = round(256 n_c / n_k), so
+ * |r_c| <= 256. Exactly invertible given n, which both sides compute from level j-1. */
+typedef struct {
+  uint8_t *lead;  /* per detail slot of the level: k                                        */
+  int16_t *ratio; /* per detail slot: r_c of the two other axes, in increasing axis order     */
+} sl_Shear;
+/* Shear frames of level j's details from the synthesized values of level j-1 (xyz, slots < V_(j-1)) under
+ * plan. SL_OK or SL_ERR_MEMORY. */
+int sl_buildShear(sl_Shear *sh, const lift_Plan *plan, const mesh_Hier *h, int j, const int32_t *xyz);
+void sl_freeShear(sl_Shear *sh);
+/* floor((r x + 128) / 256), |r| <= 256, |x| < 2^40 */
+static inline int64_t sl_shearTerm(int r, int64_t x) {
+  int64_t t = (int64_t)r * x + 128;
+  return t >= 0 ? t / 256 : -((-t + 255) / 256);
 }
 
 /* ---- base mesh models (FORMAT.md#base_block) -------------------------------------------------------- */

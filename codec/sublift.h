@@ -26,7 +26,7 @@
 extern "C" {
 #endif
 
-#define SL_FORMAT_VERSION 2
+#define SL_FORMAT_VERSION 3
 #define SL_MAX_LEVELS 12
 #define SL_MAX_COORD (1 << 24)
 
@@ -84,7 +84,11 @@ typedef struct {
   int maxLevels;            /* at most this many levels (default SL_MAX_LEVELS)                 */
   int keepOrder;            /* store the vertex and face order: decode gives the input arrays   */
   int best;                 /* with SL_SCHEME_AUTO: try every scheme at every level (slower)    */
+  int shear;                /* normal shear frames (FORMAT.md#normal-shear): SL_SHEAR_AUTO (default)
+                               per level where they code smaller, SL_SHEAR_OFF, SL_SHEAR_ON on every
+                               coded level                                                        */
 } sl_cParams;
+enum { SL_SHEAR_AUTO = 0, SL_SHEAR_OFF = 1, SL_SHEAR_ON = 2 };
 void sl_defaultCParams(sl_cParams *p);
 
 /* What the encoder did (optional output). */
@@ -95,6 +99,7 @@ typedef struct {
   uint32_t faceCount[SL_MAX_LEVELS + 1];
   size_t headerBytes, baseBytes, orderBytes;
   size_t levelBytes[SL_MAX_LEVELS];        /* block k+1 (details of level k+1)                  */
+  int levelShear[SL_MAX_LEVELS];           /* block k+1 is coded in normal shear frames          */
   size_t totalBytes;
   double order0Bytes;                      /* order-0 entropy of all coefficients (one static histogram,
                                               the method of Bertram et al.), for comparison with the

@@ -1,5 +1,7 @@
 /* t_codec.c -- the codec end to end: lossless round trips for every scheme and topology, keep-order,
  * progressive decoding of every prefix, single-bit corruption, hostile headers, limits. */
+#include <math.h>
+#include <stdlib.h>
 #include <string.h>
 #include "mesh_hier.h"
 #include "remesh.h"
@@ -93,26 +95,33 @@ static int sameUpToOrder(const sl_Mesh *a, const sl_Mesh *b) {
   return ok;
 }
 
-static uint8_t *encode(const mesh_Mesh *m, int scheme, int keepOrder, size_t *n, sl_encodeInfo *info, int *rc) {
+static uint8_t *encodeShear(const mesh_Mesh *m, int scheme, int keepOrder, int shear, size_t *n, sl_encodeInfo *info,
+                            int *rc) {
   sl_Mesh s = t_slView(m);
   sl_cParams p;
   sl_defaultCParams(&p);
   p.scheme = scheme;
   p.keepOrder = keepOrder;
+  p.shear = shear;
   void *buf = NULL;
   char why[256];
   *rc = sl_compressAlloc(&buf, n, &s, &p, info, why, sizeof why);
   if (*rc < 0) fprintf(stderr, "encode failed: %s\n", why);
   return buf;
 }
+static uint8_t *encode(const mesh_Mesh *m, int scheme, int keepOrder, size_t *n, sl_encodeInfo *info, int *rc) {
+  return encodeShear(m, scheme, keepOrder, SL_SHEAR_AUTO, n, info, rc);
+}
 
-/* Encode (both order modes) and decode; everything must come back exactly. */
+/* Encode (both order modes, and with shear frames on every level) and decode; everything must come back
+ * exactly. */
 static void roundTrip(t_Counts *tc, const mesh_Mesh *m, int scheme, const char *what) {
-  for (int keep = 0; keep <= 1; keep++) {
+  for (int mode = 0; mode < 3; mode++) {
+    const int keep = mode == 1;
     size_t n;
     sl_encodeInfo info;
     int rc;
-    uint8_t *buf = encode(m, scheme, keep, &n, &info, &rc);
+    uint8_t *buf = encodeShear(m, scheme, keep, mode == 2 ? SL_SHEAR_ON : SL_SHEAR_AUTO, &n, &info, &rc);
     CHECKF(tc, rc == SL_OK, "%s scheme %d keep %d: %s", what, scheme, keep, sl_errorName(rc));
     if (rc != SL_OK) continue;
     CHECK(tc, info.totalBytes == n);
@@ -237,6 +246,54 @@ static void testPresets(t_Counts *tc) {
       roundTrip(tc, &m, SL_SCHEME_AUTO, names[i]);
       mesh_free(&m);
     }
+}
+
+/* Normal shear frames pay where details point along the normal: the presets with noise along the vertex normals
+ * (+-200, against edges of about 500) code smaller with them, auto takes them on the finest level, and every
+ * mode round trips. */
+static void testShear(t_Counts *tc) {
+  static const lift_Topology topos[] = {LIFT_TOPO_QUAD, LIFT_TOPO_TRI, LIFT_TOPO_DUAL};
+  unsigned long long seed = 7;
+  for (int t = 0; t < 3; t++) {
+    mesh_Mesh m;
+    mesh_Err err;
+    memset(&m, 0, sizeof m);
+    int rc = rm_presetMesh("two-blobs", topos[t], 3, &m, NULL, &err);
+    CHECKF(tc, rc == 0, "preset: %s", err.msg);
+    if (rc) continue;
+    double *vn = calloc(3 * (size_t)m.nv, sizeof *vn);
+    for (uint32_t f = 0; f < m.nf; f++)
+      for (uint32_t i = m.faceStart[f]; i < m.faceStart[f + 1]; i++) {
+        uint32_t a = m.faceIdx[i], b = m.faceIdx[i + 1 < m.faceStart[f + 1] ? i + 1 : m.faceStart[f]];
+        const int32_t *p = m.ipos + 3 * (size_t)a, *q = m.ipos + 3 * (size_t)b;
+        double nn[3] = {(double)(p[1] - q[1]) * (p[2] + q[2]), (double)(p[2] - q[2]) * (p[0] + q[0]),
+                        (double)(p[0] - q[0]) * (p[1] + q[1])};
+        for (uint32_t k = m.faceStart[f]; k < m.faceStart[f + 1]; k++)
+          for (int c = 0; c < 3; c++) vn[3 * (size_t)m.faceIdx[k] + c] += nn[c];
+      }
+    for (uint32_t v = 0; v < m.nv; v++) {
+      double *n = vn + 3 * (size_t)v, l = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+      double u = (double)(t_rand(&seed) % 401) - 200;
+      for (int c = 0; c < 3; c++) m.ipos[3 * (size_t)v + c] += (int32_t)lround(l > 0 ? u * n[c] / l : 0);
+    }
+    free(vn);
+    size_t nAuto, nOff, nOn;
+    sl_encodeInfo info, infoOff;
+    int r1, r2, r3;
+    uint8_t *a = encodeShear(&m, SL_SCHEME_AUTO, 0, SL_SHEAR_AUTO, &nAuto, &info, &r1);
+    uint8_t *b = encodeShear(&m, SL_SCHEME_AUTO, 0, SL_SHEAR_OFF, &nOff, &infoOff, &r2);
+    uint8_t *c = encodeShear(&m, SL_SCHEME_AUTO, 0, SL_SHEAR_ON, &nOn, NULL, &r3);
+    CHECK(tc, r1 == SL_OK && r2 == SL_OK && r3 == SL_OK);
+    if (r1 == SL_OK && r2 == SL_OK && r3 == SL_OK) {
+      CHECKF(tc, nAuto < 0.95 * (double)nOff && nOn < 0.95 * (double)nOff, "topology %d: auto %zu, on %zu, off %zu B",
+             (int)topos[t], nAuto, nOn, nOff);
+      CHECK(tc, info.levelShear[info.levels - 1] == 1);
+      for (int k = 0; k < infoOff.levels; k++) CHECK(tc, infoOff.levelShear[k] == 0);
+    }
+    free(a), free(b), free(c);
+    roundTrip(tc, &m, SL_SCHEME_AUTO, "noisy along normals");
+    mesh_free(&m);
+  }
 }
 
 /* Every prefix: the one-shot decoder fails cleanly, the progressive decoder yields exactly the levels
@@ -477,6 +534,7 @@ int main(void) {
   t_Counts tc = {0, 0};
   testRoundTrips(&tc);
   testPresets(&tc);
+  testShear(&tc);
   testPrefixes(&tc);
   testPreviewScale(&tc);
   testBitFlips(&tc);

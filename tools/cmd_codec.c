@@ -212,8 +212,8 @@ static void printEncodeInfo(FILE *f, const sl_encodeInfo *in, uint32_t nv) {
   if (in->orderBytes) fprintf(f, ", vertex/face order %zu B", in->orderBytes);
   fprintf(f, "\n");
   for (int k = 0; k < in->levels; k++)
-    fprintf(f, "  level %2d  %-12s %8u vertices %9zu B\n", k + 1, sl_schemeName(in->scheme[k]),
-            in->vertexCount[k + 1], in->levelBytes[k]);
+    fprintf(f, "  level %2d  %-12s %8u vertices %9zu B%s\n", k + 1, sl_schemeName(in->scheme[k]),
+            in->vertexCount[k + 1], in->levelBytes[k], in->levelShear[k] ? "  (normal shear)" : "");
   size_t coefBytes = in->baseBytes;
   for (int k = 0; k < in->levels; k++) coefBytes += in->levelBytes[k];
   fprintf(f, "  base + levels %zu B; order-0 entropy of the same coefficients %.0f B (coded: %.1f%% smaller)\n",
@@ -253,6 +253,8 @@ static void encodeUsage(FILE *f) {
              "  --step S       quantize float input with step S\n"
              "  --keep-order   also store the vertex and face order (decode reproduces the input arrays)\n"
              "  --best         with --scheme auto: slower, exhaustive search\n"
+             "  --shear M      auto (default: per level, where smaller), on, off: code details in frames\n"
+             "                 sheared along the coarse surface normal (docs/FORMAT.md, Normal shear)\n"
              "  -q             quiet\n", SL_MAX_LEVELS);
 }
 
@@ -278,6 +280,13 @@ int cmd_encode(int argc, char **argv) {
     }
     else if (!strcmp(a, "--keep-order")) p.keepOrder = 1;
     else if (!strcmp(a, "--best")) p.best = 1;
+    else if (!strcmp(a, "--shear") && more) {
+      const char *m = argv[++i];
+      if (!strcmp(m, "auto")) p.shear = SL_SHEAR_AUTO;
+      else if (!strcmp(m, "on")) p.shear = SL_SHEAR_ON;
+      else if (!strcmp(m, "off")) p.shear = SL_SHEAR_OFF;
+      else return cli_fail("encode", "unknown --shear mode '%s' (auto, on, off)", m), 2;
+    }
     else if (!strcmp(a, "-q")) quiet = 1;
     else if (a[0] == '-' && a[1]) return cli_fail("encode", "unknown or incomplete option '%s' (see sublift encode --help)", a), 2;
     else if (!in) in = a;
