@@ -173,7 +173,7 @@ double sl_getF64(const uint8_t *p) {
 
 /* ---- context model ----------------------------------------------------------------------------------- */
 void sl_initCoefModels(sl_CoefModels *cm) {
-  for (int i = 0; i < 2 * SL_CTX_COUNT; i++) {
+  for (int i = 0; i < SL_CTX_SETS * SL_CTX_COUNT; i++) {
     ent_intInit(&cm->m[i]);
     for (int k = 0; k < SL_CTX_SIGN; k++) ent_bitInit(&cm->sign[i][k]);
   }
@@ -465,4 +465,36 @@ void sl_freeShear(sl_Shear *sh) {
   free(sh->ratio);
   sh->lead = NULL;
   sh->ratio = NULL;
+}
+
+/* ---- rounding offsets (FORMAT.md#rounding-offsets) ------------------------------------------------------- */
+int sl_fracEdges(sl_Frac *fr, const lift_Plan *plan, const mesh_Hier *h, int j, const int32_t *xyz) {
+  const lift_Level *lv = &h->lev[j - 1];
+  const size_t nd = (size_t)(lv->nFine - lv->nv);
+  fr->frac = malloc(3 * nd * sizeof *fr->frac + 1);
+  fr->pred = malloc(3 * nd * sizeof *fr->pred + 1); /* edge points, then scratch for the face points */
+  if (!fr->frac || !fr->pred) {
+    sl_freeFrac(fr);
+    return SL_ERR_MEMORY;
+  }
+  if (lift_predictRange(plan, j - 1, xyz, lv->nv, lv->nv + lv->ne, fr->pred, fr->frac) != LIFT_OK)
+    sl_freeFrac(fr); /* not predict-only */
+  return SL_OK;
+}
+
+void sl_fracFaces(sl_Frac *fr, const lift_Plan *plan, const mesh_Hier *h, int j, int32_t *xyz, const int32_t *coef) {
+  const lift_Level *lv = &h->lev[j - 1];
+  const uint32_t e0 = lv->nv, e1 = lv->nv + lv->ne;
+  const size_t ne3 = 3 * (size_t)lv->ne;
+  if (!fr->frac || lv->nFine == e1) return;
+  for (size_t i = 0; i < ne3; i++) /* what synthesis stores (wrapping like lift_store) */
+    xyz[3 * (size_t)e0 + i] = (int32_t)(uint32_t)(uint64_t)(coef[3 * (size_t)e0 + i] + fr->pred[i]);
+  lift_predictRange(plan, j - 1, xyz, e1, lv->nFine, fr->pred + ne3, fr->frac + ne3); /* succeeds: as for edges */
+}
+
+void sl_freeFrac(sl_Frac *fr) {
+  free(fr->frac);
+  free(fr->pred);
+  fr->frac = NULL;
+  fr->pred = NULL;
 }

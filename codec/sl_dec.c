@@ -355,31 +355,34 @@ static inline void coarse_add(int64_t csum[3], uint64_t cmag[3], uint32_t *nc, c
   (*nc)++;
 }
 
-/* Decode slot s's three coefficients from its neighbour sums; sh: the level's shear frames (i = s's index among
- * the level's details), or NULL. */
+/* Decode slot s's three coefficients from its neighbour sums; i = s's index among the level's details. sh: the
+ * level's shear frames, or NULL; frac: the rounding offsets of a predict-only level (3 per detail), or NULL. */
 static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_t s, int ctxBase, const int64_t sum[3],
                            const uint64_t mag[3], uint32_t ns, const int64_t csum[3], const uint64_t cmag[3],
-                           uint32_t nc, int alphaQ, const sl_Shear *sh, uint32_t i) {
+                           uint32_t nc, int alphaQ, const sl_Shear *sh, const int32_t *frac, uint32_t i) {
   int ctx[3], sctx[3];
   int32_t pr[3];
   sl_slotFinish(ctxBase, sum, mag, ns, csum, cmag, nc, alphaQ, ctx, sctx, pr);
   int32_t *x = coef + 3 * (size_t)s;
-  if (!sh) {
-    for (int a = 0; a < 3; a++) {
-      int32_t v = ent_decSIntS(e, &cm->m[ctx[a]], &cm->sign[ctx[a]][sctx[a]]) + pr[a]; /* |pr| <= 2^30: no overflow */
-      if (v > SL_MAX_COEF || v < -SL_MAX_COEF) return SL_ERR_CORRUPT;
-      x[a] = v;
-    }
-    return SL_OK;
-  }
-  const int k = sh->lead[i];
-  const int64_t lead = ent_decSIntS(e, &cm->m[ctx[k]], &cm->sign[ctx[k]][sctx[k]]);
   int64_t v[3];
-  v[k] = lead + pr[k];
-  for (int a = 0, t = 0; a < 3; a++) {
-    if (a == k) continue;
-    const int m = SL_CTX_SHEARED + ctx[a];
-    v[a] = ent_decSIntS(e, &cm->m[m], &cm->sign[m][sctx[a]]) + sl_shearTerm(sh->ratio[2 * (size_t)i + t++], lead) + pr[a];
+  if (sh) {
+    const int k = sh->lead[i];
+    const int64_t lead = ent_decSIntS(e, &cm->m[ctx[k]], &cm->sign[ctx[k]][sctx[k]]);
+    v[k] = lead + pr[k];
+    for (int a = 0, t = 0; a < 3; a++) {
+      if (a == k) continue;
+      const int m = SL_CTX_SHEARED + ctx[a];
+      v[a] = ent_decSIntS(e, &cm->m[m], &cm->sign[m][sctx[a]]) + sl_shearTerm(sh->ratio[2 * (size_t)i + t++], lead) + pr[a];
+    }
+  } else if (frac) {
+    for (int a = 0; a < 3; a++) {
+      const int32_t f = frac[3 * (size_t)i + a];
+      const int m = SL_CTX_FRAC(sl_fracBin(f)) + ctx[a];
+      if (f < 0) v[a] = pr[a] - (int64_t)ent_decSIntS(e, &cm->m[m], &cm->sign[m][sl_mirrorSignCtx(sctx[a])]);
+      else v[a] = pr[a] + (int64_t)ent_decSIntS(e, &cm->m[m], &cm->sign[m][sctx[a]]);
+    }
+  } else {
+    for (int a = 0; a < 3; a++) v[a] = pr[a] + (int64_t)ent_decSIntS(e, &cm->m[ctx[a]], &cm->sign[ctx[a]][sctx[a]]);
   }
   for (int a = 0; a < 3; a++) {
     if (v[a] > SL_MAX_COEF || v[a] < -SL_MAX_COEF) return SL_ERR_CORRUPT;
@@ -389,7 +392,10 @@ static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_
 }
 
 /* The coded details of one level, in slot order (FORMAT.md#level_blockj). */
-static int decode_coded(sl_DCtx *d, const lift_Level *lv, int levelClass, int pred, const sl_Shear *sh, ent_Dec *e) {
+static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const sl_Shear *sh, sl_Frac *fr,
+                        ent_Dec *e) {
+  const lift_Level *lv = &d->h.lev[level - 1];
+  const int32_t *frac = fr->frac;
   uint32_t nv = lv->nv, ne = lv->ne, baseVerts = d->h.nVerts[0];
   int32_t *coef = d->coef;
   int base0 = levelClass * SL_CTX_TYPES * SL_CTX_SAME, base1 = base0 + SL_CTX_SAME;
@@ -415,7 +421,7 @@ static int decode_coded(sl_DCtx *d, const lift_Level *lv, int levelClass, int pr
       uint32_t nc = 0;
       for (int a = 0; a < 3; a++) sum[a] = F->sum[a] + V->sum[a], mag[a] = F->mag[a] + V->mag[a];
       coarse_add(csum, cmag, &nc, coef, v, baseVerts);
-      rc = dec_slot(e, d->cm, coef, first + i, base0, sum, mag, F->n + V->n, csum, cmag, nc, q0, sh, i);
+      rc = dec_slot(e, d->cm, coef, first + i, base0, sum, mag, F->n + V->n, csum, cmag, nc, q0, sh, frac, i);
       acc_add(F, coef + 3 * (size_t)(first + i));
       acc_add(V, coef + 3 * (size_t)(first + i));
     }
@@ -441,12 +447,13 @@ static int decode_coded(sl_DCtx *d, const lift_Level *lv, int levelClass, int pr
       coarse_add(csum, cmag, &nc, coef, wings[2 * ed], baseVerts);
       coarse_add(csum, cmag, &nc, coef, wings[2 * ed + 1], baseVerts);
     }
-    rc = dec_slot(e, d->cm, coef, nv + ed, base0, sum, mag, A->n + B->n, csum, cmag, nc, q0, sh, ed);
+    rc = dec_slot(e, d->cm, coef, nv + ed, base0, sum, mag, A->n + B->n, csum, cmag, nc, q0, sh, frac, ed);
     acc_add(A, coef + 3 * ((size_t)nv + ed));
     acc_add(B, coef + 3 * ((size_t)nv + ed));
   }
   free(acc);
-  if (lv->topo != LIFT_TOPO_QUAD) return rc;
+  if (lv->topo != LIFT_TOPO_QUAD || rc != SL_OK) return rc;
+  sl_fracFaces(fr, d->plan, &d->h, level, d->xyz, coef); /* the face points' offsets need the final edge points */
   /* quad face points: the face's edge points and the face points across its edges decoded so far */
   for (uint32_t f = 0; rc == SL_OK && f < lv->nf && !e->over; f++) {
     uint32_t s = nv + ne + f, ns = 0, nc = 0;
@@ -464,7 +471,7 @@ static int decode_coded(sl_DCtx *d, const lift_Level *lv, int levelClass, int pr
     }
     for (uint32_t k = lv->faceVerts.start[f]; k < lv->faceVerts.start[f + 1]; k++)
       coarse_add(csum, cmag, &nc, coef, lv->faceVerts.idx[k], baseVerts);
-    rc = dec_slot(e, d->cm, coef, s, base1, sum, mag, ns, csum, cmag, nc, q1, sh, ne + f);
+    rc = dec_slot(e, d->cm, coef, s, base1, sum, mag, ns, csum, cmag, nc, q1, sh, frac, ne + f);
   }
   return rc;
 }
@@ -485,10 +492,12 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
     ent_Dec e;
     ent_decInit(&e, p + 1, n - 1);
     sl_Shear shear = {NULL, NULL};
-    int rc = SL_OK;
-    if (ent_decBypass(&e, 1)) rc = sl_buildShear(&shear, d->plan, &d->h, j, d->xyz);
-    if (rc == SL_OK) rc = decode_coded(d, lv, sl_levelClass(j, d->h.levels), p[0], shear.lead ? &shear : NULL, &e);
+    sl_Frac fr = {NULL, NULL};
+    int rc = ent_decBypass(&e, 1) ? sl_buildShear(&shear, d->plan, &d->h, j, d->xyz)
+                                  : sl_fracEdges(&fr, d->plan, &d->h, j, d->xyz);
+    if (rc == SL_OK) rc = decode_coded(d, j, sl_levelClass(j, d->h.levels), p[0], shear.lead ? &shear : NULL, &fr, &e);
     sl_freeShear(&shear);
+    sl_freeFrac(&fr);
     if (rc == SL_OK && e.over) rc = SL_ERR_CORRUPT;
     if (rc == SL_OK) rc = dec_finish(&e, n - 1);
     if (rc != SL_OK) return rc;

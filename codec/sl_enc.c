@@ -59,11 +59,12 @@ size_t sl_compressBound(const sl_Mesh *m) {
 }
 
 /* ---- payloads --------------------------------------------------------------------------------------- */
-/* Coded payload of the details of one level into buf: the predictor byte, then the range-coded
- * shear flag and residuals, in shear frames if sh is not NULL. Returns its size, or 0 if it did not fit (it
- * stops as soon as it cannot) or a sheared residual left the SInt range. */
+/* Coded payload of the details of one level into buf: the predictor byte, then the range-coded shear flag and
+ * residuals, in shear frames if sh is not NULL, else with rounding-offset models if frac is not NULL (3 per
+ * detail slot). Returns its size, or 0 if it did not fit (it stops as soon as it cannot) or a residual left
+ * the SInt range. */
 static size_t code_level(const sl_LevelCtx *c, int levelClass, const int32_t *coef, sl_CoefModels *cm,
-                         int pred, const sl_Shear *sh, uint8_t *buf, size_t cap) {
+                         int pred, const sl_Shear *sh, const int32_t *frac, uint8_t *buf, size_t cap) {
   if (cap < 1) return 0;
   buf[0] = (uint8_t)pred;
   ent_Enc e;
@@ -75,13 +76,24 @@ static size_t code_level(const sl_LevelCtx *c, int levelClass, const int32_t *co
     if (((s - c->first) & 1023) == 1023 && ent_encSize(&e) > cap - 1) return 0;
     sl_slotModel(c, levelClass, s, coef, sl_predAlpha(pred, s, c), ctx, sctx, p);
     const int32_t *x = coef + 3 * (size_t)s;
+    const uint32_t i = s - c->first;
     if (!sh) {
-      for (int a = 0; a < 3; a++) ent_encSIntS(&e, &cm->m[ctx[a]], &cm->sign[ctx[a]][sctx[a]], x[a] - p[a]);
+      for (int a = 0; a < 3; a++) {
+        int64_t v = (int64_t)x[a] - p[a];
+        int m = ctx[a], sc = sctx[a];
+        if (frac) {
+          const int32_t f = frac[3 * (size_t)i + a];
+          m += SL_CTX_FRAC(sl_fracBin(f));
+          if (f < 0) v = -v, sc = sl_mirrorSignCtx(sc);
+        }
+        if (v > INT32_MAX || v < -INT32_MAX) return 0;
+        ent_encSIntS(&e, &cm->m[m], &cm->sign[m][sc], (int32_t)v);
+      }
       continue;
     }
-    const uint32_t i = s - c->first;
     const int k = sh->lead[i];
     const int64_t lead = (int64_t)x[k] - p[k];
+    if (lead > INT32_MAX || lead < -INT32_MAX) return 0;
     ent_encSIntS(&e, &cm->m[ctx[k]], &cm->sign[ctx[k]][sctx[k]], (int32_t)lead);
     for (int a = 0, t = 0; a < 3; a++) {
       if (a == k) continue;
@@ -118,7 +130,7 @@ static void residual_l1(const sl_LevelCtx *c, const int32_t *coef, int type, dou
  * first, then type 1 with type 0 fixed); the smallest coding wins. cm is left as it was. quick: take the
  * L1-best weights without trial coding (the scheme search's estimate frames). */
 static int choose_pred(const sl_LevelCtx *c, int levelClass, const int32_t *coef, const sl_CoefModels *cm,
-                       sl_CoefModels *trial, uint8_t *buf, size_t cap, int quick) {
+                       sl_CoefModels *trial, const int32_t *frac, uint8_t *buf, size_t cap, int quick) {
   int best = 0;
   size_t bestN = SIZE_MAX;
   int types = c->typeSplit < c->end ? 2 : 1;
@@ -137,7 +149,7 @@ static int choose_pred(const sl_LevelCtx *c, int levelClass, const int32_t *coef
       if (q < 0 || q > SL_PRED_MAX) continue;
       int pred = (base & ~(15 << (4 * t))) | (q << (4 * t));
       memcpy(trial, cm, sizeof *trial);
-      size_t n = code_level(c, levelClass, coef, trial, pred, NULL, buf, cap);
+      size_t n = code_level(c, levelClass, coef, trial, pred, NULL, frac, buf, cap);
       if (n && n < bestN) {
         bestN = n;
         best = pred;
@@ -288,6 +300,25 @@ static int transform(enc_State *st, const int32_t *pos, char *why, size_t whyCap
   return SL_OK;
 }
 
+/* Rounding offsets for the scheme search: work holds level k+1's values, which are the final values of every
+ * source of a predict-only step (its coarse slots keep level k's values). NULL for other schemes (or no memory:
+ * the estimate then goes without). */
+static int32_t *search_frac(const lift_Plan *pl, const lift_Level *lv, int k, const int32_t *work) {
+  const size_t nd = (size_t)(lv->nFine - lv->nv);
+  int32_t *frac = malloc(3 * nd * sizeof *frac + 1);
+  int64_t *pred = malloc(3 * nd * sizeof *pred + 1);
+  const uint32_t e1 = lv->nv + lv->ne;
+  if (frac && pred && lift_predictRange(pl, k, work, lv->nv, e1, pred, frac) == LIFT_OK &&
+      (lv->nFine == e1 || lift_predictRange(pl, k, work, e1, lv->nFine, pred + 3 * (size_t)lv->ne,
+                                            frac + 3 * (size_t)lv->ne) == LIFT_OK)) {
+    free(pred);
+    return frac;
+  }
+  free(frac);
+  free(pred);
+  return NULL;
+}
+
 /* Scheme per level. A fixed scheme, or with SL_SCHEME_AUTO greedily from the finest level down: each
  * step takes the candidate whose details code smallest with fresh models. The estimate runs each step
  * with a plan over the coarser steps only (scale-tracked schemes then see unit scales at that level);
@@ -332,11 +363,13 @@ static int choose_schemes(enc_State *st, const sl_cParams *p, const int32_t *pos
       size_t size = SIZE_MAX - 1;
       if (lift_analyzeStep(pl, k, trial) == LIFT_OK) {
         /* without and with full-weight neighbour prediction: approximating schemes need the latter */
+        int32_t *frac = search_frac(pl, &h->lev[k], k, work);
         for (int pred = 0; pred <= 0x88; pred += 0x88) {
           sl_initCoefModels(cm);
-          size_t n = code_level(&c, sl_levelClass(k + 1, L), trial, cm, pred, NULL, scratch, scratchCap);
+          size_t n = code_level(&c, sl_levelClass(k + 1, L), trial, cm, pred, NULL, frac, scratch, scratchCap);
           if (n && n < size) size = n;
         }
+        free(frac);
         if (k == 0) { /* the coarsest step also makes the base coefficients: count their block too */
           double *bsc = malloc(((size_t)h->nVerts[0] + 1) * sizeof *bsc); /* scales of this estimate's plan */
           if (!bsc) { lift_planFree(pl); sl_freeLevelCtx(&c); rc = SL_ERR_MEMORY; goto done; }
@@ -538,12 +571,13 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
                h->baseFaces.rows + 8 * ((size_t)st->inputNv + st->inputNf);
   uint8_t *buf = malloc(cap);
   sl_CoefModels *cm = malloc(sizeof *cm), *saved = malloc(sizeof *saved);
-  /* shear frames need each coarser level's values: synthesize a copy level by level, as the decoder does */
+  /* shear frames and rounding offsets need each coarser level's values: synthesize a copy level by level, as
+   * the decoder does */
   lift_Plan *plan = NULL;
   int32_t *synth = NULL;
   int rc = SL_OK;
   if (!buf || !cm || !saved) { rc = SL_ERR_MEMORY; goto done; }
-  if (L > 0 && p->shear != SL_SHEAR_OFF && (p->shear == SL_SHEAR_ON || !st->quickPred)) {
+  if (L > 0) {
     size_t n3 = 3 * (size_t)h->nVerts[L];
     rc = make_plan(&plan, h, L, st->scheme);
     if (rc != LIFT_OK || !(synth = malloc(n3 * sizeof *synth))) { rc = SL_ERR_MEMORY; goto done; }
@@ -569,24 +603,36 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
      * there, and a frame that fits (an exact-size destination) comes out the same. */
     size_t lcap = tcap;
     if (lcap > o->cap - o->pos) lcap = o->cap - o->pos;
-    int pred = choose_pred(&c, sl_levelClass(j, L), st->coef, cm, saved, buf, tcap, st->quickPred);
-    /* shear frames where they code smaller (trial frames of the scheme search go without) */
+    /* rounding offsets of predict-only levels, from level j-1's values as the decoder has them */
+    sl_Frac fr;
+    if (sl_fracEdges(&fr, plan, h, j, synth) != SL_OK) { sl_freeLevelCtx(&c); rc = SL_ERR_MEMORY; goto done; }
+    sl_fracFaces(&fr, plan, h, j, synth, st->coef);
+    const int32_t *frac = fr.frac;
+    int pred = choose_pred(&c, sl_levelClass(j, L), st->coef, cm, saved, frac, buf, tcap, st->quickPred);
+    /* shear frames where they code smaller */
     sl_Shear shear = {NULL, NULL}, *sh = NULL;
-    if (synth && (p->shear == SL_SHEAR_ON || !st->quickPred)) {
-      if (sl_buildShear(&shear, plan, h, j, synth) != SL_OK) { sl_freeLevelCtx(&c); rc = SL_ERR_MEMORY; goto done; }
+    if (p->shear != SL_SHEAR_OFF) {
+      if (sl_buildShear(&shear, plan, h, j, synth) != SL_OK) {
+        sl_freeFrac(&fr);
+        sl_freeLevelCtx(&c);
+        rc = SL_ERR_MEMORY;
+        goto done;
+      }
       sh = &shear;
       if (p->shear != SL_SHEAR_ON) {
         memcpy(saved, cm, sizeof *cm);
-        size_t plain = code_level(&c, sl_levelClass(j, L), st->coef, saved, pred, NULL, buf, tcap);
+        size_t plain = code_level(&c, sl_levelClass(j, L), st->coef, saved, pred, NULL, frac, buf, tcap);
         memcpy(saved, cm, sizeof *cm);
-        size_t sheared = code_level(&c, sl_levelClass(j, L), st->coef, saved, pred, sh, buf, tcap);
+        size_t sheared = code_level(&c, sl_levelClass(j, L), st->coef, saved, pred, sh, NULL, buf, tcap);
         if (!sheared || (plain && plain <= sheared)) sh = NULL;
       }
     }
     memcpy(saved, cm, sizeof *cm);
-    size_t n = code_level(&c, sl_levelClass(j, L), st->coef, cm, pred, sh, buf, lcap);
+    size_t n = code_level(&c, sl_levelClass(j, L), st->coef, cm, pred, sh, frac, buf, lcap);
     sl_freeShear(&shear);
-    if (synth) lift_synthesizeStep(plan, j - 1, synth); /* level j's values, for the next level's frames */
+    sl_freeFrac(&fr);
+    memcpy(synth + 3 * (size_t)c.first, st->coef + 3 * (size_t)c.first, 12 * (size_t)(c.end - c.first));
+    lift_synthesizeStep(plan, j - 1, synth); /* level j's values, for the next level's frames and offsets */
     if (info) info->levelShear[j - 1] = n && n < raw && sh;
     if (n && n < raw) {
       write_block(o, SL_BLOCK_CODED, buf, n);
@@ -694,35 +740,43 @@ static int refine_choice(enc_State *st, const sl_Mesh *m, const sl_cParams *p, c
         }
       }
     }
-  /* auto: each scheme on every level below the finest, which keeps the greedy choice. The greedy step sees
-   * only its own level's cost, while an approximating scheme pays off on the coarser levels it smooths. The
-   * finest level's details do not depend on the coarser schemes, so the trials are compared without coding
-   * it (a quarter of the work); the winner is then measured whole. */
+  /* auto: the greedy step sees only its own level's cost, while a scheme also changes the coarser levels it
+   * leaves (an approximating scheme smooths them, an interpolating one does not). So, from the finest split
+   * down: the steps below k0 take each scheme in turn, the others keep the choice so far. Levels above k0 + 1 do not depend on the steps below k0 (their details, shear
+   * frames and rounding offsets come from the finer analysis, their models are their level class's own), so
+   * the trials are ranked coding levels 1..k0 + 1 with estimated predictor bytes; a winner that changes the
+   * choice is measured whole and kept only if the frame is smaller. */
   if (rc == SL_OK && !p->best && L >= 2) {
-    size_t coarseBest = SIZE_MAX;
-    int pick[SL_MAX_LEVELS];
-    st->codedLevels = L - 1;
-    st->quickPred = 1; /* these frames only rank candidates: predictor bytes by estimate */
-    for (int a = -1; a < nc && rc == SL_OK; a++) { /* a = -1: the greedy choice itself */
-      for (int k = 0; k < L; k++) trial[k] = a < 0 || k == L - 1 ? greedy[k] : cand[a];
-      memcpy(st->scheme, trial, sizeof trial);
-      if (transform(st, pos, NULL, 0) != SL_OK) continue;
-      size_t n;
-      if ((rc = frame_size(st, m, p, buf, coarseBest < cap ? coarseBest : cap, &n)) != SL_OK) break;
-      if (n < coarseBest) {
-        coarseBest = n;
-        memcpy(pick, trial, sizeof pick);
+    int cur[SL_MAX_LEVELS];
+    memcpy(cur, best, sizeof cur);
+    for (int k0 = L - 1; k0 >= 1 && rc == SL_OK; k0--) {
+      size_t rankBest = SIZE_MAX;
+      int pick[SL_MAX_LEVELS];
+      memcpy(pick, cur, sizeof pick);
+      st->codedLevels = k0 + 1;
+      st->quickPred = 1;
+      for (int a = -1; a < nc && rc == SL_OK; a++) { /* a = -1: the choice so far */
+        for (int k = 0; k < L; k++) trial[k] = a < 0 || k >= k0 ? cur[k] : cand[a];
+        if (a >= 0 && !memcmp(trial, cur, (size_t)L * sizeof *trial)) continue;
+        memcpy(st->scheme, trial, sizeof trial);
+        if (transform(st, pos, NULL, 0) != SL_OK) continue;
+        size_t n;
+        if ((rc = frame_size(st, m, p, buf, rankBest < cap ? rankBest : cap, &n)) != SL_OK) break;
+        if (n < rankBest) {
+          rankBest = n;
+          memcpy(pick, trial, sizeof pick);
+        }
       }
-    }
-    st->codedLevels = L;
-    st->quickPred = 0;
-    if (rc == SL_OK && coarseBest != SIZE_MAX && memcmp(pick, greedy, (size_t)L * sizeof *pick)) {
+      st->codedLevels = L;
+      st->quickPred = 0;
+      if (rc != SL_OK || !memcmp(pick, cur, (size_t)L * sizeof *pick)) continue;
       memcpy(st->scheme, pick, sizeof pick);
       size_t n;
       if (transform(st, pos, NULL, 0) == SL_OK &&
           (rc = frame_size(st, m, p, buf, bestSize < cap ? bestSize : cap, &n)) == SL_OK && n < bestSize) {
         bestSize = n;
         memcpy(best, pick, sizeof best);
+        memcpy(cur, pick, sizeof cur);
       }
     }
   }

@@ -62,13 +62,44 @@ typedef struct {
 int sl_buildLevelCtx(sl_LevelCtx *c, const lift_Level *lv, uint32_t baseVerts);
 void sl_freeLevelCtx(sl_LevelCtx *c);
 
-/* Models [0, SL_CTX_COUNT) code plain residuals and a shear frame's lead axis; the two other axes of a shear
- * frame use [SL_CTX_SHEARED + index): they are much smaller than their neighbours' raw magnitudes suggest. */
+/* Model sets of SL_CTX_COUNT models each: [0] plain residuals and a shear frame's lead axis; [1] the two other
+ * axes of a shear frame (much smaller than their neighbours' raw magnitudes suggest); [2 + b] residuals of
+ * predict-only levels whose prediction's rounding offset falls in bin b (FORMAT.md#rounding-offsets). */
 #define SL_CTX_SHEARED SL_CTX_COUNT
+#define SL_FRAC_BINS 8
+#define SL_CTX_FRAC(b) ((2 + (b)) * SL_CTX_COUNT)
+#define SL_CTX_SETS (2 + SL_FRAC_BINS)
 typedef struct {
-  ent_IntModel m[2 * SL_CTX_COUNT];
-  ent_Bit sign[2 * SL_CTX_COUNT][SL_CTX_SIGN]; /* the sign bits, instead of m[i].sign */
+  ent_IntModel m[SL_CTX_SETS * SL_CTX_COUNT];
+  ent_Bit sign[SL_CTX_SETS * SL_CTX_COUNT][SL_CTX_SIGN]; /* the sign bits, instead of m[i].sign */
 } sl_CoefModels;
+
+/* ---- rounding offsets (FORMAT.md#rounding-offsets) --------------------------------------------------------
+ * A predict-only level codes x - floor(P + 1/2) where the prediction P is a fixed-point sum the decoder knows
+ * before the residual. On smooth dense levels the residual is mostly the rounding of x and of P: where P lay
+ * between integers tells its distribution (about 0 when P was near an integer; 0 or +1 when P was just below
+ * a half). frac = 2^16 (P - floor(P + 1/2)) in [-2^15, 2^15) picks the model set by |frac| and mirrors the
+ * residual (and its sign context) when frac < 0, so both halves share the models. */
+static inline int sl_fracBin(int32_t frac) {
+  const uint32_t m = frac < 0 ? (uint32_t)(-(int64_t)frac) : (uint32_t)frac, b = (m * SL_FRAC_BINS) >> 15;
+  return b < SL_FRAC_BINS ? (int)b : SL_FRAC_BINS - 1;
+}
+/* The sign context of the mirrored residual: both signs (same-level, coarser) swapped. */
+static inline int sl_mirrorSignCtx(int sctx) {
+  static const int8_t k[SL_CTX_SIGN] = {0, 2, 1, 6, 8, 7, 3, 5, 4};
+  return k[sctx];
+}
+/* Rounding offsets of level j's details (3 per detail slot) if Scheme[j-1] is predict-only, else frac = NULL.
+ * Edge points first (sl_fracEdges: xyz holds level j-1's values in slots < V_(j-1)); quad face points predict
+ * from the final edge points, so they follow once the edge details are known (sl_fracFaces: stores the final
+ * edge points into xyz's edge-point slots, which the caller must restore to details before synthesis). */
+typedef struct {
+  int32_t *frac;
+  int64_t *pred; /* the edge points' predictions, then the face points' */
+} sl_Frac;
+int sl_fracEdges(sl_Frac *fr, const lift_Plan *plan, const mesh_Hier *h, int j, const int32_t *xyz); /* SL_ERR_MEMORY */
+void sl_fracFaces(sl_Frac *fr, const lift_Plan *plan, const mesh_Hier *h, int j, int32_t *xyz, const int32_t *coef);
+void sl_freeFrac(sl_Frac *fr);
 void sl_initCoefModels(sl_CoefModels *cm);
 
 static inline uint32_t sl_bitlen(uint32_t x) { return x ? 32u - (uint32_t)__builtin_clz(x) : 0u; }

@@ -487,6 +487,29 @@ static void ip_inv(const void *state, const lift_Level *lv, int32_t *xyz) {
   }
 }
 
+static int ip_predict(const void *state, const lift_Level *lv, const int32_t *xyz, uint32_t from, uint32_t to,
+                      int64_t *pred, int32_t *frac) {
+  const ip_State *st = state;
+  (void)lv;
+  for (int gi = 0; gi < st->groups; gi++) {
+    const ip_Group *g = &st->g[gi];
+    if (from < g->first || to > g->end || from > to) continue;
+    for (uint32_t t = from; t < to; t++) {
+      const ip_Term *k = g->term + g->start[t - g->first], *end = g->term + g->start[t - g->first + 1];
+      int64_t s[3] = {0, 0, 0};
+      for (; k < end; k++)
+        for (int c = 0; c < 3; c++) s[c] += (int64_t)k->w * xyz[3 * (size_t)k->src + c];
+      for (int c = 0; c < 3; c++) {
+        const size_t i = 3 * (size_t)(t - from) + c;
+        pred[i] = ip_round(s[c]);
+        frac[i] = (int32_t)(s[c] - pred[i] * IP_ONE);
+      }
+    }
+    return LIFT_OK;
+  }
+  return LIFT_ERR_PARAM;
+}
+
 static void ip_refineZero(const void *state, const lift_Level *lv, double *pos) {
   const ip_State *st = state;
   (void)lv;
@@ -503,6 +526,6 @@ static void ip_refineZero(const void *state, const lift_Level *lv, double *pos) 
 }
 
 const lift_SchemeOps lift_opsInterpQuad = {LIFT_INTERP_QUAD, LIFT_TOPO_QUAD, "interp-quad", ip_prepareQuad,
-                                           ip_free, ip_fwd, ip_inv, ip_refineZero};
+                                           ip_free, ip_fwd, ip_inv, ip_refineZero, ip_predict};
 const lift_SchemeOps lift_opsInterpTri = {LIFT_INTERP_TRI, LIFT_TOPO_TRI, "interp-tri", ip_prepareTri,
-                                          ip_free, ip_fwd, ip_inv, ip_refineZero};
+                                          ip_free, ip_fwd, ip_inv, ip_refineZero, ip_predict};

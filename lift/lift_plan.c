@@ -111,6 +111,12 @@ void lift_synthesizeStep(const lift_Plan *p, int k, int32_t *xyz) {
   p->ops[k]->inv(p->state[k], &p->lev[k], xyz);
 }
 
+int lift_predictRange(const lift_Plan *p, int k, const int32_t *xyz, uint32_t from, uint32_t to, int64_t *pred,
+                      int32_t *frac) {
+  if (!p || k < 0 || k >= p->levels || !p->ops[k]->predict) return LIFT_ERR_PARAM;
+  return p->ops[k]->predict(p->state[k], &p->lev[k], xyz, from, to, pred, frac);
+}
+
 int lift_checkRange(const int32_t *xyz, size_t slots) {
   for (size_t i = 0; i < 3 * slots; i++)
     if (xyz[i] > LIFT_MAX_COORD || xyz[i] < -LIFT_MAX_COORD) return LIFT_ERR_RANGE;

@@ -296,6 +296,34 @@ static void testShear(t_Counts *tc) {
   }
 }
 
+/* Rounding-offset models pay on smooth dense levels: interp-quad and interp-tri on the two-blobs preset code their
+ * details well below the order-0 entropy (without the offsets: 28% and 22% below, session 3), and round trip. */
+static void testRoundingOffsets(t_Counts *tc) {
+  static const struct { lift_Topology topo; int levels, scheme; double atMost; } k_case[] = {
+    {LIFT_TOPO_QUAD, 4, SL_SCHEME_INTERP_QUAD, 0.65}, {LIFT_TOPO_TRI, 5, SL_SCHEME_INTERP_TRI, 0.75}};
+  for (size_t i = 0; i < sizeof k_case / sizeof k_case[0]; i++) {
+    mesh_Mesh m;
+    mesh_Err err;
+    memset(&m, 0, sizeof m);
+    int rc = rm_presetMesh("two-blobs", k_case[i].topo, k_case[i].levels, &m, NULL, &err);
+    CHECKF(tc, rc == 0, "preset: %s", err.msg);
+    if (rc) continue;
+    size_t n;
+    sl_encodeInfo info;
+    uint8_t *buf = encode(&m, k_case[i].scheme, 0, &n, &info, &rc);
+    CHECK(tc, rc == SL_OK);
+    if (rc == SL_OK) {
+      size_t levels = 0;
+      for (int k = 0; k < info.levels; k++) levels += info.levelBytes[k];
+      CHECKF(tc, levels <= k_case[i].atMost * info.order0DetailBytes, "%s: levels %zu B, order-0 %.0f B",
+             sl_schemeName(k_case[i].scheme), levels, info.order0DetailBytes);
+    }
+    free(buf);
+    roundTrip(tc, &m, k_case[i].scheme, "rounding offsets");
+    mesh_free(&m);
+  }
+}
+
 /* Every prefix: the one-shot decoder fails cleanly, the progressive decoder yields exactly the levels
  * whose blocks are complete, in order, and the last level equals the one-shot result. */
 static void testPrefixes(t_Counts *tc) {
@@ -535,6 +563,7 @@ int main(void) {
   testRoundTrips(&tc);
   testPresets(&tc);
   testShear(&tc);
+  testRoundingOffsets(&tc);
   testPrefixes(&tc);
   testPreviewScale(&tc);
   testBitFlips(&tc);

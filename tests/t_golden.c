@@ -31,8 +31,10 @@ static const g_Case k_cases[] = {
   {"two-blobs-quad-auto", LIFT_TOPO_QUAD, SL_SCHEME_AUTO, 0},
   {"two-blobs-quad-cubic", LIFT_TOPO_QUAD, SL_SCHEME_CUBIC, 0},
   {"two-blobs-quad-cc-keep", LIFT_TOPO_QUAD, SL_SCHEME_CATMULL_CLARK, 1},
+  {"two-blobs-quad-interp", LIFT_TOPO_QUAD, SL_SCHEME_INTERP_QUAD, 0}, /* rounding offsets, edge and face points */
   {"two-blobs-tri-auto", LIFT_TOPO_TRI, SL_SCHEME_AUTO, 0},
   {"two-blobs-tri-loop", LIFT_TOPO_TRI, SL_SCHEME_LOOP, 0},
+  {"two-blobs-tri-interp", LIFT_TOPO_TRI, SL_SCHEME_INTERP_TRI, 0},
   {"two-blobs-dual-auto", LIFT_TOPO_DUAL, SL_SCHEME_AUTO, 0},
   {"two-blobs-dual-ds", LIFT_TOPO_DUAL, SL_SCHEME_DOO_SABIN, 0},
   {"two-blobs-dual-interp", LIFT_TOPO_DUAL, SL_SCHEME_INTERP_DUAL, 0},
@@ -442,7 +444,7 @@ static void g_limits(t_Counts *tc, const char *name, const uint8_t *s, size_t n)
   int rc = sl_decompress(&d, s, n, &dp);
   size_t peak = fz_allocEnd();
   CHECKF(tc, rc == SL_OK, "%s: maxVertices = finest count gave %s", name, sl_errorName(rc));
-  if (watch) CHECKF(tc, peak <= 64 * (size_t)vl + 2 * n + 65536, "%s: largest allocation %zu for %u vertices", name,
+  if (watch) CHECKF(tc, peak <= 64 * (size_t)vl + 2 * n + 65536 + FZ_DECODER_TABLES, "%s: largest allocation %zu for %u vertices", name,
                     peak, vl);
   if (rc >= 0) sl_freeMesh(&d);
 }

@@ -639,6 +639,52 @@ static void inverseTest(t_Counts *tc, const Base *b, lift_Topology topo, int L, 
   mesh_freeHier(&h);
 }
 
+/* lift_predictRange: what synthesis adds to each detail of a predict-only step (edge points from the coarse
+ * values, quad face points from the final edge points), with the offset in [-2^15, 2^15); other schemes and
+ * ranges across groups are refused. */
+static void predictTest(t_Counts *tc, const Base *b, lift_Topology topo, lift_Scheme s, unsigned long long *seed) {
+  mesh_Hier h;
+  if (!build(tc, &h, b, topo, 2)) return;
+  lift_Scheme sch[2] = {s, s};
+  lift_Plan *plan = NULL;
+  CHECK(tc, lift_planCreate(&plan, h.lev, 2, sch) == LIFT_OK);
+  const lift_Level *lv = &h.lev[1];
+  const uint32_t n = lv->nFine, e0 = lv->nv, e1 = lv->nv + lv->ne;
+  int32_t *x = malloc(3 * (size_t)n * sizeof *x), *y = malloc(3 * (size_t)n * sizeof *y);
+  int64_t *pred = malloc(3 * (size_t)n * sizeof *pred);
+  int32_t *frac = malloc(3 * (size_t)n * sizeof *frac);
+  for (size_t i = 0; i < 3 * (size_t)n; i++) x[i] = (int32_t)(t_rand(seed) % 200001) - 100000;
+  memcpy(y, x, 3 * (size_t)n * sizeof *x);
+  lift_synthesizeStep(plan, 1, y); /* the details in x, synthesized in y */
+  size_t bad = 0, range = 0, halves[2] = {0, 0};
+  CHECK(tc, lift_predictRange(plan, 1, x, e0, e1, pred, frac) == LIFT_OK);
+  for (size_t i = 0; i < 3 * (size_t)lv->ne; i++) {
+    bad += (int64_t)x[3 * (size_t)e0 + i] + pred[i] != y[3 * (size_t)e0 + i];
+    range += frac[i] < -32768 || frac[i] >= 32768;
+    halves[frac[i] < 0]++;
+  }
+  if (n > e1) {
+    CHECK(tc, lift_predictRange(plan, 1, x, e0, n, pred, frac) == LIFT_ERR_PARAM); /* two groups */
+    memcpy(x + 3 * (size_t)e0, y + 3 * (size_t)e0, 3 * (size_t)lv->ne * sizeof *x); /* final edge points */
+    CHECK(tc, lift_predictRange(plan, 1, x, e1, n, pred, frac) == LIFT_OK);
+    for (size_t i = 0; i < 3 * (size_t)(n - e1); i++) {
+      bad += (int64_t)x[3 * (size_t)e1 + i] + pred[i] != y[3 * (size_t)e1 + i];
+      range += frac[i] < -32768 || frac[i] >= 32768;
+      halves[frac[i] < 0]++;
+    }
+  }
+  CHECKF(tc, bad == 0 && range == 0, "%s %s: %zu predictions differ from synthesis, %zu offsets out of range", b->name,
+         lift_schemeName(s), bad, range);
+  CHECK(tc, halves[0] > 0 && halves[1] > 0); /* random data: offsets of both signs */
+  lift_planFree(plan);
+  sch[0] = sch[1] = topo == LIFT_TOPO_QUAD ? LIFT_CUBIC : LIFT_LOOP;
+  CHECK(tc, lift_planCreate(&plan, h.lev, 2, sch) == LIFT_OK);
+  CHECK(tc, lift_predictRange(plan, 1, x, e0, e1, pred, frac) == LIFT_ERR_PARAM);
+  lift_planFree(plan);
+  free(x), free(y), free(pred), free(frac);
+  mesh_freeHier(&h);
+}
+
 static void cosTest(t_Counts *tc) {
   double worst = 0;
   for (uint32_t n = 1; n <= 200; n++)
@@ -683,6 +729,13 @@ int main(void) {
     twoBlobs(&b);
     inverseTest(&tc, &b, LIFT_TOPO_QUAD, 4, LIFT_LINEAR, &seed);
     inverseTest(&tc, &b, LIFT_TOPO_QUAD, 4, LIFT_CUBIC, &seed);
+    predictTest(&tc, &b, LIFT_TOPO_QUAD, LIFT_INTERP_QUAD, &seed);
+    openBox(&b); /* boundary rules and an open mesh */
+    predictTest(&tc, &b, LIFT_TOPO_QUAD, LIFT_INTERP_QUAD, &seed);
+    icosahedron(&b);
+    predictTest(&tc, &b, LIFT_TOPO_TRI, LIFT_INTERP_TRI, &seed);
+    disk(&b, 7);
+    predictTest(&tc, &b, LIFT_TOPO_TRI, LIFT_INTERP_TRI, &seed);
   }
   for (int s = 1; s < LIFT_SCHEME_COUNT; s++)
     if (g_maxAbs[s])

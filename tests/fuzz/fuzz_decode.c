@@ -5,7 +5,8 @@
  * 1..31: that many, 32..63: (b - 31) * 1024; the default 2^26 would let a valid 200-byte stream ask for
  * gigabytes, by design, beyond -malloc_limit_mb); byte 1 picks where the progressive decoder's input is
  * split in two feeds; the rest is the stream.
- * Properties: no crash, leak, UB or hang; no single allocation beyond 64 * maxVertices (+ the input size);
+ * Properties: no crash, leak, UB or hang; no single allocation beyond 64 * maxVertices (+ the input size and
+ * the fixed model table);
  * one-shot and progressive decoding agree on success; a decoded mesh is well formed, within the limit,
  * matches its frame info, and the progressive decoder yields levels 0..L in order ending in the same mesh;
  * a decoded mesh re-encodes (keep-order) and decodes back to identical arrays. */
@@ -16,8 +17,9 @@
 
 static int fzd_isError(int rc) { return rc >= SL_ERR_INVALID_MESH && rc <= SL_ERR_PARAM; }
 
-/* Allocation bound: the decoder's tables are O(maxVertices); the frame buffer is at most twice the input. */
-static size_t fzd_allocBound(uint64_t maxV, size_t n) { return (size_t)(64 * maxV) + 2 * n + 65536; }
+/* Allocation bound: the decoder's tables are O(maxVertices) but for the fixed-size models; the frame buffer is
+ * at most twice the input. */
+static size_t fzd_allocBound(uint64_t maxV, size_t n) { return (size_t)(64 * maxV) + 2 * n + 65536 + FZ_DECODER_TABLES; }
 
 static void fzd_reencode(const sl_Mesh *m) {
   for (size_t i = 0; i < 3 * (size_t)m->vertexCount; i++)

@@ -11,6 +11,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "sl_internal.h"
+
+/* The decoder's one fixed-size allocation: its coefficient models (about 430 KB), the same for any input. */
+#define FZ_DECODER_TABLES sizeof(sl_CoefModels)
+
 #define FZ_REQUIRE(cond, ...) do { \
     if (!(cond)) { fprintf(stderr, "%s:%d: property failed: %s: ", __FILE__, __LINE__, #cond); \
                    fprintf(stderr, __VA_ARGS__); fputc('\n', stderr); abort(); } \
