@@ -477,7 +477,8 @@ int sl_fracEdges(sl_Frac *fr, const lift_Plan *plan, const mesh_Hier *h, int j, 
     sl_freeFrac(fr);
     return SL_ERR_MEMORY;
   }
-  if (lift_predictRange(plan, j - 1, xyz, lv->nv, lv->nv + lv->ne, fr->pred, fr->frac) != LIFT_OK)
+  const uint32_t end = lv->topo == LIFT_TOPO_DUAL ? lv->nFine : lv->nv + lv->ne; /* dual: one group */
+  if (lift_predictRange(plan, j - 1, xyz, lv->nv, end, fr->pred, fr->frac) != LIFT_OK)
     sl_freeFrac(fr); /* not predict-only */
   return SL_OK;
 }
@@ -486,7 +487,7 @@ void sl_fracFaces(sl_Frac *fr, const lift_Plan *plan, const mesh_Hier *h, int j,
   const lift_Level *lv = &h->lev[j - 1];
   const uint32_t e0 = lv->nv, e1 = lv->nv + lv->ne;
   const size_t ne3 = 3 * (size_t)lv->ne;
-  if (!fr->frac || lv->nFine == e1) return;
+  if (!fr->frac || lv->topo != LIFT_TOPO_QUAD) return;
   for (size_t i = 0; i < ne3; i++) /* what synthesis stores (wrapping like lift_store) */
     xyz[3 * (size_t)e0 + i] = (int32_t)(uint32_t)(uint64_t)(coef[3 * (size_t)e0 + i] + fr->pred[i]);
   lift_predictRange(plan, j - 1, xyz, e1, lv->nFine, fr->pred + ne3, fr->frac + ne3); /* succeeds: as for edges */

@@ -128,12 +128,13 @@ void lift_preview(const lift_Plan *plan, int k, const int32_t *xyz, double *out)
 /* scale(k, i) for the slots of level k (nVerts(k) values). */
 void lift_levelScale(const lift_Plan *plan, int k, double *scaleOut);
 
-/* Predict-only steps (interp-quad, interp-tri): the predictions of detail slots [from, to) of step k, which
- * must lie in one synthesis group (tri: the edge points; quad: the edge points, or the face points), from xyz
- * holding final (synthesized) values in the group's sources: coarse slots for edge points, coarse slots and
- * edge points for face points. pred[3*i+c] = floor(S + 1/2) for the fixed-point sum S = P * 2^16 of the
- * prediction (what synthesis adds), frac[3*i+c] = S - 2^16 * pred in [-2^15, 2^15): where P lay between
- * integers, which the codec uses as a context. LIFT_ERR_PARAM for other schemes or ranges. */
+/* Predict-only steps (interp-quad, interp-tri, interp-dual): the predictions of detail slots [from, to) of step
+ * k, which must lie in one synthesis group (tri: the edge points; quad: the edge points, or the face points;
+ * dual: the detail corners), from xyz holding final (synthesized) values in the group's sources: coarse slots
+ * for edge points and corners, coarse slots and edge points for face points. pred[3*i+c] = floor(S + 1/2) for
+ * the fixed-point sum S = P * 2^16 of the prediction (what synthesis adds; dual: the predicted chain
+ * difference, SCHEMES.md 9.2), frac[3*i+c] = 2^16 (P - pred) rounded down, in [-2^15, 2^15): where P lay
+ * between integers, which the codec uses as a context. LIFT_ERR_PARAM for other schemes or ranges. */
 int  lift_predictRange(const lift_Plan *plan, int k, const int32_t *xyz, uint32_t from, uint32_t to, int64_t *pred,
                        int32_t *frac);
 

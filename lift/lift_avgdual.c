@@ -215,6 +215,30 @@ static int ad_applyPrediction(const ad_State *st, const lift_Level *lv, int32_t 
   return ovf;
 }
 
+/* lift_predictRange: pd_i of the detail slots in [from, to), with the offset of its rounding R(a / D), D = i 2^12,
+ * in units of 2^-16 of one step: floor((a - D pd_i) 2^16 / D) in [-2^15, 2^15). */
+static int ad_predictRange(const void *state, const lift_Level *lv, const int32_t *xyz, uint32_t from, uint32_t to,
+                           int64_t *pred, int32_t *frac) {
+  const ad_State *st = state;
+  if (from < lv->nv || to > lv->nFine || from > to) return LIFT_ERR_PARAM;
+  int64_t xh[3 * AD_MAX_FACEVERTS], p[3 * LIFT_MAX_ROW];
+  for (uint32_t v = 0; v < lv->nv; v++) {
+    const uint32_t *cs = lv->vertCorners.idx + lv->vertCorners.start[v];
+    uint32_t k = lv->vertCorners.start[v + 1] - lv->vertCorners.start[v];
+    ad_predict(st, lv, v, xyz, xh, p);
+    int64_t prefix[3] = {p[0], p[1], p[2]};
+    for (uint32_t i = 1; i < k; i++)
+      for (int c = 0; c < 3; c++) {
+        const int64_t a = (int64_t)i * p[3 * i + c] - prefix[c], d = (int64_t)i << 12, pd = ad_predDiff(p, i, c, prefix);
+        if (cs[i] < from || cs[i] >= to) continue;
+        const size_t o = 3 * (size_t)(cs[i] - from) + c;
+        pred[o] = pd;
+        frac[o] = (int32_t)lift_floorDiv((a - d * pd) * 65536, d);
+      }
+  }
+  return LIFT_OK;
+}
+
 static int ad_fwd(const void *state, const lift_Level *lv, int32_t *xyz) {
   int ovf = 0;
   /* 1. mean chain: reads and writes only v's own corners */
@@ -291,4 +315,4 @@ static void ad_refineZero(const void *state, const lift_Level *lv, double *pos) 
 }
 
 const lift_SchemeOps lift_opsInterpDual = {LIFT_INTERP_DUAL, LIFT_TOPO_DUAL, "interp-dual", ad_prepare,
-                                           ad_free, ad_fwd, ad_inv, ad_refineZero, NULL};
+                                           ad_free, ad_fwd, ad_inv, ad_refineZero, ad_predictRange};

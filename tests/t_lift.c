@@ -640,8 +640,8 @@ static void inverseTest(t_Counts *tc, const Base *b, lift_Topology topo, int L, 
 }
 
 /* lift_predictRange: what synthesis adds to each detail of a predict-only step (edge points from the coarse
- * values, quad face points from the final edge points), with the offset in [-2^15, 2^15); other schemes and
- * ranges across groups are refused. */
+ * values, quad face points from the final edge points), with the offset in [-2^15, 2^15); interp-dual: the
+ * offsets; other schemes and ranges across groups are refused. */
 static void predictTest(t_Counts *tc, const Base *b, lift_Topology topo, lift_Scheme s, unsigned long long *seed) {
   mesh_Hier h;
   if (!build(tc, &h, b, topo, 2)) return;
@@ -657,13 +657,22 @@ static void predictTest(t_Counts *tc, const Base *b, lift_Topology topo, lift_Sc
   memcpy(y, x, 3 * (size_t)n * sizeof *x);
   lift_synthesizeStep(plan, 1, y); /* the details in x, synthesized in y */
   size_t bad = 0, range = 0, halves[2] = {0, 0};
-  CHECK(tc, lift_predictRange(plan, 1, x, e0, e1, pred, frac) == LIFT_OK);
-  for (size_t i = 0; i < 3 * (size_t)lv->ne; i++) {
+  if (topo == LIFT_TOPO_DUAL) { /* one group; the mean chain follows the prediction, so only the offsets */
+    CHECK(tc, lift_predictRange(plan, 1, x, e0 - 1, n, pred, frac) == LIFT_ERR_PARAM);
+    CHECK(tc, lift_predictRange(plan, 1, x, e0, n, pred, frac) == LIFT_OK);
+    for (size_t i = 0; i < 3 * (size_t)(n - e0); i++) {
+      range += frac[i] < -32768 || frac[i] >= 32768;
+      halves[frac[i] < 0]++;
+    }
+  } else {
+    CHECK(tc, lift_predictRange(plan, 1, x, e0, e1, pred, frac) == LIFT_OK);
+  }
+  for (size_t i = 0; topo != LIFT_TOPO_DUAL && i < 3 * (size_t)lv->ne; i++) {
     bad += (int64_t)x[3 * (size_t)e0 + i] + pred[i] != y[3 * (size_t)e0 + i];
     range += frac[i] < -32768 || frac[i] >= 32768;
     halves[frac[i] < 0]++;
   }
-  if (n > e1) {
+  if (topo == LIFT_TOPO_QUAD) {
     CHECK(tc, lift_predictRange(plan, 1, x, e0, n, pred, frac) == LIFT_ERR_PARAM); /* two groups */
     memcpy(x + 3 * (size_t)e0, y + 3 * (size_t)e0, 3 * (size_t)lv->ne * sizeof *x); /* final edge points */
     CHECK(tc, lift_predictRange(plan, 1, x, e1, n, pred, frac) == LIFT_OK);
@@ -677,7 +686,7 @@ static void predictTest(t_Counts *tc, const Base *b, lift_Topology topo, lift_Sc
          lift_schemeName(s), bad, range);
   CHECK(tc, halves[0] > 0 && halves[1] > 0); /* random data: offsets of both signs */
   lift_planFree(plan);
-  sch[0] = sch[1] = topo == LIFT_TOPO_QUAD ? LIFT_CUBIC : LIFT_LOOP;
+  sch[0] = sch[1] = topo == LIFT_TOPO_QUAD ? LIFT_CUBIC : topo == LIFT_TOPO_TRI ? LIFT_LOOP : LIFT_DOO_SABIN;
   CHECK(tc, lift_planCreate(&plan, h.lev, 2, sch) == LIFT_OK);
   CHECK(tc, lift_predictRange(plan, 1, x, e0, e1, pred, frac) == LIFT_ERR_PARAM);
   lift_planFree(plan);
@@ -736,6 +745,8 @@ int main(void) {
     predictTest(&tc, &b, LIFT_TOPO_TRI, LIFT_INTERP_TRI, &seed);
     disk(&b, 7);
     predictTest(&tc, &b, LIFT_TOPO_TRI, LIFT_INTERP_TRI, &seed);
+    cube(&b);
+    predictTest(&tc, &b, LIFT_TOPO_DUAL, LIFT_INTERP_DUAL, &seed);
   }
   for (int s = 1; s < LIFT_SCHEME_COUNT; s++)
     if (g_maxAbs[s])
