@@ -173,10 +173,7 @@ double sl_getF64(const uint8_t *p) {
 
 /* ---- context model ----------------------------------------------------------------------------------- */
 void sl_initCoefModels(sl_CoefModels *cm) {
-  for (int i = 0; i < SL_CTX_SETS * SL_CTX_COUNT; i++) {
-    ent_intInit(&cm->m[i]);
-    for (int k = 0; k < SL_CTX_SIGN; k++) ent_bitInit(&cm->sign[i][k]);
-  }
+  memset(cm, 0, sizeof *cm); /* a zeroed ent_IntModel / ent_Bit is a fresh model of the default rate (ent.h) */
 }
 void sl_initBaseModels(sl_BaseModels *bm) {
   memset(bm, 0, sizeof *bm); /* zeroed models are fresh (ent.h) */

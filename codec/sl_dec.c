@@ -317,11 +317,10 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
   size_t n3 = 3 * (size_t)fi->vertexCount[L];
   d->coef = malloc(n3 * sizeof *d->coef);
   d->xyz = malloc(n3 * sizeof *d->xyz);
-  d->cm = malloc(sizeof *d->cm);
+  d->cm = calloc(1, sizeof *d->cm); /* fresh models (sl_initCoefModels); pages of unused sets stay untouched */
   if (!d->coef || !d->xyz || !d->cm) { rc = SL_ERR_MEMORY; goto done; }
   memcpy(d->coef, coef, 3 * (size_t)nv * sizeof *coef);
   memcpy(d->xyz, coef, 3 * (size_t)nv * sizeof *coef);
-  sl_initCoefModels(d->cm);
 done:
   free(fs);
   free(fx);
@@ -497,9 +496,15 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
                                   : sl_fracEdges(&fr, d->plan, &d->h, j, d->xyz);
     if (rc == SL_OK) rc = decode_coded(d, j, sl_levelClass(j, d->h.levels), p[0], shear.lead ? &shear : NULL, &fr, &e);
     sl_freeShear(&shear);
-    sl_freeFrac(&fr);
     if (rc == SL_OK && e.over) rc = SL_ERR_CORRUPT;
     if (rc == SL_OK) rc = dec_finish(&e, n - 1);
+    if (rc == SL_OK && fr.frac && lv->topo != LIFT_TOPO_DUAL) {
+      /* interp-quad/-tri synthesis adds exactly the predictions the offsets came with (lift_predictRange) */
+      for (size_t i = 0; i < count; i++) d->xyz[3 * (size_t)first + i] = (int32_t)(uint32_t)(uint64_t)(dst[i] + fr.pred[i]);
+      sl_freeFrac(&fr);
+      return SL_OK;
+    }
+    sl_freeFrac(&fr);
     if (rc != SL_OK) return rc;
   }
   memcpy(d->xyz + 3 * (size_t)first, dst, count * sizeof *dst);
