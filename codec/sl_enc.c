@@ -107,6 +107,14 @@ static size_t code_level(const sl_LevelCtx *c, int levelClass, const int32_t *co
   return ent_encFinish(&e, &n) == ENT_OK ? n + 1 : 0;
 }
 
+/* Copies the model sets that code_level with (sh, frac) reads and writes, the only ones a trial needs (the
+ * tables are 432 KB, and the encoder copies them for every trial). */
+static void copy_sets(sl_CoefModels *dst, const sl_CoefModels *src, const sl_Shear *sh, const int32_t *frac) {
+  const size_t first = sh || !frac ? 0 : SL_CTX_FRAC(0), end = sh ? 2 * SL_CTX_COUNT : frac ? SL_CTX_FRAC(SL_FRAC_BINS) : SL_CTX_COUNT;
+  memcpy(&dst->m[first], &src->m[first], (end - first) * sizeof dst->m[0]);
+  memcpy(&dst->sign[first], &src->sign[first], (end - first) * sizeof dst->sign[0]);
+}
+
 /* Sum of |residual| of the slots of one type for every prediction weight q/8: a cheap stand-in for the
  * coded size, used to narrow the trial coding. */
 static void residual_l1(const sl_LevelCtx *c, const int32_t *coef, int type, double l1[SL_PRED_MAX + 1]) {
@@ -148,7 +156,7 @@ static int choose_pred(const sl_LevelCtx *c, int levelClass, const int32_t *coef
     for (int q = qBest - 1; q <= qBest + 1; q++) {
       if (q < 0 || q > SL_PRED_MAX) continue;
       int pred = (base & ~(15 << (4 * t))) | (q << (4 * t));
-      memcpy(trial, cm, sizeof *trial);
+      copy_sets(trial, cm, NULL, frac);
       size_t n = code_level(c, levelClass, coef, trial, pred, NULL, frac, buf, cap);
       if (n && n < bestN) {
         bestN = n;
@@ -620,28 +628,28 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
       }
       sh = &shear;
       if (p->shear != SL_SHEAR_ON) {
-        memcpy(saved, cm, sizeof *cm);
+        copy_sets(saved, cm, NULL, frac);
         size_t plain = code_level(&c, sl_levelClass(j, L), st->coef, saved, pred, NULL, frac, buf, tcap);
-        memcpy(saved, cm, sizeof *cm);
+        copy_sets(saved, cm, sh, NULL);
         size_t sheared = code_level(&c, sl_levelClass(j, L), st->coef, saved, pred, sh, NULL, buf, tcap);
         if (!sheared || (plain && plain <= sheared)) sh = NULL;
       }
     }
-    memcpy(saved, cm, sizeof *cm);
+    copy_sets(saved, cm, sh, frac); /* to undo the coding if the block goes raw */
     size_t n = code_level(&c, sl_levelClass(j, L), st->coef, cm, pred, sh, frac, buf, lcap);
-    sl_freeShear(&shear);
-    sl_freeFrac(&fr);
     memcpy(synth + 3 * (size_t)c.first, st->coef + 3 * (size_t)c.first, 12 * (size_t)(c.end - c.first));
     lift_synthesizeStep(plan, j - 1, synth); /* level j's values, for the next level's frames and offsets */
     if (info) info->levelShear[j - 1] = n && n < raw && sh;
     if (n && n < raw) {
       write_block(o, SL_BLOCK_CODED, buf, n);
     } else { /* stored: the decoder's models do not see this level, so neither may ours */
-      memcpy(cm, saved, sizeof *cm);
+      copy_sets(cm, saved, sh, frac);
       for (size_t i = 0; i < 3 * (size_t)(c.end - c.first); i++)
         sl_put32(buf + 4 * i, (uint32_t)st->coef[3 * (size_t)c.first + i]);
       write_block(o, SL_BLOCK_RAW, buf, raw);
     }
+    sl_freeShear(&shear);
+    sl_freeFrac(&fr);
     sl_freeLevelCtx(&c);
     if (info) info->levelBytes[j - 1] = o->pos - mark;
   }
