@@ -1,10 +1,13 @@
 /* sl_common.c -- pieces shared by the encoder and the decoder: names, byte helpers, CRC-32, and the
  * coefficient context model (FORMAT.md#coefficients). */
-#include <stdio.h>
+#include <float.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "sl_internal.h"
+
+_Static_assert(FLT_EVAL_METHOD == 0, "shear frames need IEEE double evaluation without excess precision");
 
 const char *sl_errorName(int code) {
   switch (code) {
@@ -468,6 +471,9 @@ void sl_freeShear(sl_Shear *sh) {
 int sl_fracEdges(sl_Frac *fr, const lift_Plan *plan, const mesh_Hier *h, int j, const int32_t *xyz) {
   const lift_Level *lv = &h->lev[j - 1];
   const size_t nd = (size_t)(lv->nFine - lv->nv);
+  fr->frac = NULL;
+  fr->pred = NULL;
+  if (lift_predictRange(plan, j - 1, xyz, lv->nv, lv->nv, NULL, NULL) != LIFT_OK) return SL_OK; /* not predict-only */
   fr->frac = malloc(3 * nd * sizeof *fr->frac + 1);
   fr->pred = malloc(3 * nd * sizeof *fr->pred + 1); /* edge points, then scratch for the face points */
   if (!fr->frac || !fr->pred) {
@@ -475,8 +481,8 @@ int sl_fracEdges(sl_Frac *fr, const lift_Plan *plan, const mesh_Hier *h, int j, 
     return SL_ERR_MEMORY;
   }
   const uint32_t end = lv->topo == LIFT_TOPO_DUAL ? lv->nFine : lv->nv + lv->ne; /* dual: one group */
-  if (lift_predictRange(plan, j - 1, xyz, lv->nv, end, fr->pred, fr->frac) != LIFT_OK)
-    sl_freeFrac(fr); /* not predict-only */
+  if (lift_predictRange(plan, j - 1, xyz, lv->nv, end, fr->pred, fr->frac) != LIFT_OK) /* cannot happen */
+    sl_freeFrac(fr);
   return SL_OK;
 }
 
@@ -487,7 +493,8 @@ void sl_fracFaces(sl_Frac *fr, const lift_Plan *plan, const mesh_Hier *h, int j,
   if (!fr->frac || lv->topo != LIFT_TOPO_QUAD) return;
   for (size_t i = 0; i < ne3; i++) /* what synthesis stores (wrapping like lift_store) */
     xyz[3 * (size_t)e0 + i] = (int32_t)(uint32_t)(uint64_t)(coef[3 * (size_t)e0 + i] + fr->pred[i]);
-  lift_predictRange(plan, j - 1, xyz, e1, lv->nFine, fr->pred + ne3, fr->frac + ne3); /* succeeds: as for edges */
+  if (lift_predictRange(plan, j - 1, xyz, e1, lv->nFine, fr->pred + ne3, fr->frac + ne3) != LIFT_OK)
+    memset(fr->frac + ne3, 0, 3 * (size_t)lv->nf * sizeof *fr->frac); /* cannot happen; defined anyway */
 }
 
 void sl_freeFrac(sl_Frac *fr) {

@@ -451,7 +451,7 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
     acc_add(B, coef + 3 * ((size_t)nv + ed));
   }
   free(acc);
-  if (lv->topo != LIFT_TOPO_QUAD || rc != SL_OK) return rc;
+  if (lv->topo != LIFT_TOPO_QUAD || rc != SL_OK || e->over) return rc;
   sl_fracFaces(fr, d->plan, &d->h, level, d->xyz, coef); /* the face points' offsets need the final edge points */
   /* quad face points: the face's edge points and the face points across its edges decoded so far */
   for (uint32_t f = 0; rc == SL_OK && f < lv->nf && !e->over; f++) {

@@ -308,15 +308,20 @@ static int transform(enc_State *st, const int32_t *pos, char *why, size_t whyCap
   return SL_OK;
 }
 
-/* Rounding offsets for the scheme search: work holds level k+1's values, which are the final values of every
- * source of a predict-only step (its coarse slots keep level k's values). NULL for other schemes (or no memory:
+/* Rounding offsets for the scheme search. work holds level k+1's values, trial the same after step k's analysis.
+ * The sources must hold what the decoder has: edge points predict from the coarse values (interp-quad and
+ * -tri keep them, so work has them too) and face points from the final edge points (work); interp-dual's
+ * corners from the corner means, which only the analysis makes (trial). NULL for other schemes (or no memory:
  * the estimate then goes without). */
-static int32_t *search_frac(const lift_Plan *pl, const lift_Level *lv, int k, const int32_t *work) {
+static int32_t *search_frac(const lift_Plan *pl, const lift_Level *lv, int k, const int32_t *work,
+                            const int32_t *trial) {
   const size_t nd = (size_t)(lv->nFine - lv->nv);
+  const int dual = lv->topo == LIFT_TOPO_DUAL;
+  const uint32_t e1 = dual ? lv->nFine : lv->nv + lv->ne;
+  if (lift_predictRange(pl, k, work, lv->nv, lv->nv, NULL, NULL) != LIFT_OK) return NULL; /* not predict-only */
   int32_t *frac = malloc(3 * nd * sizeof *frac + 1);
   int64_t *pred = malloc(3 * nd * sizeof *pred + 1);
-  const uint32_t e1 = lv->nv + lv->ne;
-  if (frac && pred && lift_predictRange(pl, k, work, lv->nv, e1, pred, frac) == LIFT_OK &&
+  if (frac && pred && lift_predictRange(pl, k, dual ? trial : work, lv->nv, e1, pred, frac) == LIFT_OK &&
       (lv->nFine == e1 || lift_predictRange(pl, k, work, e1, lv->nFine, pred + 3 * (size_t)lv->ne,
                                             frac + 3 * (size_t)lv->ne) == LIFT_OK)) {
     free(pred);
@@ -371,7 +376,7 @@ static int choose_schemes(enc_State *st, const sl_cParams *p, const int32_t *pos
       size_t size = SIZE_MAX - 1;
       if (lift_analyzeStep(pl, k, trial) == LIFT_OK) {
         /* without and with full-weight neighbour prediction: approximating schemes need the latter */
-        int32_t *frac = search_frac(pl, &h->lev[k], k, work);
+        int32_t *frac = search_frac(pl, &h->lev[k], k, work, trial);
         for (int pred = 0; pred <= 0x88; pred += 0x88) {
           sl_initCoefModels(cm);
           size_t n = code_level(&c, sl_levelClass(k + 1, L), trial, cm, pred, NULL, frac, scratch, scratchCap);
@@ -750,10 +755,11 @@ static int refine_choice(enc_State *st, const sl_Mesh *m, const sl_cParams *p, c
     }
   /* auto: the greedy step sees only its own level's cost, while a scheme also changes the coarser levels it
    * leaves (an approximating scheme smooths them, an interpolating one does not). So, from the finest split
-   * down: the steps below k0 take each scheme in turn, the others keep the choice so far. Levels above k0 + 1 do not depend on the steps below k0 (their details, shear
-   * frames and rounding offsets come from the finer analysis, their models are their level class's own), so
-   * the trials are ranked coding levels 1..k0 + 1 with estimated predictor bytes; a winner that changes the
-   * choice is measured whole and kept only if the frame is smaller. */
+   * down: the steps below k0 take each scheme in turn, the others keep the choice so far. The details, shear
+   * frames and rounding offsets of the levels above k0 do not depend on the steps below k0 (they come from the
+   * finer analysis); only their models' history does. So the trials are ranked coding levels 1..k0 + 1 with
+   * estimated predictor bytes, a heuristic: a winner that changes the choice is measured whole and kept only if
+   * the frame is smaller. */
   if (rc == SL_OK && !p->best && L >= 2) {
     int cur[SL_MAX_LEVELS];
     memcpy(cur, best, sizeof cur);

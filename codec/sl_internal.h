@@ -11,6 +11,13 @@
 #include "mesh_hier.h"
 #include "sublift.h"
 
+/* Floating point that decides stream bits (plans, shear frames) must not be contracted into fused multiply-adds
+ * (docs/FORMAT.md): the Makefile passes -ffp-contract=off; clang also honours the standard pragma (GCC ignores
+ * it with a warning, and its ISO C modes do not contract). */
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#endif
+
 #define SL_MAGIC "SLFT"                 /* FORMAT.md#header */
 #define SL_FLAG_QUANT 0x01u
 #define SL_FLAG_ORDER 0x02u

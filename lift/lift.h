@@ -134,7 +134,8 @@ void lift_levelScale(const lift_Plan *plan, int k, double *scaleOut);
  * for edge points and corners, coarse slots and edge points for face points. pred[3*i+c] = floor(S + 1/2) for
  * the fixed-point sum S = P * 2^16 of the prediction (what synthesis adds; dual: the predicted chain
  * difference, SCHEMES.md 9.2), frac[3*i+c] = 2^16 (P - pred) rounded down, in [-2^15, 2^15): where P lay
- * between integers, which the codec uses as a context. LIFT_ERR_PARAM for other schemes or ranges. */
+ * between integers, which the codec uses as a context. LIFT_ERR_PARAM for other schemes or ranges; an empty
+ * range (from == to, pred and frac may be NULL) asks whether step k is predict-only. */
 int  lift_predictRange(const lift_Plan *plan, int k, const int32_t *xyz, uint32_t from, uint32_t to, int64_t *pred,
                        int32_t *frac);
 

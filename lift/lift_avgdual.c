@@ -221,6 +221,7 @@ static int ad_predictRange(const void *state, const lift_Level *lv, const int32_
                            int64_t *pred, int32_t *frac) {
   const ad_State *st = state;
   if (from < lv->nv || to > lv->nFine || from > to) return LIFT_ERR_PARAM;
+  if (from == to) return LIFT_OK;
   int64_t xh[3 * AD_MAX_FACEVERTS], p[3 * LIFT_MAX_ROW];
   for (uint32_t v = 0; v < lv->nv; v++) {
     const uint32_t *cs = lv->vertCorners.idx + lv->vertCorners.start[v];

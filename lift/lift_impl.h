@@ -9,6 +9,13 @@
 #include <string.h>
 #include "lift.h"
 
+/* Floating point that decides stream bits (plans, shear frames) must not be contracted into fused multiply-adds
+ * (docs/FORMAT.md): the Makefile passes -ffp-contract=off; clang also honours the standard pragma (GCC ignores
+ * it with a warning, and its ISO C modes do not contract). */
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#endif
+
 typedef struct {
   lift_Scheme id;
   lift_Topology topo;

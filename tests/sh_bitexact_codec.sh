@@ -2,8 +2,9 @@
 # Bit-exactness of whole streams across compilers: builds the CLI under gcc -O0 and clang -O2 (gcc -O2 when
 # clang is missing) and checks that both encode the presets in every topology to the same bytes, with normal
 # shear frames on every level and with the default choice, and decode each other's streams to the same mesh.
-# The shear frames are computed in binary64 (FORMAT.md, Normal shear): this is where a compiler that
-# reassociated or fused floating-point operations would show.
+# The shear frames are computed in binary64 (FORMAT.md, Normal shear); both builds disable contraction as the
+# Makefile does, so this checks that two compilers and optimization levels agree, not what a contracting build
+# would do (the golden streams of t_golden pin the bytes on every machine that runs the tests).
 cd "$(dirname "$0")/.." || exit 1
 out=${TMPDIR:-/tmp}/sl_bitexact_codec.$$
 mkdir -p "$out" || exit 1

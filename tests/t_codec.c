@@ -122,15 +122,15 @@ static void roundTrip(t_Counts *tc, const mesh_Mesh *m, int scheme, const char *
     sl_encodeInfo info;
     int rc;
     uint8_t *buf = encodeShear(m, scheme, keep, mode == 2 ? SL_SHEAR_ON : SL_SHEAR_AUTO, &n, &info, &rc);
-    CHECKF(tc, rc == SL_OK, "%s scheme %d keep %d: %s", what, scheme, keep, sl_errorName(rc));
+    CHECKF(tc, rc == SL_OK, "%s scheme %d mode %d: %s", what, scheme, mode, sl_errorName(rc));
     if (rc != SL_OK) continue;
     CHECK(tc, info.totalBytes == n);
     sl_Mesh d, s = t_slView(m);
     rc = sl_decompress(&d, buf, n, NULL);
-    CHECKF(tc, rc == SL_OK, "%s scheme %d: decode %s", what, scheme, sl_errorName(rc));
+    CHECKF(tc, rc == SL_OK, "%s scheme %d mode %d: decode %s", what, scheme, mode, sl_errorName(rc));
     if (rc == SL_OK) {
       if (keep) CHECKF(tc, sameArrays(&s, &d), "%s scheme %d: arrays differ", what, scheme);
-      else CHECKF(tc, sameUpToOrder(&s, &d), "%s scheme %d: meshes differ", what, scheme);
+      else CHECKF(tc, sameUpToOrder(&s, &d), "%s scheme %d mode %d: meshes differ", what, scheme, mode);
       CHECK(tc, d.hasQuant == m->hasQuant);
     }
     sl_freeMesh(&d);
@@ -290,14 +290,24 @@ static void testShear(t_Counts *tc) {
       CHECK(tc, info.levelShear[info.levels - 1] == 1);
       for (int k = 0; k < infoOff.levels; k++) CHECK(tc, infoOff.levelShear[k] == 0);
     }
+    const uint8_t *streams[3] = {a, b, c};
+    const size_t sizes[3] = {nAuto, nOff, nOn};
+    for (int i = 0; i < 3 && r1 == SL_OK && r2 == SL_OK && r3 == SL_OK; i++) {
+      sl_Mesh d, s = t_slView(&m);
+      rc = sl_decompress(&d, streams[i], sizes[i], NULL);
+      CHECKF(tc, rc == SL_OK && sameUpToOrder(&s, &d), "topology %d, shear mode %d: %s", (int)topos[t], i,
+             sl_errorName(rc));
+      if (rc == SL_OK) sl_freeMesh(&d);
+    }
     free(a), free(b), free(c);
     roundTrip(tc, &m, SL_SCHEME_AUTO, "noisy along normals");
     mesh_free(&m);
   }
 }
 
-/* Rounding-offset models pay on smooth dense levels: interp-quad and interp-tri on the two-blobs preset code their
- * details well below the order-0 entropy (without the offsets: 28% and 22% below, session 3), and round trip. */
+/* Rounding-offset models pay on smooth dense levels: interp-quad and interp-tri on the two-blobs preset (shear
+ * frames off, so that every level uses the offsets) code their details well below the order-0 entropy: 0.59 and
+ * 0.70 of it; without the offsets (session 3) 0.72 and 0.78. And they round trip. */
 static void testRoundingOffsets(t_Counts *tc) {
   static const struct { lift_Topology topo; int levels, scheme; double atMost; } k_case[] = {
     {LIFT_TOPO_QUAD, 4, SL_SCHEME_INTERP_QUAD, 0.65}, {LIFT_TOPO_TRI, 5, SL_SCHEME_INTERP_TRI, 0.75}};
@@ -310,9 +320,13 @@ static void testRoundingOffsets(t_Counts *tc) {
     if (rc) continue;
     size_t n;
     sl_encodeInfo info;
-    uint8_t *buf = encode(&m, k_case[i].scheme, 0, &n, &info, &rc);
+    uint8_t *buf = encodeShear(&m, k_case[i].scheme, 0, SL_SHEAR_OFF, &n, &info, &rc);
     CHECK(tc, rc == SL_OK);
     if (rc == SL_OK) {
+      sl_Mesh d, s = t_slView(&m);
+      rc = sl_decompress(&d, buf, n, NULL);
+      CHECK(tc, rc == SL_OK && sameUpToOrder(&s, &d));
+      if (rc == SL_OK) sl_freeMesh(&d);
       size_t levels = 0;
       for (int k = 0; k < info.levels; k++) levels += info.levelBytes[k];
       CHECKF(tc, levels <= k_case[i].atMost * info.order0DetailBytes, "%s: levels %zu B, order-0 %.0f B",
