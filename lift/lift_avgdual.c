@@ -197,8 +197,12 @@ static inline int64_t ad_predDiff(const int64_t *p, uint32_t i, int c, int64_t *
   return pd;
 }
 
-/* Adds sign * pd_i to v's detail slots. */
-static int ad_applyPrediction(const ad_State *st, const lift_Level *lv, int32_t *xyz, int sign) {
+/* The predicted chain differences pd_i of every vertex's detail corners, from the coarse slots of xyz: with dst,
+ * dst[corner] += sign * pd_i (synthesis and analysis; returns nonzero on int32 overflow); without, for the
+ * corners in [from, to), pred = pd_i and frac = the offset of its rounding R(a / D), D = i 2^12, in units of
+ * 2^-16 of one step: floor((a - D pd_i) 2^16 / D) in [-2^15, 2^15) (lift_predictRange). */
+static int ad_prediction(const ad_State *st, const lift_Level *lv, const int32_t *xyz, int32_t *dst, int sign,
+                         uint32_t from, uint32_t to, int64_t *pred, int32_t *frac) {
   int ovf = 0;
   int64_t xh[3 * AD_MAX_FACEVERTS], p[3 * LIFT_MAX_ROW];
   for (uint32_t v = 0; v < lv->nv; v++) {
@@ -208,35 +212,23 @@ static int ad_applyPrediction(const ad_State *st, const lift_Level *lv, int32_t 
     int64_t prefix[3] = {p[0], p[1], p[2]};
     for (uint32_t i = 1; i < k; i++)
       for (int c = 0; c < 3; c++) {
-        int64_t pd = ad_predDiff(p, i, c, prefix);
-        xyz[3 * (size_t)cs[i] + c] = lift_store(xyz[3 * (size_t)cs[i] + c] + sign * pd, &ovf);
+        const int64_t a = (int64_t)i * p[3 * i + c] - prefix[c], d = (int64_t)i << 12, pd = ad_predDiff(p, i, c, prefix);
+        if (dst) {
+          dst[3 * (size_t)cs[i] + c] = lift_store(dst[3 * (size_t)cs[i] + c] + sign * pd, &ovf);
+        } else if (cs[i] >= from && cs[i] < to) {
+          const size_t o = 3 * (size_t)(cs[i] - from) + c;
+          pred[o] = pd;
+          frac[o] = (int32_t)lift_floorDiv((a - d * pd) * 65536, d);
+        }
       }
   }
   return ovf;
 }
 
-/* lift_predictRange: pd_i of the detail slots in [from, to), with the offset of its rounding R(a / D), D = i 2^12,
- * in units of 2^-16 of one step: floor((a - D pd_i) 2^16 / D) in [-2^15, 2^15). */
 static int ad_predictRange(const void *state, const lift_Level *lv, const int32_t *xyz, uint32_t from, uint32_t to,
                            int64_t *pred, int32_t *frac) {
-  const ad_State *st = state;
   if (from < lv->nv || to > lv->nFine || from > to) return LIFT_ERR_PARAM;
-  if (from == to) return LIFT_OK;
-  int64_t xh[3 * AD_MAX_FACEVERTS], p[3 * LIFT_MAX_ROW];
-  for (uint32_t v = 0; v < lv->nv; v++) {
-    const uint32_t *cs = lv->vertCorners.idx + lv->vertCorners.start[v];
-    uint32_t k = lv->vertCorners.start[v + 1] - lv->vertCorners.start[v];
-    ad_predict(st, lv, v, xyz, xh, p);
-    int64_t prefix[3] = {p[0], p[1], p[2]};
-    for (uint32_t i = 1; i < k; i++)
-      for (int c = 0; c < 3; c++) {
-        const int64_t a = (int64_t)i * p[3 * i + c] - prefix[c], d = (int64_t)i << 12, pd = ad_predDiff(p, i, c, prefix);
-        if (cs[i] < from || cs[i] >= to) continue;
-        const size_t o = 3 * (size_t)(cs[i] - from) + c;
-        pred[o] = pd;
-        frac[o] = (int32_t)lift_floorDiv((a - d * pd) * 65536, d);
-      }
-  }
+  if (from < to) ad_prediction(state, lv, xyz, NULL, 0, from, to, pred, frac);
   return LIFT_OK;
 }
 
@@ -258,12 +250,12 @@ static int ad_fwd(const void *state, const lift_Level *lv, int32_t *xyz) {
   }
   if (ovf) return ovf;
   /* 2. predict: reads the coarse slots, writes only detail slots */
-  return ad_applyPrediction(state, lv, xyz, -1);
+  return ad_prediction(state, lv, xyz, xyz, -1, 0, 0, NULL, NULL);
 }
 
 static void ad_inv(const void *state, const lift_Level *lv, int32_t *xyz) {
   int ovf = 0; /* a valid stream never overflows; a corrupt one wraps (lift_store) */
-  ad_applyPrediction(state, lv, xyz, 1);
+  ad_prediction(state, lv, xyz, xyz, 1, 0, 0, NULL, NULL);
   for (uint32_t v = 0; v < lv->nv; v++) {
     const uint32_t *cs = lv->vertCorners.idx + lv->vertCorners.start[v];
     uint32_t k = lv->vertCorners.start[v + 1] - lv->vertCorners.start[v];
