@@ -495,15 +495,19 @@ static int ip_predict(const void *state, const lift_Level *lv, const int32_t *xy
     const ip_Group *g = &st->g[gi];
     if (from < g->first || to > g->end || from > to) continue;
     for (uint32_t t = from; t < to; t++) {
+      int64_t s0 = 0, s1 = 0, s2 = 0; /* as predict(), keeping the fixed-point sums */
       const ip_Term *k = g->term + g->start[t - g->first], *end = g->term + g->start[t - g->first + 1];
-      int64_t s[3] = {0, 0, 0};
-      for (; k < end; k++)
-        for (int c = 0; c < 3; c++) s[c] += (int64_t)k->w * xyz[3 * (size_t)k->src + c];
-      for (int c = 0; c < 3; c++) {
-        const size_t i = 3 * (size_t)(t - from) + c;
-        pred[i] = ip_round(s[c]);
-        frac[i] = (int32_t)(s[c] - pred[i] * IP_ONE);
+      for (; k < end; k++) {
+        const int32_t *x = xyz + 3 * (size_t)k->src;
+        int64_t w = k->w;
+        s0 += w * x[0];
+        s1 += w * x[1];
+        s2 += w * x[2];
       }
+      int64_t *p = pred + 3 * (size_t)(t - from);
+      int32_t *f = frac + 3 * (size_t)(t - from);
+      p[0] = ip_round(s0), p[1] = ip_round(s1), p[2] = ip_round(s2);
+      f[0] = (int32_t)(s0 - p[0] * IP_ONE), f[1] = (int32_t)(s1 - p[1] * IP_ONE), f[2] = (int32_t)(s2 - p[2] * IP_ONE);
     }
     return LIFT_OK;
   }
