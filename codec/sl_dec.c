@@ -498,9 +498,9 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
     sl_freeShear(&shear);
     if (rc == SL_OK && e.over) rc = SL_ERR_CORRUPT;
     if (rc == SL_OK) rc = dec_finish(&e, n - 1);
-    if (rc == SL_OK && fr.frac && lv->topo != LIFT_TOPO_DUAL) {
-      /* interp-quad/-tri synthesis adds exactly the predictions the offsets came with (lift_predictRange) */
-      for (size_t i = 0; i < count; i++) d->xyz[3 * (size_t)first + i] = (int32_t)(uint32_t)(uint64_t)(dst[i] + fr.pred[i]);
+    if (rc == SL_OK && fr.frac) { /* synthesis with the predictions the offsets came with */
+      memcpy(d->xyz + 3 * (size_t)first, dst, count * sizeof *dst);
+      lift_synthesizeStepPredicted(d->plan, j - 1, d->xyz, fr.pred);
       sl_freeFrac(&fr);
       return SL_OK;
     }

@@ -138,6 +138,10 @@ void lift_levelScale(const lift_Plan *plan, int k, double *scaleOut);
  * range (from == to, pred and frac may be NULL) asks whether step k is predict-only. */
 int  lift_predictRange(const lift_Plan *plan, int k, const int32_t *xyz, uint32_t from, uint32_t to, int64_t *pred,
                        int32_t *frac);
+/* lift_synthesizeStep for a predict-only step whose predictions of all detail slots [nv, nFine) are already
+ * known (pred, in slot order, from lift_predictRange on the same values): the same result without predicting
+ * again. LIFT_ERR_PARAM (nothing done) for other schemes. */
+int  lift_synthesizeStepPredicted(const lift_Plan *plan, int k, int32_t *xyz, const int64_t *pred);
 
 /* Refine positions of level k to level k+1 with zero details, in floating point (previews, LOD). */
 void lift_refineZero(const lift_Plan *plan, int k, double *pos);

@@ -253,9 +253,9 @@ static int ad_fwd(const void *state, const lift_Level *lv, int32_t *xyz) {
   return ad_prediction(state, lv, xyz, xyz, -1, 0, 0, NULL, NULL);
 }
 
-static void ad_inv(const void *state, const lift_Level *lv, int32_t *xyz) {
+/* Synthesis pass 2 (SCHEMES.md 9.2): the mean chain back to corners. */
+static void ad_unchain(const lift_Level *lv, int32_t *xyz) {
   int ovf = 0; /* a valid stream never overflows; a corrupt one wraps (lift_store) */
-  ad_prediction(state, lv, xyz, xyz, 1, 0, 0, NULL, NULL);
   for (uint32_t v = 0; v < lv->nv; v++) {
     const uint32_t *cs = lv->vertCorners.idx + lv->vertCorners.start[v];
     uint32_t k = lv->vertCorners.start[v + 1] - lv->vertCorners.start[v];
@@ -269,6 +269,18 @@ static void ad_inv(const void *state, const lift_Level *lv, int32_t *xyz) {
       xyz[3 * (size_t)v + c] = lift_store(g, &ovf);
     }
   }
+}
+
+static void ad_inv(const void *state, const lift_Level *lv, int32_t *xyz) {
+  ad_prediction(state, lv, xyz, xyz, 1, 0, 0, NULL, NULL);
+  ad_unchain(lv, xyz);
+}
+
+static void ad_invPredicted(const void *state, const lift_Level *lv, int32_t *xyz, const int64_t *pred) {
+  int ovf = 0;
+  (void)state;
+  for (size_t i = 3 * (size_t)lv->nv; i < 3 * (size_t)lv->nFine; i++) xyz[i] = lift_store(xyz[i] + pred[i - 3 * (size_t)lv->nv], &ovf);
+  ad_unchain(lv, xyz);
 }
 
 /* Zero details in floating point: corner j = m[v] + P_j - mean(P) (the corners' mean stays m[v]). The other
@@ -308,4 +320,4 @@ static void ad_refineZero(const void *state, const lift_Level *lv, double *pos) 
 }
 
 const lift_SchemeOps lift_opsInterpDual = {LIFT_INTERP_DUAL, LIFT_TOPO_DUAL, "interp-dual", ad_prepare,
-                                           ad_free, ad_fwd, ad_inv, ad_refineZero, ad_predictRange};
+                                           ad_free, ad_fwd, ad_inv, ad_refineZero, ad_predictRange, ad_invPredicted};

@@ -33,9 +33,10 @@ typedef struct {
   void (*inv)(const void *state, const lift_Level *lv, int32_t *xyz);
   /* zero-detail float refinement, pos holds nFine*3 doubles with the coarse ones in [0, 3*nv) */
   void (*refineZero)(const void *state, const lift_Level *lv, double *pos);
-  /* Predict-only schemes (else NULL): lift_predictRange. */
+  /* Predict-only schemes (else NULL): lift_predictRange, and synthesis given its predictions. */
   int (*predict)(const void *state, const lift_Level *lv, const int32_t *xyz, uint32_t from, uint32_t to,
                  int64_t *pred, int32_t *frac);
+  void (*invPredicted)(const void *state, const lift_Level *lv, int32_t *xyz, const int64_t *pred);
 } lift_SchemeOps;
 
 /* Floor division for a positive divisor: the only division kernels may use on signed values. */

@@ -514,6 +514,12 @@ static int ip_predict(const void *state, const lift_Level *lv, const int32_t *xy
   return LIFT_ERR_PARAM;
 }
 
+static void ip_invPredicted(const void *state, const lift_Level *lv, int32_t *xyz, const int64_t *pred) {
+  int ovf = 0;
+  (void)state;
+  for (size_t i = 3 * (size_t)lv->nv; i < 3 * (size_t)lv->nFine; i++) xyz[i] = lift_store(xyz[i] + pred[i - 3 * (size_t)lv->nv], &ovf);
+}
+
 static void ip_refineZero(const void *state, const lift_Level *lv, double *pos) {
   const ip_State *st = state;
   (void)lv;
@@ -530,6 +536,6 @@ static void ip_refineZero(const void *state, const lift_Level *lv, double *pos) 
 }
 
 const lift_SchemeOps lift_opsInterpQuad = {LIFT_INTERP_QUAD, LIFT_TOPO_QUAD, "interp-quad", ip_prepareQuad,
-                                           ip_free, ip_fwd, ip_inv, ip_refineZero, ip_predict};
+                                           ip_free, ip_fwd, ip_inv, ip_refineZero, ip_predict, ip_invPredicted};
 const lift_SchemeOps lift_opsInterpTri = {LIFT_INTERP_TRI, LIFT_TOPO_TRI, "interp-tri", ip_prepareTri,
-                                          ip_free, ip_fwd, ip_inv, ip_refineZero, ip_predict};
+                                          ip_free, ip_fwd, ip_inv, ip_refineZero, ip_predict, ip_invPredicted};

@@ -652,7 +652,7 @@ static void lp_refineZero(const void *state, const lift_Level *lv, double *pos) 
     }
 }
 
-const lift_SchemeOps lift_opsLoop = {LIFT_LOOP, LIFT_TOPO_TRI, "loop", lp_prepare, lp_free, lp_fwd, lp_inv, lp_refineZero, NULL};
+const lift_SchemeOps lift_opsLoop = {LIFT_LOOP, LIFT_TOPO_TRI, "loop", lp_prepare, lp_free, lp_fwd, lp_inv, lp_refineZero, NULL, NULL};
 
 /* Test hook (lift_impl.h): true-unit update weights of edge e of a Loop level. */
 int lift_loopUpdateWeights(const lift_Level *lv, uint32_t e, uint32_t *verts, double *w) {

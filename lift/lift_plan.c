@@ -117,6 +117,12 @@ int lift_predictRange(const lift_Plan *p, int k, const int32_t *xyz, uint32_t fr
   return p->ops[k]->predict(p->state[k], &p->lev[k], xyz, from, to, pred, frac);
 }
 
+int lift_synthesizeStepPredicted(const lift_Plan *p, int k, int32_t *xyz, const int64_t *pred) {
+  if (!p || k < 0 || k >= p->levels || !p->ops[k]->invPredicted) return LIFT_ERR_PARAM;
+  p->ops[k]->invPredicted(p->state[k], &p->lev[k], xyz, pred);
+  return LIFT_OK;
+}
+
 int lift_checkRange(const int32_t *xyz, size_t slots) {
   for (size_t i = 0; i < 3 * slots; i++)
     if (xyz[i] > LIFT_MAX_COORD || xyz[i] < -LIFT_MAX_COORD) return LIFT_ERR_RANGE;
