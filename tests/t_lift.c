@@ -640,8 +640,9 @@ static void inverseTest(t_Counts *tc, const Base *b, lift_Topology topo, int L, 
 }
 
 /* lift_predictRange: what synthesis adds to each detail of a predict-only step (edge points from the coarse
- * values, quad face points from the final edge points), with the offset in [-2^15, 2^15); interp-dual: the
- * offsets; other schemes and ranges across groups are refused. */
+ * values, quad face points from the final edge points), with the offset in [-2^15, 2^15); synthesis from those
+ * predictions (lift_synthesizeStepPredicted) equals synthesis, interp-dual included; other schemes and ranges
+ * across groups are refused. */
 static void predictTest(t_Counts *tc, const Base *b, lift_Topology topo, lift_Scheme s, unsigned long long *seed) {
   mesh_Hier h;
   if (!build(tc, &h, b, topo, 2)) return;
@@ -656,6 +657,8 @@ static void predictTest(t_Counts *tc, const Base *b, lift_Topology topo, lift_Sc
   for (size_t i = 0; i < 3 * (size_t)n; i++) x[i] = (int32_t)(t_rand(seed) % 200001) - 100000;
   memcpy(y, x, 3 * (size_t)n * sizeof *x);
   lift_synthesizeStep(plan, 1, y); /* the details in x, synthesized in y */
+  int32_t *x0 = malloc(3 * (size_t)n * sizeof *x0);
+  memcpy(x0, x, 3 * (size_t)n * sizeof *x0);
   size_t bad = 0, range = 0, halves[2] = {0, 0};
   if (topo == LIFT_TOPO_DUAL) { /* one group; the mean chain follows the prediction, so only the offsets */
     CHECK(tc, lift_predictRange(plan, 1, x, e0 - 1, n, pred, frac) == LIFT_ERR_PARAM);
@@ -685,12 +688,28 @@ static void predictTest(t_Counts *tc, const Base *b, lift_Topology topo, lift_Sc
   CHECKF(tc, bad == 0 && range == 0, "%s %s: %zu predictions differ from synthesis, %zu offsets out of range", b->name,
          lift_schemeName(s), bad, range);
   CHECK(tc, halves[0] > 0 && halves[1] > 0); /* random data: offsets of both signs */
+  /* synthesis from those predictions (all groups, slot order) equals synthesis: x's detail slots get the
+   * details back, the predictions are taken from the final values as the codec does */
+  {
+    int64_t *all = malloc(3 * (size_t)(n - e0) * sizeof *all);
+    int32_t *z = malloc(3 * (size_t)n * sizeof *z);
+    memcpy(z, y, 3 * (size_t)n * sizeof *z); /* final values of every group's sources */
+    const uint32_t g1 = topo == LIFT_TOPO_QUAD ? e1 : n;
+    CHECK(tc, lift_predictRange(plan, 1, topo == LIFT_TOPO_DUAL ? x0 : z, e0, g1, all, frac) == LIFT_OK);
+    if (g1 < n) CHECK(tc, lift_predictRange(plan, 1, z, g1, n, all + 3 * (size_t)(g1 - e0), frac) == LIFT_OK);
+    memcpy(z, x0, 3 * (size_t)n * sizeof *z);
+    CHECK(tc, lift_synthesizeStepPredicted(plan, 1, z, all) == LIFT_OK);
+    CHECKF(tc, !memcmp(z, y, 3 * (size_t)n * sizeof *z), "%s %s: synthesis from the predictions differs", b->name,
+           lift_schemeName(s));
+    free(all), free(z);
+  }
   lift_planFree(plan);
   sch[0] = sch[1] = topo == LIFT_TOPO_QUAD ? LIFT_CUBIC : topo == LIFT_TOPO_TRI ? LIFT_LOOP : LIFT_DOO_SABIN;
   CHECK(tc, lift_planCreate(&plan, h.lev, 2, sch) == LIFT_OK);
   CHECK(tc, lift_predictRange(plan, 1, x, e0, e1, pred, frac) == LIFT_ERR_PARAM);
+  CHECK(tc, lift_synthesizeStepPredicted(plan, 1, x, pred) == LIFT_ERR_PARAM);
   lift_planFree(plan);
-  free(x), free(y), free(pred), free(frac);
+  free(x), free(x0), free(y), free(pred), free(frac);
   mesh_freeHier(&h);
 }
 
