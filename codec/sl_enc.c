@@ -135,10 +135,10 @@ static void residual_l1(const sl_LevelCtx *c, const int32_t *coef, int type, dou
 }
 
 /* Choose the predictor byte: per type, the L1-best weight and its two neighbours are trial coded (type 0
- * first, then type 1 with type 0 fixed); the smallest coding wins. cm is left as it was. quick: take the
- * L1-best weights without trial coding (the scheme search's estimate frames). */
+ * first, then type 1 with type 0 fixed); the smallest coding wins, its size goes to *size. cm is left as it
+ * was. quick: take the L1-best weights without trial coding (the scheme search's estimate frames). */
 static int choose_pred(const sl_LevelCtx *c, int levelClass, const int32_t *coef, const sl_CoefModels *cm,
-                       sl_CoefModels *trial, const int32_t *frac, uint8_t *buf, size_t cap, int quick) {
+                       sl_CoefModels *trial, const int32_t *frac, uint8_t *buf, size_t cap, int quick, size_t *size) {
   int best = 0;
   size_t bestN = SIZE_MAX;
   int types = c->typeSplit < c->end ? 2 : 1;
@@ -164,6 +164,7 @@ static int choose_pred(const sl_LevelCtx *c, int levelClass, const int32_t *coef
       }
     }
   }
+  *size = bestN; /* the size of the coding with the weights chosen (SIZE_MAX: not trial coded) */
   return best;
 }
 
@@ -621,7 +622,8 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
     if (sl_fracEdges(&fr, plan, h, j, synth) != SL_OK) { sl_freeLevelCtx(&c); rc = SL_ERR_MEMORY; goto done; }
     sl_fracFaces(&fr, plan, h, j, synth, st->coef);
     const int32_t *frac = fr.frac;
-    int pred = choose_pred(&c, sl_levelClass(j, L), st->coef, cm, saved, frac, buf, tcap, st->quickPred);
+    size_t plain;
+    int pred = choose_pred(&c, sl_levelClass(j, L), st->coef, cm, saved, frac, buf, tcap, st->quickPred, &plain);
     /* shear frames where they code smaller */
     sl_Shear shear = {NULL, NULL}, *sh = NULL;
     if (p->shear != SL_SHEAR_OFF) {
@@ -633,8 +635,10 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
       }
       sh = &shear;
       if (p->shear != SL_SHEAR_ON) {
-        copy_sets(saved, cm, NULL, frac);
-        size_t plain = code_level(&c, sl_levelClass(j, L), st->coef, saved, pred, NULL, frac, buf, tcap);
+        if (plain == SIZE_MAX) { /* not trial coded (or no trial fitted) */
+          copy_sets(saved, cm, NULL, frac);
+          plain = code_level(&c, sl_levelClass(j, L), st->coef, saved, pred, NULL, frac, buf, tcap);
+        }
         copy_sets(saved, cm, sh, NULL);
         size_t sheared = code_level(&c, sl_levelClass(j, L), st->coef, saved, pred, sh, NULL, buf, tcap);
         if (!sheared || (plain && plain <= sheared)) sh = NULL;
