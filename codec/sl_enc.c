@@ -27,7 +27,7 @@ static void out_varint(enc_Out *o, uint32_t v) {
 /* Everything the encoder derives from the input before writing. */
 typedef struct {
   mesh_Hier h;
-  lift_Plan *plan;
+  lift_Plan *plan;           /* the plan of the last transform (st->scheme), kept for write_frame */
   int scheme[SL_MAX_LEVELS];
   int32_t *coef;            /* 3 * finest vertices: base coefficients then level details      */
   double *baseScale;        /* base slots' scales under the plan of the last transform         */
@@ -298,7 +298,8 @@ static int transform(enc_State *st, const int32_t *pos, char *why, size_t whyCap
   }
   rc = lift_analyze(pl, st->coef);
   lift_levelScale(pl, 0, st->baseScale); /* the base block predicts in these units */
-  lift_planFree(pl);
+  lift_planFree(st->plan);
+  st->plan = pl; /* write_frame synthesizes with it */
   /* int32 is the transform's limit, +-2^30 the format's (quintic at L >= 2 can land in between) */
   for (size_t i = 0; rc == LIFT_OK && i < 3 * (size_t)h->nVerts[h->levels]; i++)
     if (st->coef[i] > SL_MAX_COEF || st->coef[i] < -SL_MAX_COEF) rc = LIFT_ERR_RANGE;
@@ -587,14 +588,13 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
   sl_CoefModels *cm = malloc(sizeof *cm), *saved = malloc(sizeof *saved);
   /* shear frames and rounding offsets need each coarser level's values: synthesize a copy level by level, as
    * the decoder does */
-  lift_Plan *plan = NULL;
+  const lift_Plan *plan = st->plan; /* the transform's */
   int32_t *synth = NULL;
   int rc = SL_OK;
   if (!buf || !cm || !saved) { rc = SL_ERR_MEMORY; goto done; }
   if (L > 0) {
     size_t n3 = 3 * (size_t)h->nVerts[L];
-    rc = make_plan(&plan, h, L, st->scheme);
-    if (rc != LIFT_OK || !(synth = malloc(n3 * sizeof *synth))) { rc = SL_ERR_MEMORY; goto done; }
+    if (!(synth = malloc(n3 * sizeof *synth))) { rc = SL_ERR_MEMORY; goto done; }
     memcpy(synth, st->coef, n3 * sizeof *synth);
   }
 
@@ -717,7 +717,6 @@ done:
   free(cm);
   free(saved);
   free(synth);
-  lift_planFree(plan);
   return rc;
 }
 
