@@ -441,9 +441,9 @@ static inline int64_t ip_round(int64_t s) {
   return (int64_t)((((uint64_t)s + bias + IP_ONE / 2) >> IP_SHIFT) - (bias >> IP_SHIFT));
 }
 
-/* floor(P + 1/2) of target t, per axis. Weights are bounded by 2^17 and stencils by IP_MAX_TERMS
- * terms, so the int64 sums of int32 values stay below 2^54. */
-static inline void predict(const ip_Group *g, uint32_t t, const int32_t *xyz, int64_t p[3]) {
+/* The fixed-point sums S = 2^16 P of target t, per axis. Weights are bounded by 2^17 and stencils by
+ * IP_MAX_TERMS terms, so the int64 sums of int32 values stay below 2^54. */
+static inline void stencil_sums(const ip_Group *g, uint32_t t, const int32_t *xyz, int64_t s[3]) {
   int64_t s0 = 0, s1 = 0, s2 = 0;
   const ip_Term *k = g->term + g->start[t - g->first], *end = g->term + g->start[t - g->first + 1];
   for (; k < end; k++) {
@@ -453,9 +453,13 @@ static inline void predict(const ip_Group *g, uint32_t t, const int32_t *xyz, in
     s1 += w * x[1];
     s2 += w * x[2];
   }
-  p[0] = ip_round(s0);
-  p[1] = ip_round(s1);
-  p[2] = ip_round(s2);
+  s[0] = s0, s[1] = s1, s[2] = s2;
+}
+/* floor(P + 1/2) of target t, per axis. */
+static inline void predict(const ip_Group *g, uint32_t t, const int32_t *xyz, int64_t p[3]) {
+  int64_t s[3];
+  stencil_sums(g, t, xyz, s);
+  for (int c = 0; c < 3; c++) p[c] = ip_round(s[c]);
 }
 
 static int ip_fwd(const void *state, const lift_Level *lv, int32_t *xyz) {
@@ -495,19 +499,13 @@ static int ip_predict(const void *state, const lift_Level *lv, const int32_t *xy
     const ip_Group *g = &st->g[gi];
     if (from < g->first || to > g->end || from > to) continue;
     for (uint32_t t = from; t < to; t++) {
-      int64_t s0 = 0, s1 = 0, s2 = 0; /* as predict(), keeping the fixed-point sums */
-      const ip_Term *k = g->term + g->start[t - g->first], *end = g->term + g->start[t - g->first + 1];
-      for (; k < end; k++) {
-        const int32_t *x = xyz + 3 * (size_t)k->src;
-        int64_t w = k->w;
-        s0 += w * x[0];
-        s1 += w * x[1];
-        s2 += w * x[2];
-      }
-      int64_t *p = pred + 3 * (size_t)(t - from);
+      int64_t s[3], *p = pred + 3 * (size_t)(t - from);
       int32_t *f = frac + 3 * (size_t)(t - from);
-      p[0] = ip_round(s0), p[1] = ip_round(s1), p[2] = ip_round(s2);
-      f[0] = (int32_t)(s0 - p[0] * IP_ONE), f[1] = (int32_t)(s1 - p[1] * IP_ONE), f[2] = (int32_t)(s2 - p[2] * IP_ONE);
+      stencil_sums(g, t, xyz, s);
+      for (int c = 0; c < 3; c++) {
+        p[c] = ip_round(s[c]);
+        f[c] = (int32_t)(s[c] - p[c] * IP_ONE);
+      }
     }
     return LIFT_OK;
   }
