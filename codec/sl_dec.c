@@ -376,9 +376,10 @@ static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_
   } else if (frac) {
     for (int a = 0; a < 3; a++) {
       const int32_t f = frac[3 * (size_t)i + a];
-      const int m = SL_CTX_FRAC(sl_fracBin(f)) + ctx[a];
-      if (f < 0) v[a] = pr[a] - (int64_t)ent_decSIntS(e, &cm->m[m], &cm->sign[m][sl_mirrorSignCtx(sctx[a])]);
-      else v[a] = pr[a] + (int64_t)ent_decSIntS(e, &cm->m[m], &cm->sign[m][sctx[a]]);
+      int sc;
+      const int m = sl_fracModel(ctx[a], sctx[a], f, &sc);
+      const int64_t r = ent_decSIntS(e, &cm->m[m], &cm->sign[m][sc]);
+      v[a] = pr[a] + (f < 0 ? -r : r);
     }
   } else {
     for (int a = 0; a < 3; a++) v[a] = pr[a] + (int64_t)ent_decSIntS(e, &cm->m[ctx[a]], &cm->sign[ctx[a]][sctx[a]]);

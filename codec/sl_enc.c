@@ -30,7 +30,6 @@ typedef struct {
   lift_Plan *plan;           /* the plan of the last transform (st->scheme), kept for write_frame */
   int scheme[SL_MAX_LEVELS];
   int32_t *coef;            /* 3 * finest vertices: base coefficients then level details      */
-  double *baseScale;        /* base slots' scales under the plan of the last transform         */
   uint32_t *vertSlot;       /* input vertex -> finest slot (canonical base numbering)          */
   uint32_t *faceSlot;       /* input face -> finest face                                       */
   uint8_t *faceRot;
@@ -43,7 +42,6 @@ static void enc_free(enc_State *st) {
   mesh_freeHier(&st->h);
   lift_planFree(st->plan);
   free(st->coef);
-  free(st->baseScale);
   free(st->vertSlot);
   free(st->faceSlot);
   free(st->faceRot);
@@ -83,8 +81,8 @@ static size_t code_level(const sl_LevelCtx *c, int levelClass, const int32_t *co
         int m = ctx[a], sc = sctx[a];
         if (frac) {
           const int32_t f = frac[3 * (size_t)i + a];
-          m += SL_CTX_FRAC(sl_fracBin(f));
-          if (f < 0) v = -v, sc = sl_mirrorSignCtx(sc);
+          m = sl_fracModel(ctx[a], sctx[a], f, &sc);
+          if (f < 0) v = -v;
         }
         if (v > INT32_MAX || v < -INT32_MAX) return 0;
         ent_encSIntS(&e, &cm->m[m], &cm->sign[m][sc], (int32_t)v);
@@ -168,8 +166,9 @@ static int choose_pred(const sl_LevelCtx *c, int levelClass, const int32_t *coef
   return best;
 }
 
-/* scale: the base slots' scales under the plan that made coef (NULL without levels). */
-static size_t code_base(const mesh_Hier *h, const int32_t *coef, const double *scale, uint8_t *buf, size_t cap) {
+/* plan: the plan that made coef (NULL without levels): the base coefficients are predicted in its base slots'
+ * scales. Returns 0 on failure (memory): the raw block is written instead. */
+static size_t code_base(const mesh_Hier *h, const int32_t *coef, const lift_Plan *plan, uint8_t *buf, size_t cap) {
   sl_BaseModels bm;
   sl_initBaseModels(&bm);
   ent_Enc e;
@@ -224,8 +223,14 @@ static size_t code_base(const mesh_Hier *h, const int32_t *coef, const double *s
     }
   }
   sl_predFree(&pl);
+  double *scale = plan ? malloc(((size_t)h->nVerts[0] + 1) * sizeof *scale) : NULL;
+  if (plan && !scale) return 0;
+  if (plan) lift_levelScale(plan, 0, scale);
   sl_BasePred bp;
-  if (sl_buildBasePred(&bp, h->nVerts[0], f->rows, f->start, f->idx) != SL_OK) return 0;
+  if (sl_buildBasePred(&bp, h->nVerts[0], f->rows, f->start, f->idx) != SL_OK) {
+    free(scale);
+    return 0;
+  }
   for (uint32_t s = 0; s < h->nVerts[0]; s++) {
     int32_t pred[3];
     sl_basePredict(&bp, s, coef, scale, pred);
@@ -233,6 +238,7 @@ static size_t code_base(const mesh_Hier *h, const int32_t *coef, const double *s
       ent_encSInt(&e, &bm.coord[a], (int32_t)((int64_t)coef[3 * (size_t)s + a] - pred[a]));
   }
   sl_freeBasePred(&bp);
+  free(scale);
   size_t n;
   return ent_encFinish(&e, &n) == ENT_OK ? n : 0;
 }
@@ -297,7 +303,6 @@ static int transform(enc_State *st, const int32_t *pos, char *why, size_t whyCap
     return rc == LIFT_ERR_MEMORY ? SL_ERR_MEMORY : SL_ERR_TOPOLOGY;
   }
   rc = lift_analyze(pl, st->coef);
-  lift_levelScale(pl, 0, st->baseScale); /* the base block predicts in these units */
   lift_planFree(st->plan);
   st->plan = pl; /* write_frame synthesizes with it */
   /* int32 is the transform's limit, +-2^30 the format's (quintic at L >= 2 can land in between) */
@@ -308,30 +313,6 @@ static int transform(enc_State *st, const int32_t *pos, char *why, size_t whyCap
     return SL_ERR_RANGE;
   }
   return SL_OK;
-}
-
-/* Rounding offsets for the scheme search. work holds level k+1's values, trial the same after step k's analysis.
- * The sources must hold what the decoder has: edge points predict from the coarse values (interp-quad and
- * -tri keep them, so work has them too) and face points from the final edge points (work); interp-dual's
- * corners from the corner means, which only the analysis makes (trial). NULL for other schemes (or no memory:
- * the estimate then goes without). */
-static int32_t *search_frac(const lift_Plan *pl, const lift_Level *lv, int k, const int32_t *work,
-                            const int32_t *trial) {
-  const size_t nd = (size_t)(lv->nFine - lv->nv);
-  const int dual = lv->topo == LIFT_TOPO_DUAL;
-  const uint32_t e1 = dual ? lv->nFine : lv->nv + lv->ne;
-  if (lift_predictRange(pl, k, work, lv->nv, lv->nv, NULL, NULL) != LIFT_OK) return NULL; /* not predict-only */
-  int32_t *frac = malloc(3 * nd * sizeof *frac + 1);
-  int64_t *pred = malloc(3 * nd * sizeof *pred + 1);
-  if (frac && pred && lift_predictRange(pl, k, dual ? trial : work, lv->nv, e1, pred, frac) == LIFT_OK &&
-      (lv->nFine == e1 || lift_predictRange(pl, k, work, e1, lv->nFine, pred + 3 * (size_t)lv->ne,
-                                            frac + 3 * (size_t)lv->ne) == LIFT_OK)) {
-    free(pred);
-    return frac;
-  }
-  free(frac);
-  free(pred);
-  return NULL;
 }
 
 /* Scheme per level. A fixed scheme, or with SL_SCHEME_AUTO greedily from the finest level down: each
@@ -378,19 +359,19 @@ static int choose_schemes(enc_State *st, const sl_cParams *p, const int32_t *pos
       size_t size = SIZE_MAX - 1;
       if (lift_analyzeStep(pl, k, trial) == LIFT_OK) {
         /* without and with full-weight neighbour prediction: approximating schemes need the latter */
-        int32_t *frac = search_frac(pl, &h->lev[k], k, work, trial);
+        /* rounding offsets as the decoder gets them: trial's coarse slots hold level k's values; work's edge
+         * points already are the final ones, which sl_fracFaces stores there again */
+        sl_Frac fr;
+        if (sl_fracEdges(&fr, pl, h, k + 1, trial) != SL_OK) { lift_planFree(pl); sl_freeLevelCtx(&c); rc = SL_ERR_MEMORY; goto done; }
+        sl_fracFaces(&fr, pl, h, k + 1, work, trial);
         for (int pred = 0; pred <= 0x88; pred += 0x88) {
           sl_initCoefModels(cm);
-          size_t n = code_level(&c, sl_levelClass(k + 1, L), trial, cm, pred, NULL, frac, scratch, scratchCap);
+          size_t n = code_level(&c, sl_levelClass(k + 1, L), trial, cm, pred, NULL, fr.frac, scratch, scratchCap);
           if (n && n < size) size = n;
         }
-        free(frac);
+        sl_freeFrac(&fr);
         if (k == 0) { /* the coarsest step also makes the base coefficients: count their block too */
-          double *bsc = malloc(((size_t)h->nVerts[0] + 1) * sizeof *bsc); /* scales of this estimate's plan */
-          if (!bsc) { lift_planFree(pl); sl_freeLevelCtx(&c); rc = SL_ERR_MEMORY; goto done; }
-          lift_levelScale(pl, 0, bsc);
-          size_t nb = code_base(h, trial, bsc, scratch, scratchCap);
-          free(bsc);
+          size_t nb = code_base(h, trial, pl, scratch, scratchCap); /* in this estimate's base scales */
           size = nb && size < SIZE_MAX / 2 ? size + nb : SIZE_MAX - 1;
         }
       }
@@ -506,8 +487,7 @@ static int prepare(enc_State *st, const sl_Mesh *m, const sl_cParams *p, char *w
   }
   size_t n3 = 3 * (size_t)m->vertexCount;
   st->coef = malloc(n3 * sizeof *st->coef);
-  st->baseScale = malloc(((size_t)st->h.nVerts[0] + 1) * sizeof *st->baseScale);
-  if (!st->coef || !st->baseScale) return SL_ERR_MEMORY;
+  if (!st->coef) return SL_ERR_MEMORY;
   for (uint32_t i = 0; i < m->vertexCount; i++)
     memcpy(st->coef + 3 * (size_t)st->vertSlot[i], m->pos + 3 * (size_t)i, 3 * sizeof(int32_t));
   return SL_OK;
@@ -600,7 +580,7 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
 
   /* base block: coded unless the raw form is smaller */
   size_t rawN = raw_base(h, st->coef, buf, cap);
-  size_t codedN = code_base(h, st->coef, L ? st->baseScale : NULL, buf + rawN, cap - rawN);
+  size_t codedN = code_base(h, st->coef, L ? plan : NULL, buf + rawN, cap - rawN);
   if (codedN && codedN < rawN) write_block(o, SL_BLOCK_CODED, buf + rawN, codedN);
   else write_block(o, SL_BLOCK_RAW, buf, rawN);
   if (info) info->baseBytes = o->pos - mark;
@@ -737,9 +717,8 @@ static int refine_choice(enc_State *st, const sl_Mesh *m, const sl_cParams *p, c
   size_t cap = sl_compressBound(m), bestSize;
   uint8_t *buf = malloc(cap);
   if (!buf) return SL_ERR_MEMORY;
-  int best[SL_MAX_LEVELS], trial[SL_MAX_LEVELS], greedy[SL_MAX_LEVELS];
+  int best[SL_MAX_LEVELS], trial[SL_MAX_LEVELS];
   memcpy(best, st->scheme, sizeof best);
-  memcpy(greedy, st->scheme, sizeof greedy);
   int rc = frame_size(st, m, p, buf, cap, &bestSize);
   for (int a = 0; a < nc && rc == SL_OK; a++)
     for (int b = 0; b < nc && rc == SL_OK; b++) {

@@ -96,6 +96,11 @@ static inline int sl_mirrorSignCtx(int sctx) {
   static const int8_t k[SL_CTX_SIGN] = {0, 2, 1, 6, 8, 7, 3, 5, 4};
   return k[sctx];
 }
+/* Model index and sign context of a residual whose prediction has offset frac; it is coded negated if frac < 0. */
+static inline int sl_fracModel(int ctx, int sctx, int32_t frac, int *signCtx) {
+  *signCtx = frac < 0 ? sl_mirrorSignCtx(sctx) : sctx;
+  return SL_CTX_FRAC(sl_fracBin(frac)) + ctx;
+}
 /* Rounding offsets of level j's details (3 per detail slot) if Scheme[j-1] is predict-only, else frac = NULL.
  * Edge points first (sl_fracEdges: xyz holds level j-1's values in slots < V_(j-1)); quad face points predict
  * from the final edge points, so they follow once the edge details are known (sl_fracFaces: stores the final
