@@ -355,7 +355,7 @@ static inline void coarse_add(int64_t csum[3], uint64_t cmag[3], uint32_t *nc, c
 }
 
 /* Decode slot s's three coefficients from its neighbour sums; i = s's index among the level's details. sh: the
- * level's shear frames, or NULL; frac: the rounding offsets of a predict-only level (3 per detail), or NULL. */
+ * level's shear frames, or NULL; frac: the slot's three rounding offsets on a predict-only level, or NULL. */
 static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_t s, int ctxBase, const int64_t sum[3],
                            const uint64_t mag[3], uint32_t ns, const int64_t csum[3], const uint64_t cmag[3],
                            uint32_t nc, int alphaQ, const sl_Shear *sh, const int32_t *frac, uint32_t i) {
@@ -375,7 +375,7 @@ static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_
     }
   } else if (frac) {
     for (int a = 0; a < 3; a++) {
-      const int32_t f = frac[3 * (size_t)i + a];
+      const int32_t f = frac[a];
       int sc;
       const int m = sl_fracModel(ctx[a], sctx[a], f, &sc);
       const int64_t r = ent_decSIntS(e, &cm->m[m], &cm->sign[m][sc]);
@@ -391,11 +391,41 @@ static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_
   return SL_OK;
 }
 
+/* Predictions of a predict-only quad or triangle level, made a chunk of slots at a time just before their
+ * details are decoded (the sources are final by then: coarse slots for edge points, edge points for face
+ * points), and the final values written back at once: no level-sized prediction tables, no synthesis pass. */
+enum { DEC_CHUNK = 256 };
+typedef struct {
+  const lift_Plan *plan;
+  int k;                  /* the step                                         */
+  int32_t *xyz;
+  uint32_t from, to, end; /* slots held: [from, to); end of their group         */
+  int64_t pred[3 * DEC_CHUNK];
+  int32_t frac[3 * DEC_CHUNK];
+} dec_Pred;
+
+/* The offsets of slot s (s < end, slots in increasing order within a group). */
+static inline const int32_t *pred_frac(dec_Pred *p, uint32_t s, uint32_t end) {
+  if (s >= p->to || s < p->from || end != p->end) {
+    p->from = s;
+    p->to = end - s > DEC_CHUNK ? s + DEC_CHUNK : end;
+    p->end = end;
+    if (lift_predictRange(p->plan, p->k, p->xyz, p->from, p->to, p->pred, p->frac) != LIFT_OK) /* cannot happen */
+      memset(p->pred, 0, sizeof p->pred), memset(p->frac, 0, sizeof p->frac);
+  }
+  return p->frac + 3 * (size_t)(s - p->from);
+}
+/* Slot s's final value: its detail plus the prediction (wrapping like lift_store). */
+static inline void pred_store(const dec_Pred *p, uint32_t s, const int32_t *coef) {
+  for (int a = 0; a < 3; a++)
+    p->xyz[3 * (size_t)s + a] = (int32_t)(uint32_t)(uint64_t)(coef[3 * (size_t)s + a] + p->pred[3 * (size_t)(s - p->from) + a]);
+}
+
 /* The coded details of one level, in slot order (FORMAT.md#level_blockj). */
-static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const sl_Shear *sh, sl_Frac *fr,
-                        ent_Dec *e) {
+static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const sl_Shear *sh, const sl_Frac *fr,
+                        dec_Pred *dp, ent_Dec *e) {
   const lift_Level *lv = &d->h.lev[level - 1];
-  const int32_t *frac = fr->frac;
+  const int32_t *frac = fr ? fr->frac : NULL;
   uint32_t nv = lv->nv, ne = lv->ne, baseVerts = d->h.nVerts[0];
   int32_t *coef = d->coef;
   int base0 = levelClass * SL_CTX_TYPES * SL_CTX_SAME, base1 = base0 + SL_CTX_SAME;
@@ -421,7 +451,8 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
       uint32_t nc = 0;
       for (int a = 0; a < 3; a++) sum[a] = F->sum[a] + V->sum[a], mag[a] = F->mag[a] + V->mag[a];
       coarse_add(csum, cmag, &nc, coef, v, baseVerts);
-      rc = dec_slot(e, d->cm, coef, first + i, base0, sum, mag, F->n + V->n, csum, cmag, nc, q0, sh, frac, i);
+      rc = dec_slot(e, d->cm, coef, first + i, base0, sum, mag, F->n + V->n, csum, cmag, nc, q0, sh,
+                    frac ? frac + 3 * (size_t)i : NULL, i);
       acc_add(F, coef + 3 * (size_t)(first + i));
       acc_add(V, coef + 3 * (size_t)(first + i));
     }
@@ -447,13 +478,14 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
       coarse_add(csum, cmag, &nc, coef, wings[2 * ed], baseVerts);
       coarse_add(csum, cmag, &nc, coef, wings[2 * ed + 1], baseVerts);
     }
-    rc = dec_slot(e, d->cm, coef, nv + ed, base0, sum, mag, A->n + B->n, csum, cmag, nc, q0, sh, frac, ed);
+    const int32_t *f = dp ? pred_frac(dp, nv + ed, nv + ne) : NULL;
+    rc = dec_slot(e, d->cm, coef, nv + ed, base0, sum, mag, A->n + B->n, csum, cmag, nc, q0, sh, f, ed);
+    if (dp) pred_store(dp, nv + ed, coef);
     acc_add(A, coef + 3 * ((size_t)nv + ed));
     acc_add(B, coef + 3 * ((size_t)nv + ed));
   }
   free(acc);
   if (lv->topo != LIFT_TOPO_QUAD || rc != SL_OK || e->over) return rc;
-  sl_fracFaces(fr, d->plan, &d->h, level, d->xyz, coef); /* the face points' offsets need the final edge points */
   /* quad face points: the face's edge points and the face points across its edges decoded so far */
   for (uint32_t f = 0; rc == SL_OK && f < lv->nf && !e->over; f++) {
     uint32_t s = nv + ne + f, ns = 0, nc = 0;
@@ -471,7 +503,9 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
     }
     for (uint32_t k = lv->faceVerts.start[f]; k < lv->faceVerts.start[f + 1]; k++)
       coarse_add(csum, cmag, &nc, coef, lv->faceVerts.idx[k], baseVerts);
-    rc = dec_slot(e, d->cm, coef, s, base1, sum, mag, ns, csum, cmag, nc, q1, sh, frac, ne + f);
+    const int32_t *fq = dp ? pred_frac(dp, s, lv->nFine) : NULL;
+    rc = dec_slot(e, d->cm, coef, s, base1, sum, mag, ns, csum, cmag, nc, q1, sh, fq, ne + f);
+    if (dp) pred_store(dp, s, coef);
   }
   return rc;
 }
@@ -493,12 +527,23 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
     ent_decInit(&e, p + 1, n - 1);
     sl_Shear shear = {NULL, NULL};
     sl_Frac fr = {NULL, NULL};
-    int rc = ent_decBypass(&e, 1) ? sl_buildShear(&shear, d->plan, &d->h, j, d->xyz)
-                                  : sl_fracEdges(&fr, d->plan, &d->h, j, d->xyz);
-    if (rc == SL_OK) rc = decode_coded(d, j, sl_levelClass(j, d->h.levels), p[0], shear.lead ? &shear : NULL, &fr, &e);
+    dec_Pred *dp = NULL;
+    int rc = SL_OK;
+    if (ent_decBypass(&e, 1)) {
+      rc = sl_buildShear(&shear, d->plan, &d->h, j, d->xyz);
+    } else if (lv->topo != LIFT_TOPO_DUAL && lift_predictRange(d->plan, j - 1, d->xyz, first, first, NULL, NULL) == LIFT_OK) {
+      dp = malloc(sizeof *dp);
+      if (!dp) rc = SL_ERR_MEMORY;
+      else *dp = (dec_Pred){.plan = d->plan, .k = j - 1, .xyz = d->xyz};
+    } else {
+      rc = sl_fracEdges(&fr, d->plan, &d->h, j, d->xyz); /* interp-dual: one chain over the level */
+    }
+    if (rc == SL_OK) rc = decode_coded(d, j, sl_levelClass(j, d->h.levels), p[0], shear.lead ? &shear : NULL, &fr, dp, &e);
     sl_freeShear(&shear);
+    free(dp);
     if (rc == SL_OK && e.over) rc = SL_ERR_CORRUPT;
     if (rc == SL_OK) rc = dec_finish(&e, n - 1);
+    if (rc == SL_OK && dp) return SL_OK; /* xyz holds the final values */
     if (rc == SL_OK && fr.frac) { /* synthesis with the predictions the offsets came with */
       memcpy(d->xyz + 3 * (size_t)first, dst, count * sizeof *dst);
       lift_synthesizeStepPredicted(d->plan, j - 1, d->xyz, fr.pred);

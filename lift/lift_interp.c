@@ -32,23 +32,28 @@ typedef struct {
   ip_Term *term;        /* one array, so synthesis streams through one table */
 } ip_Group;
 
-typedef struct {
-  ip_Group g[2];        /* synthesis order: g[0] first (edge points), then g[1] (face points) */
-  int groups;
-} ip_State;
-
-/* Zorin weights by valence k < IP_MAX_TERMS, computed on first use during one plan set-up: the same
- * doubles as computing them at every edge, where lift_cos2pi's series dominated the set-up time. */
+/* Zorin weights by valence k < IP_MAX_TERMS, filled at plan set-up for the valences present: the same
+ * doubles as computing them at every edge, where lift_cos2pi's series dominated the time. */
 typedef struct {
   double w[IP_MAX_TERMS][IP_MAX_TERMS];
   uint8_t have[IP_MAX_TERMS];
 } ip_Zorin;
 
+/* A plan's step. Stored stencils cost more to fault in and stream through than the fast rules cost to
+ * evaluate, and a decoder uses each stencil once, so a lazy plan (every rule's stencil provably fits in
+ * IP_MAX_TERMS: quad faces of degree <= 20, triangle valences <= 19) keeps no terms and evaluates each
+ * stencil where it is used. Other plans store them, as the rules' failure must show at set-up. */
+typedef struct {
+  ip_Group g[2];        /* synthesis order: g[0] first (edge points), then g[1] (face points) */
+  int groups, quad, lazy; /* lazy: g[i].start and term are NULL                                   */
+  ip_Zorin zc;          /* tri: the weights of the valences present                              */
+} ip_State;
+
 typedef struct {
   uint32_t src[IP_MAX_TERMS];
   double w[IP_MAX_TERMS];
   int n, overflow; /* overflow: a rule needed more than IP_MAX_TERMS sources (plan fails) */
-  ip_Zorin *zc;    /* NULL: no cache */
+  const ip_Zorin *zc; /* NULL: no cache */
 } ip_Stencil;
 
 static void st_add(ip_Stencil *s, uint32_t src, double w) {
@@ -172,12 +177,7 @@ static void zorin(const lift_Level *lv, uint32_t a, uint32_t b, double scale, ip
   uint32_t k = ring_len(vv, a);
   int j0 = ring_index(vv, a, b);
   const double *cw = NULL;
-  if (s->zc && k < IP_MAX_TERMS) {
-    if (!s->zc->have[k])
-      for (uint32_t j = 0; j < k; j++) s->zc->w[k][j] = zorin_weight(j, k);
-    s->zc->have[k] = 1;
-    cw = s->zc->w[k];
-  }
+  if (s->zc && k < IP_MAX_TERMS && s->zc->have[k]) cw = s->zc->w[k];
   st_add(s, a, 0.75 * scale);
   for (uint32_t j = 0; j < k; j++) {
     double w = cw ? cw[j] : zorin_weight(j, k);
@@ -328,7 +328,7 @@ static inline int tri_edgeFast(const lift_Level *lv, uint32_t e, ip_Term *o) {
 /* ---- shared machinery --------------------------------------------------------------------------------- */
 /* The generic path for one target: the rule's stencil rounded to fixed point, written to o (room for
  * IP_MAX_TERMS); returns the term count or a negative LIFT_ERR_*. */
-static int generic(ip_Term *o, const lift_Level *lv, ip_Zorin *zc, uint32_t i,
+static int generic(ip_Term *o, const lift_Level *lv, const ip_Zorin *zc, uint32_t i,
                    void (*rule)(const lift_Level *, uint32_t, ip_Stencil *)) {
   ip_Stencil s;
   s.n = 0;
@@ -354,16 +354,23 @@ static int generic(ip_Term *o, const lift_Level *lv, ip_Zorin *zc, uint32_t i,
 
 enum { IP_QUAD_EDGES, IP_QUAD_FACES, IP_TRI_EDGES };
 
-/* Targets [first, end) of one kind. The kind is a constant at each call of this inline function, so
- * every loop gets its own fast rule inlined. */
-static inline int build_group(ip_Group *g, const lift_Level *lv, ip_Zorin *zc, uint32_t first, uint32_t end,
-                              int kind) {
+/* The stencil of target i (0-based in its group) of one kind, written to o: its term count or a negative
+ * LIFT_ERR_*. The kind is a constant at each call of this inline function, so each gets its fast rule. */
+static inline int rule_terms(ip_Term *o, const lift_Level *lv, const ip_Zorin *zc, uint32_t i, int kind) {
   static void (*const k_rule[3])(const lift_Level *, uint32_t, ip_Stencil *) = {quad_edge, quad_face, tri_edge};
-  uint32_t n = end - first;
+  int k = kind == IP_QUAD_EDGES ? quad_edgeFast(lv, i, o)
+        : kind == IP_QUAD_FACES ? quad_faceFast(lv, i, o)
+                                : tri_edgeFast(lv, i, o);
+  return k ? k : generic(o, lv, zc, i, k_rule[kind]);
+}
+
+static inline int group_kind(const ip_State *st, int gi) { return st->quad ? gi : IP_TRI_EDGES; }
+
+/* Targets [first, end) of one kind, stored. */
+static int build_group(ip_Group *g, const lift_Level *lv, const ip_Zorin *zc, int kind) {
+  uint32_t n = g->end - g->first;
   /* initial capacity: the regular stencils' sizes (4-point edge and tensor face rules, butterfly) */
   size_t cap = (size_t)n * (kind == IP_QUAD_EDGES ? 4 : 8) + IP_MAX_TERMS;
-  g->first = first;
-  g->end = end;
   g->start = malloc(((size_t)n + 1) * sizeof *g->start);
   g->term = malloc(cap * sizeof *g->term);
   if (!g->start || !g->term) return LIFT_ERR_MEMORY;
@@ -378,11 +385,9 @@ static inline int build_group(ip_Group *g, const lift_Level *lv, ip_Zorin *zc, u
       cap = nc;
     }
     g->start[i] = at;
-    ip_Term *o = g->term + at;
-    int k = kind == IP_QUAD_EDGES ? quad_edgeFast(lv, i, o)
-          : kind == IP_QUAD_FACES ? quad_faceFast(lv, i, o)
-                                  : tri_edgeFast(lv, i, o);
-    if (k == 0) k = generic(o, lv, zc, i, k_rule[kind]);
+    int k = kind == IP_QUAD_EDGES ? rule_terms(g->term + at, lv, zc, i, IP_QUAD_EDGES)
+          : kind == IP_QUAD_FACES ? rule_terms(g->term + at, lv, zc, i, IP_QUAD_FACES)
+                                  : rule_terms(g->term + at, lv, zc, i, IP_TRI_EDGES);
     if (k < 0) return k;
     at += (uint32_t)k;
   }
@@ -403,22 +408,34 @@ static void ip_free(void *state) {
 static int prepare_common(void **state, const lift_Level *lv, double *sigmaFine, double *sigmaCoarse, int quad) {
   *state = NULL;
   if (lv->topo != (quad ? LIFT_TOPO_QUAD : LIFT_TOPO_TRI)) return LIFT_ERR_TOPOLOGY;
-  for (uint32_t v = 0; v < lv->nv; v++)
-    if (ring_len(&lv->vertVerts, v) > LIFT_MAX_ROW) return LIFT_ERR_TOPOLOGY;
   ip_State *st = calloc(1, sizeof *st);
   if (!st) return LIFT_ERR_MEMORY;
-  int rc;
-  if (quad) {
-    rc = build_group(&st->g[0], lv, NULL, lv->nv, lv->nv + lv->ne, IP_QUAD_EDGES);
-    if (rc == LIFT_OK) rc = build_group(&st->g[1], lv, NULL, lv->nv + lv->ne, lv->nFine, IP_QUAD_FACES);
-    st->groups = 2;
-  } else {
-    ip_Zorin *zc = malloc(sizeof *zc);
-    if (zc) memset(zc->have, 0, sizeof zc->have);
-    rc = build_group(&st->g[0], lv, zc, lv->nv, lv->nv + lv->ne, IP_TRI_EDGES); /* no cache if NULL */
-    free(zc);
-    st->groups = 1;
+  uint32_t maxRow = 0;
+  for (uint32_t v = 0; v < lv->nv; v++) {
+    uint32_t k = ring_len(&lv->vertVerts, v);
+    maxRow = k > maxRow ? k : maxRow;
+    if (!quad && k < IP_MAX_TERMS && !st->zc.have[k]) {
+      for (uint32_t j = 0; j < k; j++) st->zc.w[k][j] = zorin_weight(j, k);
+      st->zc.have[k] = 1;
+    }
   }
+  if (maxRow > LIFT_MAX_ROW) {
+    free(st);
+    return LIFT_ERR_TOPOLOGY;
+  }
+  st->quad = quad;
+  st->groups = quad ? 2 : 1;
+  st->g[0] = (ip_Group){lv->nv, lv->nv + lv->ne, NULL, NULL};
+  st->g[1] = (ip_Group){lv->nv + lv->ne, quad ? lv->nFine : lv->nv + lv->ne, NULL, NULL};
+  if (quad) {
+    st->lazy = 1;
+    for (uint32_t f = 0; f < lv->nf && st->lazy; f++) st->lazy = ring_len(&lv->faceVerts, f) <= IP_MAX_TERMS / 2;
+  } else {
+    st->lazy = maxRow <= IP_MAX_TERMS / 2 - 1;
+  }
+  int rc = LIFT_OK;
+  for (int gi = 0; gi < st->groups && rc == LIFT_OK && !st->lazy; gi++)
+    rc = build_group(&st->g[gi], lv, &st->zc, group_kind(st, gi));
   if (rc != LIFT_OK) {
     ip_free(st);
     return rc;
@@ -441,72 +458,95 @@ static inline int64_t ip_round(int64_t s) {
   return (int64_t)((((uint64_t)s + bias + IP_ONE / 2) >> IP_SHIFT) - (bias >> IP_SHIFT));
 }
 
-/* The fixed-point sums S = 2^16 P of target t, per axis. Weights are bounded by 2^17 and stencils by
- * IP_MAX_TERMS terms, so the int64 sums of int32 values stay below 2^54. */
-static inline void stencil_sums(const ip_Group *g, uint32_t t, const int32_t *xyz, int64_t s[3]) {
+#if defined(__GNUC__) || defined(__clang__)
+#define IP_INLINE static inline __attribute__((always_inline))
+#else
+#define IP_INLINE static inline
+#endif
+
+/* The fixed-point sums S = 2^16 P of target t of group gi, per axis: from the stored terms, or (lazy plans)
+ * from the rule evaluated here, which cannot fail. Weights are bounded by 2^17 and stencils by IP_MAX_TERMS
+ * terms, so the int64 sums of int32 values stay below 2^54. */
+IP_INLINE void stencil_sums(const ip_State *st, const lift_Level *lv, int gi, int kind, uint32_t t,
+                            const int32_t *xyz, int64_t s[3]) {
+  const ip_Group *g = &st->g[gi];
+  ip_Term buf[IP_MAX_TERMS];
+  const ip_Term *k = buf;
+  int n;
+  if (st->lazy) {
+    n = rule_terms(buf, lv, &st->zc, t - g->first, kind);
+    n = n > 0 ? n : 0;
+  } else {
+    k = g->term + g->start[t - g->first];
+    n = (int)(g->start[t - g->first + 1] - g->start[t - g->first]);
+  }
   int64_t s0 = 0, s1 = 0, s2 = 0;
-  const ip_Term *k = g->term + g->start[t - g->first], *end = g->term + g->start[t - g->first + 1];
-  for (; k < end; k++) {
-    const int32_t *x = xyz + 3 * (size_t)k->src;
-    int64_t w = k->w;
+  for (int i = 0; i < n; i++) {
+    const int32_t *x = xyz + 3 * (size_t)k[i].src;
+    int64_t w = k[i].w;
     s0 += w * x[0];
     s1 += w * x[1];
     s2 += w * x[2];
   }
   s[0] = s0, s[1] = s1, s[2] = s2;
 }
-/* floor(P + 1/2) of target t, per axis. */
-static inline void predict(const ip_Group *g, uint32_t t, const int32_t *xyz, int64_t p[3]) {
-  int64_t s[3];
-  stencil_sums(g, t, xyz, s);
-  for (int c = 0; c < 3; c++) p[c] = ip_round(s[c]);
+
+/* What one pass over targets [from, to) of group gi does with each prediction. */
+enum { IP_ANALYZE, IP_SYNTHESIZE, IP_PREDICT };
+
+/* src: the values predicted from; dst: where analysis and synthesis update them (src itself), NULL to predict. */
+IP_INLINE int pass_kind(const ip_State *st, const lift_Level *lv, int gi, int kind, int mode, uint32_t from,
+                        uint32_t to, const int32_t *src, int32_t *dst, int64_t *pred, int32_t *frac) {
+  int ovf = 0;
+  for (uint32_t t = from; t < to; t++) {
+    int64_t s[3];
+    stencil_sums(st, lv, gi, kind, t, src, s);
+    for (int c = 0; c < 3; c++) {
+      const int64_t p = ip_round(s[c]);
+      int32_t *x = mode == IP_PREDICT ? NULL : &dst[3 * (size_t)t + c];
+      if (mode == IP_ANALYZE) *x = lift_store(*x - p, &ovf);
+      else if (mode == IP_SYNTHESIZE) *x = lift_store(*x + p, &ovf);
+      else pred[3 * (size_t)(t - from) + c] = p, frac[3 * (size_t)(t - from) + c] = (int32_t)(s[c] - p * IP_ONE);
+    }
+  }
+  return ovf;
+}
+/* One instance per kind and mode, so each loop has its rule and its store inlined. */
+static int pass(const ip_State *st, const lift_Level *lv, int gi, int mode, uint32_t from, uint32_t to,
+                const int32_t *src, int32_t *dst, int64_t *pred, int32_t *frac) {
+  switch (group_kind(st, gi) * 3 + mode) {
+  case IP_QUAD_EDGES * 3 + IP_ANALYZE: return pass_kind(st, lv, gi, IP_QUAD_EDGES, IP_ANALYZE, from, to, src, dst, pred, frac);
+  case IP_QUAD_EDGES * 3 + IP_SYNTHESIZE: return pass_kind(st, lv, gi, IP_QUAD_EDGES, IP_SYNTHESIZE, from, to, src, dst, pred, frac);
+  case IP_QUAD_EDGES * 3 + IP_PREDICT: return pass_kind(st, lv, gi, IP_QUAD_EDGES, IP_PREDICT, from, to, src, dst, pred, frac);
+  case IP_QUAD_FACES * 3 + IP_ANALYZE: return pass_kind(st, lv, gi, IP_QUAD_FACES, IP_ANALYZE, from, to, src, dst, pred, frac);
+  case IP_QUAD_FACES * 3 + IP_SYNTHESIZE: return pass_kind(st, lv, gi, IP_QUAD_FACES, IP_SYNTHESIZE, from, to, src, dst, pred, frac);
+  case IP_QUAD_FACES * 3 + IP_PREDICT: return pass_kind(st, lv, gi, IP_QUAD_FACES, IP_PREDICT, from, to, src, dst, pred, frac);
+  case IP_TRI_EDGES * 3 + IP_ANALYZE: return pass_kind(st, lv, gi, IP_TRI_EDGES, IP_ANALYZE, from, to, src, dst, pred, frac);
+  case IP_TRI_EDGES * 3 + IP_SYNTHESIZE: return pass_kind(st, lv, gi, IP_TRI_EDGES, IP_SYNTHESIZE, from, to, src, dst, pred, frac);
+  default: return pass_kind(st, lv, gi, IP_TRI_EDGES, IP_PREDICT, from, to, src, dst, pred, frac);
+  }
 }
 
 static int ip_fwd(const void *state, const lift_Level *lv, int32_t *xyz) {
   const ip_State *st = state;
   int ovf = 0;
-  (void)lv;
-  for (int gi = st->groups - 1; gi >= 0; gi--) { /* face points first: they predict from edge points */
-    const ip_Group *g = &st->g[gi];
-    for (uint32_t t = g->first; t < g->end; t++) {
-      int64_t p[3];
-      predict(g, t, xyz, p);
-      for (int c = 0; c < 3; c++) xyz[3 * (size_t)t + c] = lift_store(xyz[3 * (size_t)t + c] - p[c], &ovf);
-    }
-  }
+  for (int gi = st->groups - 1; gi >= 0; gi--) /* face points first: they predict from edge points */
+    ovf |= pass(st, lv, gi, IP_ANALYZE, st->g[gi].first, st->g[gi].end, xyz, xyz, NULL, NULL);
   return ovf;
 }
 
 static void ip_inv(const void *state, const lift_Level *lv, int32_t *xyz) {
   const ip_State *st = state;
-  int ovf = 0;
-  (void)lv;
-  for (int gi = 0; gi < st->groups; gi++) {
-    const ip_Group *g = &st->g[gi];
-    for (uint32_t t = g->first; t < g->end; t++) {
-      int64_t p[3];
-      predict(g, t, xyz, p);
-      for (int c = 0; c < 3; c++) xyz[3 * (size_t)t + c] = lift_store(xyz[3 * (size_t)t + c] + p[c], &ovf);
-    }
-  }
+  for (int gi = 0; gi < st->groups; gi++) pass(st, lv, gi, IP_SYNTHESIZE, st->g[gi].first, st->g[gi].end, xyz, xyz, NULL, NULL);
 }
 
 static int ip_predict(const void *state, const lift_Level *lv, const int32_t *xyz, uint32_t from, uint32_t to,
                       int64_t *pred, int32_t *frac) {
   const ip_State *st = state;
-  (void)lv;
   for (int gi = 0; gi < st->groups; gi++) {
     const ip_Group *g = &st->g[gi];
     if (from < g->first || to > g->end || from > to) continue;
-    for (uint32_t t = from; t < to; t++) {
-      int64_t s[3], *p = pred + 3 * (size_t)(t - from);
-      int32_t *f = frac + 3 * (size_t)(t - from);
-      stencil_sums(g, t, xyz, s);
-      for (int c = 0; c < 3; c++) {
-        p[c] = ip_round(s[c]);
-        f[c] = (int32_t)(s[c] - p[c] * IP_ONE);
-      }
-    }
+    pass(st, lv, gi, IP_PREDICT, from, to, xyz, NULL, pred, frac);
     return LIFT_OK;
   }
   return LIFT_ERR_PARAM;
@@ -520,17 +560,25 @@ static void ip_invPredicted(const void *state, const lift_Level *lv, int32_t *xy
 
 static void ip_refineZero(const void *state, const lift_Level *lv, double *pos) {
   const ip_State *st = state;
-  (void)lv;
-  for (int gi = 0; gi < st->groups; gi++) {
-    const ip_Group *g = &st->g[gi];
-    for (uint32_t t = g->first; t < g->end; t++)
+  for (int gi = 0; gi < st->groups; gi++)
+    for (uint32_t t = st->g[gi].first; t < st->g[gi].end; t++) {
+      const ip_Group *g = &st->g[gi];
+      ip_Term buf[IP_MAX_TERMS];
+      const ip_Term *k = buf;
+      int n;
+      if (st->lazy) {
+        n = rule_terms(buf, lv, &st->zc, t - g->first, group_kind(st, gi));
+        n = n > 0 ? n : 0;
+      } else {
+        k = g->term + g->start[t - g->first];
+        n = (int)(g->start[t - g->first + 1] - g->start[t - g->first]);
+      }
       for (int c = 0; c < 3; c++) {
         double s = 0;
-        for (uint32_t k = g->start[t - g->first]; k < g->start[t - g->first + 1]; k++)
-          s += (double)g->term[k].w * pos[3 * (size_t)g->term[k].src + c];
+        for (int i = 0; i < n; i++) s += (double)k[i].w * pos[3 * (size_t)k[i].src + c];
         pos[3 * (size_t)t + c] = s / IP_ONE;
       }
-  }
+    }
 }
 
 const lift_SchemeOps lift_opsInterpQuad = {LIFT_INTERP_QUAD, LIFT_TOPO_QUAD, "interp-quad", ip_prepareQuad,

@@ -764,6 +764,14 @@ int main(void) {
     predictTest(&tc, &b, LIFT_TOPO_TRI, LIFT_INTERP_TRI, &seed);
     disk(&b, 7);
     predictTest(&tc, &b, LIFT_TOPO_TRI, LIFT_INTERP_TRI, &seed);
+    /* the limits of plans that evaluate their stencils where used: valence 19 (the largest such), 24 (the plan
+     * stores them); faces of degree 20 (the largest such; more fails) */
+    bipyramid(&b, 19);
+    predictTest(&tc, &b, LIFT_TOPO_TRI, LIFT_INTERP_TRI, &seed);
+    bipyramid(&b, 24);
+    predictTest(&tc, &b, LIFT_TOPO_TRI, LIFT_INTERP_TRI, &seed);
+    prism(&b, 20);
+    predictTest(&tc, &b, LIFT_TOPO_QUAD, LIFT_INTERP_QUAD, &seed);
     cube(&b);
     predictTest(&tc, &b, LIFT_TOPO_DUAL, LIFT_INTERP_DUAL, &seed);
   }
