@@ -160,30 +160,34 @@ fail:
   return rc;
 }
 
-/* Predictions P (Q12) of v's k corners, per axis, from the coarse values in xyz[0, 3 nv):
- * xh[u] = R_8(2^15 m[u] - sum M[u] m) (Q6), P_j = R_8(sum of corner j's Q14 Doo-Sabin weights times xh).
+/* xh[u] = R_8(2^15 m[u] - sum M[u] m) (Q6) of coarse vertex u, per axis, from the coarse values in xyz[0, 3 nv).
  * Bounds: |m| < 2^31 and M's Q14 weights sum to at most 2^15 (prepare checks), so the sum is below 2^47 and
- * |xh| < 2^39; the Q14 Doo-Sabin weights sum to 2^14 + 32 at most, so |P| < 2^46 and the chain below
- * (i <= 2^10) stays under 2^58. */
-static void ad_predict(const ad_State *st, const lift_Level *lv, uint32_t v, const int32_t *xyz, int64_t *xh,
-                       int64_t *p) {
-  const uint32_t u0 = st->uStart[v], nu = st->uStart[v + 1] - u0;
-  for (uint32_t q = 0; q < nu; q++) {
-    const uint32_t u = st->uList[u0 + q];
-    int64_t s0 = (int64_t)xyz[3 * (size_t)u] * 32768, s1 = (int64_t)xyz[3 * (size_t)u + 1] * 32768,
-            s2 = (int64_t)xyz[3 * (size_t)u + 2] * 32768;
-    for (uint32_t t = st->mStart[u]; t < st->mStart[u + 1]; t++) {
-      const int32_t *x = xyz + 3 * (size_t)st->mSrc[t];
-      const int64_t w = st->mW[t];
-      s0 -= w * x[0], s1 -= w * x[1], s2 -= w * x[2];
-    }
-    xh[3 * q] = lift_roundShift(s0, 8), xh[3 * q + 1] = lift_roundShift(s1, 8), xh[3 * q + 2] = lift_roundShift(s2, 8);
+ * |xh| < 2^39. */
+static inline void ad_estimate(const ad_State *st, uint32_t u, const int32_t *xyz, int64_t *xh) {
+  int64_t s0 = (int64_t)xyz[3 * (size_t)u] * 32768, s1 = (int64_t)xyz[3 * (size_t)u + 1] * 32768,
+          s2 = (int64_t)xyz[3 * (size_t)u + 2] * 32768;
+  for (uint32_t t = st->mStart[u]; t < st->mStart[u + 1]; t++) {
+    const int32_t *x = xyz + 3 * (size_t)st->mSrc[t];
+    const int64_t w = st->mW[t];
+    s0 -= w * x[0], s1 -= w * x[1], s2 -= w * x[2];
   }
+  xh[0] = lift_roundShift(s0, 8), xh[1] = lift_roundShift(s1, 8), xh[2] = lift_roundShift(s2, 8);
+}
+
+/* Predictions P (Q12) of v's k corners, per axis: P_j = R_8(sum of corner j's Q14 Doo-Sabin weights times xh).
+ * xhAll: every coarse vertex's xh (NULL: computed here for v's face vertices, into scratch). The Q14 Doo-Sabin
+ * weights sum to 2^14 + 32 at most, so |P| < 2^46 and the chain below (i <= 2^10) stays under 2^58. */
+static void ad_predict(const ad_State *st, const lift_Level *lv, uint32_t v, const int32_t *xyz, const int64_t *xhAll,
+                       int64_t *scratch, int64_t *p) {
+  const uint32_t u0 = st->uStart[v], nu = st->uStart[v + 1] - u0;
+  if (!xhAll)
+    for (uint32_t q = 0; q < nu; q++) ad_estimate(st, st->uList[u0 + q], xyz, scratch + 3 * q);
   const uint32_t a = lv->vertCorners.start[v], k = lv->vertCorners.start[v + 1] - a;
   for (uint32_t j = 0; j < k; j++) {
     int64_t s0 = 0, s1 = 0, s2 = 0;
     for (uint32_t t = st->cStart[a + j]; t < st->cStart[a + j + 1]; t++) {
-      const int64_t *x = xh + 3 * (size_t)st->cPos[t], w = st->cW[t];
+      const int64_t *x = xhAll ? xhAll + 3 * (size_t)st->uList[u0 + st->cPos[t]] : scratch + 3 * (size_t)st->cPos[t];
+      const int64_t w = st->cW[t];
       s0 += w * x[0], s1 += w * x[1], s2 += w * x[2];
     }
     p[3 * j] = lift_roundShift(s0, 8), p[3 * j + 1] = lift_roundShift(s1, 8), p[3 * j + 2] = lift_roundShift(s2, 8);
@@ -205,10 +209,14 @@ static int ad_prediction(const ad_State *st, const lift_Level *lv, const int32_t
                          uint32_t from, uint32_t to, int64_t *pred, int32_t *frac) {
   int ovf = 0;
   int64_t xh[3 * AD_MAX_FACEVERTS], p[3 * LIFT_MAX_ROW];
+  /* each xh serves the corners of about 9 vertices: estimate it once (the same values as per vertex, which is
+   * the fallback if there is no memory for the table) */
+  int64_t *xhAll = malloc(3 * (size_t)lv->nv * sizeof *xhAll + 1);
+  for (uint32_t u = 0; xhAll && u < lv->nv; u++) ad_estimate(st, u, xyz, xhAll + 3 * (size_t)u);
   for (uint32_t v = 0; v < lv->nv; v++) {
     const uint32_t *cs = lv->vertCorners.idx + lv->vertCorners.start[v];
     uint32_t k = lv->vertCorners.start[v + 1] - lv->vertCorners.start[v];
-    ad_predict(st, lv, v, xyz, xh, p);
+    ad_predict(st, lv, v, xyz, xhAll, xh, p);
     int64_t prefix[3] = {p[0], p[1], p[2]};
     for (uint32_t i = 1; i < k; i++)
       for (int c = 0; c < 3; c++) {
@@ -222,6 +230,7 @@ static int ad_prediction(const ad_State *st, const lift_Level *lv, const int32_t
         }
       }
   }
+  free(xhAll);
   return ovf;
 }
 
