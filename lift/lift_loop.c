@@ -139,6 +139,10 @@ typedef struct {
   double *self;       /* per vertex: <phi_u, phi_u>, valid where hasSelf */
   double *ring;       /* per vertVerts entry j of u: <phi_u, phi_vertVerts[j]>, valid where hasRing */
   uint8_t *hasSelf, *hasRing;
+  uint8_t *clean;     /* per vertex, once built: no zero value in its list, hence no slot twice (a slot is
+                         listed again only after its sum went back to 0, and then reads 0 at flush) */
+  uint32_t *ePos;     /* 2 per edge: its vertEdges entry at endpoint 0 / 1, UINT32_MAX if none */
+  const double *nbrW; /* NULL, or per interior vertex x: (1 - alpha[x]) / valence, lp_phi's weight, divided once */
   uint64_t *sysKey;   /* solved systems: 16 words (m, G lower triangle, r as bits) per entry */
   double *sysW;       /* 4 per entry */
   int8_t *sysM;
@@ -163,7 +167,7 @@ static int lp_slotOn(const lp_Ip *ip, uint32_t slot) {
   const lift_Level *lv = ip->lv;
   return slot < lv->nv ? lv->vertBoundary[slot] != 0 : lp_isBoundaryEdge(lv, slot - lv->nv);
 }
-static void lp_add(lp_Ip *ip, uint32_t slot, double v) {
+static inline void lp_add(lp_Ip *ip, uint32_t slot, double v) {
   if (v == 0 || !lp_slotOn(ip, slot)) return;
   if (ip->dense[slot] == 0) ip->list[ip->n++] = slot; /* a slot may be re-listed after cancelling: harmless */
   ip->dense[slot] += v;
@@ -179,11 +183,12 @@ static void lp_flush(lp_Ip *ip, uint32_t from) {
 /* phi_u on the fine level (Loop subdivision of a unit value at coarse vertex u). */
 static void lp_phi(lp_Ip *ip, uint32_t u) {
   const lift_Level *lv = ip->lv;
+  const double *nbrW = ip->gram ? ip->gram->nbrW : NULL;
   lp_add(ip, u, ip->alpha[u]);
   for (uint32_t j = lv->vertVerts.start[u]; j < lv->vertVerts.start[u + 1]; j++) {
     const uint32_t x = lv->vertVerts.idx[j], es = lv->vertEdges.idx[j];
     if (lv->vertBoundary[x]) lp_add(ip, x, lp_isBoundaryNbr(lv, x, u) ? 0.125 : 0.0);
-    else lp_add(ip, x, (1.0 - ip->alpha[x]) / (double)(lv->vertVerts.start[x + 1] - lv->vertVerts.start[x]));
+    else lp_add(ip, x, nbrW ? nbrW[x] : (1.0 - ip->alpha[x]) / (double)(lv->vertVerts.start[x + 1] - lv->vertVerts.start[x]));
     lp_add(ip, es, lp_isBoundaryEdge(lv, es - lv->nv) ? 0.5 : 0.375);
   }
   for (uint32_t j = lv->vertFaces.start[u]; j < lv->vertFaces.start[u + 1]; j++) {
@@ -286,30 +291,55 @@ static int lp_gramPhi(lp_Ip *ip, uint32_t u) {
     ip->n = n0;
     return 0;
   }
-  g->at[u] = (uint32_t)g->used;
-  g->len[u] = ip->n - n0;
-  memcpy(&g->slot[g->used], &ip->list[n0], g->len[u] * sizeof *g->slot);
-  memcpy(&g->val[g->used], &ip->vals[n0], g->len[u] * sizeof *g->val);
-  g->used += g->len[u];
+  const uint32_t at = (uint32_t)g->used, len = ip->n - n0;
+  g->at[u] = at;
+  g->len[u] = len;
+  memcpy(&g->slot[at], &ip->list[n0], len * sizeof *g->slot);
+  memcpy(&g->val[at], &ip->vals[n0], len * sizeof *g->val);
+  g->used += len;
   ip->n = n0;
+  uint8_t clean = 1;
+  for (uint32_t i = 0; i < len; i++) clean &= g->val[at + i] != 0;
+  g->clean[u] = clean;
   return 1;
 }
-/* <phi_a, phi_b> in a's order, as lp_dot of the two lists; both lists are built. */
-static double lp_gramDot(lp_Ip *ip, uint32_t a, uint32_t b) {
+/* <a, b> as lp_dotLists for a b list without repeated slots or zero values: each slot of b is stored
+ * into the zero dense array instead of added to it, which is the same value (+0 + v == v for v != 0). */
+static double lp_dotClean(double *dense, const uint32_t *sa, const double *va, uint32_t na, const uint32_t *sb,
+                          const double *vb, uint32_t nb) {
+  uint32_t i = 0;
+  for (; i + 2 <= nb; i += 2) { dense[sb[i]] = vb[i]; dense[sb[i + 1]] = vb[i + 1]; }
+  if (i < nb) dense[sb[i]] = vb[i];
+  double s = 0;
+  for (i = 0; i + 2 <= na; i += 2) { /* unrolled, same order of additions */
+    s += va[i] * dense[sa[i]];
+    s += va[i + 1] * dense[sa[i + 1]];
+  }
+  if (i < na) s += va[i] * dense[sa[i]];
+  for (i = 0; i + 2 <= nb; i += 2) { dense[sb[i]] = 0; dense[sb[i + 1]] = 0; }
+  if (i < nb) dense[sb[i]] = 0;
+  return s;
+}
+/* <phi_a, phi_b> in a's order, as lp_dot of the two lists; both lists are built. *ring: the first entry of
+ * a's ring whose vertex is b, UINT32_MAX if none (or a == b). */
+static double lp_gramDot(lp_Ip *ip, uint32_t a, uint32_t b, uint32_t *ring) {
   lp_Gram *g = ip->gram;
   double *cache = NULL;
   uint8_t *has = NULL;
+  *ring = UINT32_MAX;
   if (a == b) {
     cache = &g->self[a];
     has = &g->hasSelf[a];
   } else {
     const lift_Level *lv = ip->lv;
     for (uint32_t j = lv->vertVerts.start[a]; j < lv->vertVerts.start[a + 1]; j++)
-      if (lv->vertVerts.idx[j] == b) { cache = &g->ring[j]; has = &g->hasRing[j]; break; }
+      if (lv->vertVerts.idx[j] == b) { cache = &g->ring[j]; has = &g->hasRing[j]; *ring = j; break; }
   }
   if (has && *has) return *cache;
-  const double s = lp_dotLists(ip->dense, &g->slot[g->at[a]], &g->val[g->at[a]], g->len[a], &g->slot[g->at[b]],
-                               &g->val[g->at[b]], g->len[b]);
+  const uint32_t *sa = &g->slot[g->at[a]], *sb = &g->slot[g->at[b]];
+  const double *va = &g->val[g->at[a]], *vb = &g->val[g->at[b]];
+  const double s = g->clean[b] ? lp_dotClean(ip->dense, sa, va, g->len[a], sb, vb, g->len[b])
+                               : lp_dotLists(ip->dense, sa, va, g->len[a], sb, vb, g->len[b]);
   if (has) { *cache = s; *has = 1; }
   return s;
 }
@@ -371,6 +401,58 @@ static int lp_gramSolve(lp_Gram *g, double G[4][4], double *r, int m, double *w)
   return res;
 }
 
+/* lp_dotPsi of u's cached list and psi_e without scanning the list: lp_phi lists u, then its ring entries
+ * j as (vertex, edge) at 1 + 2j, 2 + 2j, then the opposite edges of its faces, so where no weight was
+ * zero (or an opposite edge on the boundary) each of psi's slots sits at a known position. Every guess is
+ * checked against the list, and a clean list holds each slot once, so the terms found are exactly those
+ * lp_dotPsi adds; they are added in the list's order. j0, j1: the ring entries of u for e's endpoints
+ * (UINT32_MAX where u is that endpoint or has none). Falls back to lp_dotPsi on any mismatch. */
+static double lp_psiAt(const lp_Ip *ip, uint32_t e, uint32_t u, uint32_t j0, uint32_t j1, const uint32_t *sb,
+                       const double *vb, uint32_t nb) {
+  const lift_Level *lv = ip->lv;
+  const lp_Gram *g = ip->gram;
+  const uint32_t *sa = &g->slot[g->at[u]], len = g->len[u], es = lv->nv + e;
+  const double *va = &g->val[g->at[u]];
+  const uint32_t v0 = lv->edgeVerts[2 * e], v1 = lv->edgeVerts[2 * e + 1], a = lv->vertVerts.start[u];
+  const uint32_t n = lv->vertVerts.start[u + 1] - a;
+  uint32_t pe = UINT32_MAX; /* es: u's ring edge towards the other endpoint, or the opposite edge of the face */
+  if (u == v0 || u == v1) {
+    const uint32_t j = u == v0 ? j1 : j0;
+    if (j != UINT32_MAX) pe = 2 + 2 * (j - a);
+  } else if (j0 != UINT32_MAX && j1 != UINT32_MAX) {
+    const uint32_t d0 = j0 - a, d1 = j1 - a, lo = d0 < d1 ? d0 : d1, hi = d0 < d1 ? d1 : d0;
+    /* face k lies between ring edges k and k + 1 */
+    const uint32_t k = hi == lo + 1 ? lo : (lo == 0 && hi == n - 1 && n > 2) ? hi : UINT32_MAX;
+    if (k != UINT32_MAX) pe = 1 + 2 * n + k;
+  }
+  /* psi's terms by slot; the edge's sits last in the list (after u and the ring vertices), the endpoints'
+   * come in the order of their positions */
+  uint32_t p0 = UINT32_MAX, p1 = UINT32_MAX;
+  double te = 0, t0 = 0, t1 = 0;
+  int ok = g->clean[u] && nb <= 3, hasE = 0;
+  for (uint32_t i = 0; i < nb && ok; i++) {
+    const uint32_t x = sb[i];
+    const uint32_t q = x == es ? pe : x == u ? 0 : x == v0 && j0 != UINT32_MAX ? 1 + 2 * (j0 - a)
+                       : x == v1 && j1 != UINT32_MAX ? 1 + 2 * (j1 - a) : UINT32_MAX;
+    ok = q < len && sa[q] == x;
+    const double tq = ok ? va[q] * vb[i] : 0;
+    if (x == es) { te = tq; hasE = 1; }
+    else if (x == v0) { p0 = q; t0 = tq; }
+    else { p1 = q; t1 = tq; }
+  }
+  if (!ok || !hasE) return lp_dotPsi(sa, va, len, sb, vb, nb);
+  double s = 0;
+  if (p0 < p1) {
+    s += t0;
+    if (p1 != UINT32_MAX) s += t1;
+  } else {
+    if (p1 != UINT32_MAX) s += t1;
+    if (p0 != UINT32_MAX) s += t0;
+  }
+  s += te;
+  return s;
+}
+
 /* Update vertices and weights of edge e (true units); returns their count (<= 4), 0 if singular. */
 static int lp_omega(lp_Ip *ip, uint32_t e, uint32_t *U, double *w) {
   const lift_Level *lv = ip->lv;
@@ -399,10 +481,13 @@ static int lp_omega(lp_Ip *ip, uint32_t e, uint32_t *U, double *w) {
   double G[4][4], r[4];
   for (int i = 0; i < m; i++) {
     if (cached) {
-      const lp_Gram *g = ip->gram;
-      for (int j = 0; j <= i; j++) G[i][j] = G[j][i] = lp_gramDot(ip, U[i], U[j]);
-      r[i] = -lp_dotPsi(&g->slot[g->at[U[i]]], &g->val[g->at[U[i]]], g->len[U[i]], &ip->list[off[m]],
-                        &ip->vals[off[m]], off[m + 1] - off[m]);
+      uint32_t jr[4];
+      for (int j = 0; j <= i; j++) G[i][j] = G[j][i] = lp_gramDot(ip, U[i], U[j], &jr[j]);
+      /* ring entries of U[i] for v0 (U[0]) and v1 (U[1] unless v1 == v0) */
+      uint32_t j0 = i > 0 ? jr[0] : UINT32_MAX, j1 = i > 1 && U[1] == v1 ? jr[1] : UINT32_MAX;
+      if (U[i] == v0) j1 = ip->gram->ePos[2 * e];
+      else if (U[i] == v1) j0 = ip->gram->ePos[2 * e + 1];
+      r[i] = -lp_psiAt(ip, e, U[i], j0, j1, &ip->list[off[m]], &ip->vals[off[m]], off[m + 1] - off[m]);
     } else {
       for (int j = 0; j <= i; j++) G[i][j] = G[j][i] = lp_dot(ip, off[i], off[i + 1], off[j], off[j + 1]);
       r[i] = -lp_dot(ip, off[i], off[i + 1], off[m], off[m + 1]);
@@ -427,9 +512,20 @@ static int lp_gramInit(lp_Gram *g, const lift_Level *lv) {
   g->ring = malloc((nr + 1) * sizeof *g->ring);
   g->hasSelf = calloc(nv + 1, 1);
   g->hasRing = calloc(nr + 1, 1);
-  if (!g->at || !g->len || !g->slot || !g->val || !g->self || !g->ring || !g->hasSelf || !g->hasRing)
+  g->clean = malloc(nv + 1);
+  g->ePos = malloc((2 * (size_t)lv->ne + 1) * sizeof *g->ePos);
+  if (!g->at || !g->len || !g->slot || !g->val || !g->self || !g->ring || !g->hasSelf || !g->hasRing || !g->clean ||
+      !g->ePos)
     return LIFT_ERR_MEMORY;
   memset(g->len, 0xff, (nv + 1) * sizeof *g->len);
+  memset(g->ePos, 0xff, 2 * (size_t)lv->ne * sizeof *g->ePos);
+  for (uint32_t v = (uint32_t)nv; v-- > 0;) /* backwards: the first entry wins */
+    for (uint32_t j = lv->vertEdges.start[v + 1]; j-- > lv->vertEdges.start[v];) {
+      const uint32_t e = lv->vertEdges.idx[j] - (uint32_t)nv;
+      if (e < lv->ne)
+        for (int s = 0; s < 2; s++)
+          if (lv->edgeVerts[2 * e + s] == v) g->ePos[2 * e + s] = j;
+    }
   return LIFT_OK;
 }
 static void lp_gramFree(lp_Gram *g) {
@@ -441,6 +537,8 @@ static void lp_gramFree(lp_Gram *g) {
   free(g->ring);
   free(g->hasSelf);
   free(g->hasRing);
+  free(g->clean);
+  free(g->ePos);
   free(g->sysKey);
   free(g->sysW);
   free(g->sysM);
@@ -458,7 +556,7 @@ static int lp_prepare(void **state, const lift_Level *lv, double *sigF, double *
   if (!st) return LIFT_ERR_MEMORY;
   st->nv = nv;
   st->ne = ne;
-  double *alpha = malloc(((size_t)nv + 1) * sizeof *alpha);
+  double *alpha = malloc(((size_t)nv + 1) * sizeof *alpha), *nbrW = malloc(((size_t)nv + 1) * sizeof *nbrW);
   double *dense = calloc((size_t)lv->nFine + 1, sizeof *dense);
   uint32_t *list = malloc(8 * (LIFT_MAX_ROW + 8) * sizeof *list);
   double *vals = malloc(8 * (LIFT_MAX_ROW + 8) * sizeof *vals);
@@ -467,7 +565,7 @@ static int lp_prepare(void **state, const lift_Level *lv, double *sigF, double *
   double *wtmp = malloc((2 * LIFT_MAX_ROW + 8) * sizeof *wtmp);
   st->beta = malloc(((size_t)nv + 1) * sizeof(double));
   st->delta = malloc(((size_t)nv + 1) * sizeof(double));
-  int rc = (alpha && dense && list && vals && upV && upW && wtmp && st->beta && st->delta) ? LIFT_OK : LIFT_ERR_MEMORY;
+  int rc = (alpha && nbrW && dense && list && vals && upV && upW && wtmp && st->beta && st->delta) ? LIFT_OK : LIFT_ERR_MEMORY;
   if (rc == LIFT_OK) rc = lp_rowsAlloc(&st->a1, nv, lv->vertEdges.start[nv]);
   if (rc == LIFT_OK) rc = lp_rowsAlloc(&st->a2, ne, 4 * (size_t)ne);
   if (rc != LIFT_OK) goto done;
@@ -480,6 +578,7 @@ static int lp_prepare(void **state, const lift_Level *lv, double *sigF, double *
       alpha[v] = 0.75; st->beta[v] = 0.5; st->delta[v] = 0.25;
     } else {
       alpha[v] = n >= 3 ? lp_alpha(n) : 1.0;
+      nbrW[v] = (1.0 - alpha[v]) / (double)n;
       st->beta[v] = (8 * alpha[v] - 3) / 5;
       st->delta[v] = n ? (1 - st->beta[v]) / (double)n : 0.0;
     }
@@ -518,6 +617,7 @@ static int lp_prepare(void **state, const lift_Level *lv, double *sigF, double *
     lp_Gram gram;
     lp_Ip ip = {lv, alpha, st->delta, dense, list, vals, 0, 0, &gram};
     rc = lp_gramInit(&gram, lv);
+    gram.nbrW = nbrW;
     size_t total = 0;
     /* Fast path (most edges of fine levels): when both endpoints and wings are interior vertices of
      * valence 6 whose neighbours are all interior of valence 6, the system is the regular one, whose
@@ -583,6 +683,7 @@ static int lp_prepare(void **state, const lift_Level *lv, double *sigF, double *
   }
 done:
   free(alpha);
+  free(nbrW);
   free(dense);
   free(list);
   free(vals);
