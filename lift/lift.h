@@ -94,7 +94,9 @@ const char *lift_schemeName(lift_Scheme s);      /* "cubic", ...; NULL for an un
 int lift_schemeTopology(lift_Scheme s);          /* LIFT_TOPO_* the scheme runs on, 0 if unknown      */
 
 /* A plan holds everything that depends on connectivity only: fixed-point weights, per-slot scales
- * (scale tracking, MATH.md R3) and scratch. schemes[k] is the scheme of step k (level k -> k+1), so
+ * (scale tracking, MATH.md R3) and scratch. (interp-quad and interp-tri plans keep no stencils where every
+ * rule fits: they evaluate each one where it is used, which gives the same weights and costs less than
+ * streaming a stored table.) schemes[k] is the scheme of step k (level k -> k+1), so
  * each level may use its own scheme of the hierarchy's topology. Plans are immutable after creation
  * and may be shared by threads. */
 typedef struct lift_Plan lift_Plan;
