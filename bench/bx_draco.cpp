@@ -26,6 +26,7 @@
 #include "draco/metadata/geometry_metadata.h"
 
 #include "bench_util.h"
+#include "sublift.h"
 
 namespace {
 
@@ -395,6 +396,83 @@ int benchMesh(const char *name, const bn_Mesh &m, const Opts &o) {
   return bad;
 }
 
+// ---- paired timing: Draco best and a sublift stream of the same mesh, decoded alternately ------------------
+struct SlJob {
+  const void *src;
+  size_t size;
+};
+
+int slDecodeOnce(void *ctx) {
+  const SlJob *j = static_cast<const SlJob *>(ctx);
+  sl_Mesh out;
+  const int rc = sl_decompress(&out, j->src, j->size, nullptr);
+  sl_freeMesh(&out);
+  return rc < 0;
+}
+
+// "" if the stream decodes to the input (positions as a multiset, faces as position cycles), else the reason.
+std::string verifySublift(const SlJob &j, const bn_Mesh &m, const Reference &ref) {
+  sl_Mesh out;
+  if (sl_decompress(&out, j.src, j.size, nullptr) < 0) return "sublift decode failed";
+  const bn_Mesh view = {out.vertexCount, out.faceCount, out.pos, out.faceStart, out.faceIndex};
+  std::string why;
+  if (out.vertexCount != m.nv || out.faceCount != m.nf) why = "vertex or face count differs";
+  else if (maxDegree(view) != maxDegree(m)) why = "face degrees differ";
+  else if (sortedPositions(out.pos, out.vertexCount) != ref.positions) why = "vertex positions differ";
+  else if (ref.hasPolygons ? inputSoup(view, true, ref.polys.width).rec != ref.polys.rec
+                           : inputSoup(view, false, ref.tris.width).rec != ref.tris.rec)
+    why = "faces differ";
+  sl_freeMesh(&out);
+  return why;
+}
+
+// The smallest verified Draco encoding over the requested levels and both modes ("Draco best", as report.py
+// picks it), then its decoder and sl_decompress of `slift` timed alternately (bn_pairedBestMs). Prints a
+// paired-draco and a paired-sublift row.
+int benchPaired(const char *name, const bn_Mesh &m, const Opts &o, const char *slift) {
+  FILE *f = fopen(slift, "rb");
+  if (!f) { fprintf(stderr, "bx_draco: cannot open %s\n", slift); return 1; }
+  std::vector<char> sl;
+  char tmp[65536];
+  size_t n;
+  while ((n = fread(tmp, 1, sizeof tmp, f)) > 0) sl.insert(sl.end(), tmp, tmp + n);
+  fclose(f);
+  const Reference ref = makeReference(m);
+  SlJob sj = {sl.data(), sl.size()};
+  const std::string slWhy = verifySublift(sj, m, ref);
+  if (!slWhy.empty()) fprintf(stderr, "bx_draco: %s: %s does not reproduce the mesh: %s\n", name, slift, slWhy.c_str());
+  std::unique_ptr<draco::Mesh> dm[2];
+  Job best;
+  int bestMode = -1, bestLevel = -1;
+  for (int mode = 0; mode < (ref.hasPolygons && o.poly ? 2 : 1); mode++) {
+    dm[mode] = buildMesh(m, mode == 1);
+    for (int cl = 0; cl <= 10; cl++) {
+      if (!o.levels[cl]) continue;
+      Job j;
+      j.mesh = dm[mode].get();
+      j.level = cl;
+      if (encodeOnce(&j)) continue;
+      if (bestMode >= 0 && j.out.size() >= best.out.size()) continue;
+      j.data = j.out.data();
+      j.size = j.out.size();
+      if (decodeOnce(&j) || !verify(*j.decoded, ref, mode == 1).empty()) continue;
+      best.out.Clear();
+      best.out.Encode(j.out.data(), j.out.size());
+      bestMode = mode, bestLevel = cl;
+    }
+  }
+  if (bestMode < 0) { fprintf(stderr, "bx_draco: %s: no lossless Draco encoding to pair with\n", name); return 1; }
+  best.data = best.out.data();
+  best.size = best.out.size();
+  double dMs = -1, sMs = -1;
+  if (slWhy.empty() && bn_pairedBestMs(decodeOnce, &best, slDecodeOnce, &sj, o.runs, o.budget, &dMs, &sMs)) dMs = sMs = -1;
+  const char *scheme = bestMode ? "edgebreaker-poly" : "edgebreaker";
+  printf("paired-draco,%s,%u,%u,%s,%d,%zu,,%.3f,,,1\n", name, m.nv, m.nf, scheme, bestLevel, best.size, dMs);
+  printf("paired-sublift,%s,%u,%u,stream,,%zu,,%.3f,,,%d\n", name, m.nv, m.nf, sl.size(), sMs, slWhy.empty() && sMs >= 0);
+  fflush(stdout);
+  return slWhy.empty() && sMs >= 0 ? 0 : 1;
+}
+
 // Decodes a .drc written by draco_encoder and checks it against the triangulated mesh.
 int checkDrc(const char *name, const bn_Mesh &m, const char *drc) {
   FILE *f = fopen(drc, "rb");
@@ -548,7 +626,8 @@ void usage(FILE *f) {
           "       bx_draco --selftest\n"
           "options: -n RUNS (timed runs, default 10)  -t SECONDS (time budget per measurement, default 1)\n"
           "         -l LIST (levels, e.g. 0-10 or 0,7,10)  -T LIST (levels to time, besides the smallest; others: size only)\n"
-          "         --no-poly  --no-mem  --no-header\n");
+          "         --no-poly  --no-mem  --no-header\n"
+          "         --pair FILE.slift   instead: Draco best (over -l) and FILE's sl_decompress, decode timed alternately\n");
 }
 
 bool parseLevels(const char *s, bool *lv) {
@@ -572,7 +651,7 @@ bool parseLevels(const char *s, bool *lv) {
 int main(int argc, char **argv) {
   Opts o;
   bool header = true;
-  const char *drc = nullptr;
+  const char *drc = nullptr, *pair = nullptr;
   int i = 1;
   for (; i < argc && argv[i][0] == '-'; i++) {
     const std::string a = argv[i];
@@ -588,6 +667,7 @@ int main(int argc, char **argv) {
     } else if (a == "-T" && i + 1 < argc) {
       if (!parseLevels(argv[++i], o.timed)) { fprintf(stderr, "bx_draco: bad level list '%s'\n", argv[i]); return 2; }
     } else if (a == "--check-drc" && i + 1 < argc) drc = argv[++i];
+    else if (a == "--pair" && i + 1 < argc) pair = argv[++i];
     else { usage(stderr); return 2; }
   }
   if (i == argc) { usage(stderr); return 2; }
@@ -604,7 +684,7 @@ int main(int argc, char **argv) {
     bn_Mesh m;
     char err[512];
     if (bn_readPly(path.c_str(), &m, err, sizeof err)) { fprintf(stderr, "bx_draco: %s\n", err); bad++; continue; }
-    bad += drc ? checkDrc(name.c_str(), m, drc) : benchMesh(name.c_str(), m, o);
+    bad += drc ? checkDrc(name.c_str(), m, drc) : pair ? benchPaired(name.c_str(), m, o, pair) : benchMesh(name.c_str(), m, o);
     bn_free(&m);
   }
   return bad ? 1 : 0;

@@ -45,6 +45,8 @@ def best(rows, key=lambda r: r["bytes"]):
 
 
 def label(r):
+    if r["codec"].startswith("paired-"):
+        return "%s (paired)" % ("Draco -cl %s" % r["level"] if r["codec"] == "paired-draco" else "sublift stream")
     if r["codec"] == "draco":
         return "Draco %s -cl %d" % ("polygons" if r["scheme"].endswith("poly") else "triangles", r["level"])
     return "sublift %s" % r["scheme"]
@@ -180,6 +182,8 @@ def main():
             "dtri": best([r for r in dr if not r["scheme"].endswith("poly")]),
             "dpoly": best([r for r in dr if r["scheme"].endswith("poly")]),
             "sub": best([r for r in mr if r["codec"] == "sublift"]),
+            "pd": best([r for r in mr if r["codec"] == "paired-draco" and r["dec_ms"] and r["dec_ms"] > 0]),
+            "ps": best([r for r in mr if r["codec"] == "paired-sublift" and r["dec_ms"] and r["dec_ms"] > 0]),
             "bad": [r for r in mr if r["verified"] != 1],
         }
         per_mesh[m] = g
@@ -215,32 +219,38 @@ def main():
           "position attribute (no quantization), Edgebreaker, speed = 10 - level as `draco_encoder -cl` does. "
           "**Draco best** = smallest Draco encoding over levels 0..10 and both modes (triangulated; polygons "
           "preserved via the added_edges attribute). Ratio = sublift bytes / Draco best bytes (< 1: sublift is "
-          "smaller). Decode speed = Draco best decode time / this decode time (> 1: faster than Draco). "
+          "smaller). Decode speed = Draco best decode time / this decode time (> 1: faster than Draco); in the "
+          "summary, **paired** = the same ratio with Draco best and the stream `sublift encode` writes by default "
+          "decoded alternately in one process (bx_draco --pair), so both best times come from the same minutes. "
           "Times: best of N after a warm-up, in process; peak memory = growth of peak RSS during one call "
           "(forked child). raw / gzip / xz: the binary int32 PLY file, `gzip -9`, `xz -9`.", ""]
     if notes:
         L += ["Notes from this run:", ""] + ["- " + n for n in notes] + [""]
     L += ["## Summary: best sublift scheme against Draco best", ""]
-    L += ["| mesh | V | F | sublift best | bytes | bits/V | Draco best | bytes | bits/V | ratio | dec ms sublift | dec ms Draco | decode speed | draco_encoder -cl 10 |",
-          "|---|---:|---:|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|"]
+    L += ["| mesh | V | F | sublift best | bytes | bits/V | Draco best | bytes | bits/V | ratio | dec ms sublift | dec ms Draco | decode speed | paired: dec ms sublift / Draco | decode speed, paired | draco_encoder -cl 10 |",
+          "|---|---:|---:|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for m in meshes:
         g, mt = per_mesh[m], meta[m]
         s, d = g["sub"], g["dbest"]
         cli = mt.get("cli_bytes") or ""
         if cli and mt.get("cli_verified") != "1":
             cli += " (NOT lossless)"
-        L.append("| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
+        pd, ps = g["pd"], g["ps"]
+        paired = pd["dec_ms"] / ps["dec_ms"] if pd and ps else None
+        L.append("| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
             m, g["V"], g["F"], s["scheme"] if s else "—", s["bytes"] if s else "", fmt(derived(s, m, d, g["dtimed"])["bpv"], "%.2f") if s else "",
             label(d) if d else "—", d["bytes"] if d else "", fmt(derived(d, m, d)["bpv"], "%.2f") if d else "",
             fmt(derived(s, m, d, g["dtimed"])["ratio"], "%.3f") if s and d else "", fmt(s["dec_ms"], "%.2f") if s else "",
-            fmt(g["dtimed"]["dec_ms"], "%.2f") if g["dtimed"] else "", fmt(derived(s, m, d, g["dtimed"])["speed"], "%.2f×") if s and d else "", cli))
+            fmt(g["dtimed"]["dec_ms"], "%.2f") if g["dtimed"] else "", fmt(derived(s, m, d, g["dtimed"])["speed"], "%.2f×") if s and d else "",
+            "%.2f / %.2f" % (ps["dec_ms"], pd["dec_ms"]) if paired else "", fmt(paired, "%.2f×"), cli))
     cmp = [derived(per_mesh[m]["sub"], m, per_mesh[m]["dbest"], per_mesh[m]["dtimed"]) for m in meshes
            if per_mesh[m]["sub"] and per_mesh[m]["dbest"]]
     smaller = sum(1 for d in cmp if d["ratio"] is not None and d["ratio"] < 1)
     faster = sum(1 for d in cmp if d["speed"] is not None and d["speed"] > 1)
-    L += ["", "sublift (best scheme) is smaller than Draco best on %d of %d meshes and decodes faster on %d of %d. "
-          "Meshes without a sublift row: no scheme applied or none reproduced the mesh (see below)."
-          % (smaller, len(cmp), faster, len(cmp))]
+    pairs = [per_mesh[m]["pd"]["dec_ms"] / per_mesh[m]["ps"]["dec_ms"] for m in meshes if per_mesh[m]["pd"] and per_mesh[m]["ps"]]
+    L += ["", "sublift (best scheme) is smaller than Draco best on %d of %d meshes and decodes faster on %d of %d "
+          "(paired: %d of %d). Meshes without a sublift row: no scheme applied or none reproduced the mesh (see below)."
+          % (smaller, len(cmp), faster, len(cmp), sum(1 for x in pairs if x > 1), len(pairs))]
     L += ["", "## All schemes", ""]
     L += ["| mesh | V | F | codec / scheme | bytes | bits/V | ratio | enc ms | dec ms | dec M vert/s | peak MiB enc / dec | decode speed | raw | gzip | xz |",
           "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
@@ -280,8 +290,8 @@ def main():
     svg_report(meshes, meta, per_mesh, os.path.join(outdir, "bench.svg"))
     # A sublift encoding that does not reproduce its mesh is a failure of this project; Draco's are reported
     # (marked NOT LOSSLESS in the tables, excluded from "Draco best") but do not fail the run.
-    bad = sum(1 for g in per_mesh.values() for r in g["bad"] if r["codec"] == "sublift")
-    dbad = sum(1 for g in per_mesh.values() for r in g["bad"] if r["codec"] != "sublift") + \
+    bad = sum(1 for g in per_mesh.values() for r in g["bad"] if r["codec"].endswith("sublift"))
+    dbad = sum(1 for g in per_mesh.values() for r in g["bad"] if not r["codec"].endswith("sublift")) + \
         sum(1 for m in meshes if meta[m].get("cli_verified") == "0")
     if dbad:
         print("report.py: %d Draco encodings did not reproduce their mesh (marked in the tables)" % dbad, file=sys.stderr)

@@ -9,7 +9,8 @@
 # Steps: generate the corpus into corpus/gen/bench/ (git-ignored; regenerated when the command or the
 # generator binary changes), then per mesh: raw/gzip -9/xz -9 sizes of the binary PLY, draco_encoder -cl 10
 # (decoded and checked by bx_draco), Draco in process at levels 0..10 (timed at 0, 7, 10), sublift in process for every
-# applicable scheme; then every other bench program ($BUILD/bench/b_*, Markdown on stdout, LARGE passed
+# applicable scheme, and Draco best against `sublift encode`'s stream decoded alternately (bx_draco --pair);
+# then every other bench program ($BUILD/bench/b_*, Markdown on stdout, LARGE passed
 # on); finally bench/report.py writes bench.md, bench.csv and bench.svg into $OUT.
 # A corpus mesh whose generator fails is skipped with a note. The exit status is non-zero if any codec
 # failed to reproduce a mesh exactly (the report is still written and marks it).
@@ -153,6 +154,12 @@ while read -r name ply; do
   fi
   if [ -x "$BC" ]; then
     "$BC" $sh $best -n "$n" -t "$BUDGET" "$name=$ply" >> "$tmp/rows.csv" || status=1
+  fi
+  # the decode speed of the summary: Draco best and sublift's default stream decoded alternately in one process
+  if [ $have_draco = 1 ] && "$S" encode "$ply" -o "$tmp/$name.slift" > /dev/null 2>&1; then
+    "$BX" --no-header --pair "$tmp/$name.slift" -n "$n" -t "$BUDGET" -l "$lv" "$name=$ply" >> "$tmp/rows.csv" ||
+      note "bx_draco --pair reported errors for $name"
+    rm -f "$tmp/$name.slift"
   fi
 done < "$tmp/corpus.txt"
 
