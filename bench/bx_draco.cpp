@@ -396,6 +396,17 @@ int benchMesh(const char *name, const bn_Mesh &m, const Opts &o) {
   return bad;
 }
 
+// The whole file; false (with a message) if it cannot be opened.
+bool readFile(const char *path, std::vector<char> *out) {
+  FILE *f = fopen(path, "rb");
+  if (!f) { fprintf(stderr, "bx_draco: cannot open %s\n", path); return false; }
+  char tmp[65536];
+  size_t n;
+  while ((n = fread(tmp, 1, sizeof tmp, f)) > 0) out->insert(out->end(), tmp, tmp + n);
+  fclose(f);
+  return true;
+}
+
 // ---- paired timing: Draco best and a sublift stream of the same mesh, decoded alternately ------------------
 struct SlJob {
   const void *src;
@@ -430,13 +441,8 @@ std::string verifySublift(const SlJob &j, const bn_Mesh &m, const Reference &ref
 // picks it), then its decoder and sl_decompress of `slift` timed alternately (bn_pairedBestMs). Prints a
 // paired-draco and a paired-sublift row.
 int benchPaired(const char *name, const bn_Mesh &m, const Opts &o, const char *slift) {
-  FILE *f = fopen(slift, "rb");
-  if (!f) { fprintf(stderr, "bx_draco: cannot open %s\n", slift); return 1; }
   std::vector<char> sl;
-  char tmp[65536];
-  size_t n;
-  while ((n = fread(tmp, 1, sizeof tmp, f)) > 0) sl.insert(sl.end(), tmp, tmp + n);
-  fclose(f);
+  if (!readFile(slift, &sl)) return 1;
   const Reference ref = makeReference(m);
   SlJob sj = {sl.data(), sl.size()};
   const std::string slWhy = verifySublift(sj, m, ref);
@@ -475,13 +481,8 @@ int benchPaired(const char *name, const bn_Mesh &m, const Opts &o, const char *s
 
 // Decodes a .drc written by draco_encoder and checks it against the triangulated mesh.
 int checkDrc(const char *name, const bn_Mesh &m, const char *drc) {
-  FILE *f = fopen(drc, "rb");
-  if (!f) { fprintf(stderr, "bx_draco: cannot open %s\n", drc); return 1; }
   std::vector<char> buf;
-  char tmp[65536];
-  size_t n;
-  while ((n = fread(tmp, 1, sizeof tmp, f)) > 0) buf.insert(buf.end(), tmp, tmp + n);
-  fclose(f);
+  if (!readFile(drc, &buf)) return 1;
   Job j;
   j.data = buf.data();
   j.size = buf.size();
