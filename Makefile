@@ -40,6 +40,8 @@ ifeq ($(HAVE_ZLIB),1)
 endif
 HAVE_OPENMESH := $(shell test -d /usr/include/OpenMesh && echo 1)
 HAVE_DRACO    := $(shell test -d /usr/include/draco && echo 1)
+# Optional glTF (.gltf/.glb) in the CLI: Debian's libtinygltf (C++), in its own library so that libsublift stays C.
+HAVE_TINYGLTF := $(shell test -f /usr/include/tiny_gltf.h && echo 1)
 
 LIB_SRC    := $(wildcard entropy/*.c lift/*.c mesh/*.c codec/*.c)
 REMESH_SRC := $(wildcard remesh/*.c)
@@ -47,7 +49,15 @@ NET_SRC    := $(wildcard net/*.c)
 LIB        := $(BUILD)/libsublift.a
 REMESH_LIB := $(BUILD)/libslremesh.a
 NET_LIB    := $(BUILD)/libslnet.a
+GLTF_LIB   := $(BUILD)/libslgltf.a
 CLI        := $(BUILD)/sublift
+CLI_LINK   := $(CC)
+ifeq ($(HAVE_TINYGLTF),1)
+  CLI_GLTF   := $(GLTF_LIB)
+  CLI_LDLIBS := -ltinygltf
+  CLI_LINK   := $(CXX)
+$(BUILD)/tools/%.o: CFLAGS += -DSL_HAVE_GLTF=1
+endif
 
 TESTS      := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/t_*.c))
 ifeq ($(HAVE_OPENMESH),1)
@@ -69,8 +79,11 @@ $(REMESH_LIB): $(REMESH_SRC:%.c=$(BUILD)/%.o)
 $(NET_LIB): $(NET_SRC:%.c=$(BUILD)/%.o)
 	@rm -f $@
 	ar rcs $@ $^
-$(CLI): $(patsubst %.c,$(BUILD)/%.o,$(wildcard tools/*.c)) $(NET_LIB) $(REMESH_LIB) $(LIB)
-	$(CC) $(LDFLAGS) $^ $(LDLIBS) -o $@
+$(GLTF_LIB): $(BUILD)/mesh/mesh_gltf.o
+	@rm -f $@
+	ar rcs $@ $^
+$(CLI): $(patsubst %.c,$(BUILD)/%.o,$(wildcard tools/*.c)) $(NET_LIB) $(REMESH_LIB) $(CLI_GLTF) $(LIB)
+	$(CLI_LINK) $(LDFLAGS) $^ $(CLI_LDLIBS) $(LDLIBS) -o $@
 
 $(BUILD)/tests/%: $(BUILD)/tests/%.o $(NET_LIB) $(REMESH_LIB) $(LIB)
 	$(CC) $(LDFLAGS) $^ $(LDLIBS) -o $@

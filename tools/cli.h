@@ -28,6 +28,17 @@ int cmd_infoStream(const char *path); /* `sublift info` for .slift streams (cmd_
 void cli_viewMesh(sl_Mesh *s, const mesh_Mesh *m);
 void cli_takeMesh(mesh_Mesh *m, sl_Mesh *s);
 
+/* Mesh files by name: .gltf/.glb through mesh_gltf.h (when built with libtinygltf), everything else through
+ * mesh_read / mesh_write (PLY, OBJ, OFF). */
+int cli_isGltf(const char *path); /* the name ends in .gltf or .glb (any case) */
+#ifdef SL_HAVE_GLTF
+#define CLI_MESH_EXT "{ply,obj,off,glb,gltf}"
+#else
+#define CLI_MESH_EXT "{ply,obj,off}"
+#endif
+int cli_readMesh(mesh_Mesh *m, const char *path, mesh_Err *err);
+int cli_writeMesh(const mesh_Mesh *m, const char *path, const mesh_WriteOpts *wo, mesh_Err *err);
+
 /* Option values: on a bad value print "sublift CMD: OPT needs ..." and return 1, else 0. */
 int cli_parseNum(const char *cmd, const char *opt, const char *s, double lo, double hi, double *out);
 int cli_parseInt(const char *cmd, const char *opt, const char *s, int lo, int hi, int *out);

@@ -3,6 +3,46 @@
 #include <stdlib.h>
 #include <string.h>
 #include "cli.h"
+#ifdef SL_HAVE_GLTF
+#include "mesh_gltf.h"
+#endif
+
+int cli_isGltf(const char *path) {
+  const size_t n = strlen(path);
+  const char *e = n >= 5 && path[n - 5] == '.' ? path + n - 4 : n >= 4 && path[n - 4] == '.' ? path + n - 3 : NULL;
+  if (!e) return 0;
+  char low[5] = {0};
+  for (int i = 0; e[i] && i < 4; i++) low[i] = (char)(e[i] | 0x20);
+  return !strcmp(low, "gltf") || !strcmp(low, "glb");
+}
+
+#ifndef SL_HAVE_GLTF
+static int noGltf(const char *path, mesh_Err *err) {
+  return mesh_fail(err, MESH_ERR_FORMAT, "%s: this sublift was built without glTF support (apt-get install "
+                   "libtinygltf-dev, then make)", path);
+}
+#endif
+
+int cli_readMesh(mesh_Mesh *m, const char *path, mesh_Err *err) {
+  memset(m, 0, sizeof *m);
+  if (!cli_isGltf(path)) return mesh_read(m, path, MESH_FMT_AUTO, err);
+#ifdef SL_HAVE_GLTF
+  return mesh_readGltf(m, path, err);
+#else
+  return noGltf(path, err);
+#endif
+}
+
+int cli_writeMesh(const mesh_Mesh *m, const char *path, const mesh_WriteOpts *wo, mesh_Err *err) {
+  if (!cli_isGltf(path)) return mesh_write(m, path, wo, err);
+#ifdef SL_HAVE_GLTF
+  mesh_Mesh v = *m; /* integers as stored: true scale only when floats were asked for (the node transform) */
+  if (!wo || !wo->asFloat) v.hasQuant = 0;
+  return mesh_writeGltf(&v, path, err);
+#else
+  return noGltf(path, err);
+#endif
+}
 
 void cli_viewMesh(sl_Mesh *s, const mesh_Mesh *m) {
   memset(s, 0, sizeof *s);

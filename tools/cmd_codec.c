@@ -95,7 +95,7 @@ static const char *topoName(int t) {
 static int loadMesh(const char *cmd, const char *path, int bits, double step, mesh_Mesh *m) {
   mesh_Err err = {{0}};
   memset(m, 0, sizeof *m);
-  if (mesh_read(m, path, MESH_FMT_AUTO, &err) < 0) return cli_fail(cmd, "%s", err.msg);
+  if (cli_readMesh(m, path, &err) < 0) return cli_fail(cmd, "%s", err.msg);
   if (!m->ipos && !bits && !(step > 0)) {
     mesh_free(m);
     return cli_fail(cmd, "%s has non-integer float coordinates: give --bits Q or --step S", path);
@@ -242,7 +242,7 @@ static int parseTopo(const char *cmd, const char *s, int *out) {
 
 /* ---- encode ------------------------------------------------------------------------------------------ */
 static void encodeUsage(FILE *f) {
-  fprintf(f, "usage: sublift encode IN.{ply,obj,off} -o OUT.slift [options]\n\n"
+  fprintf(f, "usage: sublift encode IN." CLI_MESH_EXT " -o OUT.slift [options]\n\n"
              "Detect the subdivision hierarchy of IN and compress it losslessly.\n"
              "  --scheme S     auto (default: per level, whatever codes smallest), linear, cubic, quintic,\n"
              "                 cc (Catmull-Clark), interp-quad (quad); loop, interp-tri (triangles);\n"
@@ -326,10 +326,14 @@ int cmd_encode(int argc, char **argv) {
 
 /* ---- decode ------------------------------------------------------------------------------------------ */
 static void decodeUsage(FILE *f) {
-  fprintf(f, "usage: sublift decode IN.slift -o OUT.{ply,obj,off} [--level K] [--int]\n\n"
+  fprintf(f, "usage: sublift decode IN.slift -o OUT." CLI_MESH_EXT " [--level K] [--int]\n\n"
              "Decode a stream. The output format follows the extension (PLY: binary). Coordinates are\n"
              "integers, written as floats (origin + step * i) when the stream carries a quantization,\n"
              "unless --int is given (PLY keeps the quantization in a comment).\n"
+#ifdef SL_HAVE_GLTF
+             "glTF (.glb binary, .gltf text) holds triangles: polygons are split into fans. The integers are\n"
+             "stored as float32 (exact) and the quantization as the node's translation and scale.\n"
+#endif
              "  --level K   decode only levels 0..K and write level K's true-scale preview (floats)\n");
 }
 
@@ -412,7 +416,7 @@ int cmd_decode(int argc, char **argv) {
   memset(&wo, 0, sizeof wo);
   wo.asFloat = m.ipos && m.hasQuant && !asInt;
   mesh_Err err = {{0}};
-  rc = mesh_write(&m, out, &wo, &err);
+  rc = cli_writeMesh(&m, out, &wo, &err);
   mesh_free(&m);
   if (rc < 0) return cli_fail("decode", "%s", err.msg);
   return 0;
@@ -441,7 +445,7 @@ int cmd_verify(int argc, char **argv) {
   mesh_Mesh m;
   mesh_Err err = {{0}};
   memset(&m, 0, sizeof m);
-  if (mesh_read(&m, argv[1], MESH_FMT_AUTO, &err) < 0) {
+  if (cli_readMesh(&m, argv[1], &err) < 0) {
     sl_freeMesh(&dec);
     return cli_fail("verify", "%s", err.msg);
   }

@@ -105,7 +105,7 @@ int cmd_info(int argc, char **argv) {
 
   mesh_Mesh m;
   mesh_Err e = {{0}};
-  int r = mesh_read(&m, path, MESH_FMT_AUTO, &e);
+  int r = cli_readMesh(&m, path, &e);
   if (r) return cli_fail("info", "%s: %s", path, e.msg);
   int quantized = 0;
   if (bits || step > 0) {
@@ -121,7 +121,7 @@ int cmd_info(int argc, char **argv) {
     return cli_fail("info", "%s: %s", path, e.msg);
   }
   static const char *const k_fmt[] = {"by content", "OBJ", "PLY", "OFF"};
-  printf("file:         %s (%s)\n", path, k_fmt[mesh_formatFromPath(path)]);
+  printf("file:         %s (%s)\n", path, cli_isGltf(path) ? "glTF" : k_fmt[mesh_formatFromPath(path)]);
   printf("vertices:     %u", s.nv);
   if (s.unreferenced) printf(" (%u not used by any face)", s.unreferenced);
   printf("\nfaces:        %u (%llu corners)\n", s.nf, (unsigned long long)s.corners);

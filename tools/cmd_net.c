@@ -97,7 +97,7 @@ int cmd_serve(int argc, char **argv) {
 
 /* ---- fetch ------------------------------------------------------------------------------------------- */
 static void fetchUsage(FILE *f) {
-  fprintf(f, "usage: sublift fetch HOST:PORT [-o OUT.{ply,obj,off}] [--level K] [--int] [--timeout S]\n"
+  fprintf(f, "usage: sublift fetch HOST:PORT [-o OUT." CLI_MESH_EXT "] [--level K] [--int] [--timeout S]\n"
              "                    [--retries N]\n\n"
              "Receive a stream from `sublift serve` and decode it while it arrives: one line per level\n"
              "(level, vertices, faces, bytes received so far, ms since connect). -o writes the finest level\n"
@@ -204,7 +204,7 @@ int cmd_fetch(int argc, char **argv) {
   memset(&wo, 0, sizeof wo);
   wo.asFloat = m.ipos && m.hasQuant && !asInt;
   mesh_Err err = {{0}};
-  rc = mesh_write(&m, out, &wo, &err);
+  rc = cli_writeMesh(&m, out, &wo, &err);
   mesh_free(&m);
   if (rc < 0) return cli_fail("fetch", "%s", err.msg);
   return 0;
