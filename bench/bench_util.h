@@ -320,22 +320,23 @@ static inline double bn_bestMs(int (*fn)(void *ctx), void *ctx, int maxRuns, dou
   return best * 1e3;
 }
 
-/* bn_bestMs of two calls timed alternately (a warm-up each, then a, b, a, b, ...): both minima come from the same
- * stretch of time, so their ratio holds on a machine whose speed drifts between runs. Returns 0, or -1 if a call
- * failed; *msA and *msB get the best times in milliseconds. */
+/* bn_bestMs of two calls timed alternately (a warm-up each, then a b, b a, a b, ...: neither always runs first):
+ * both minima come from the same stretch of time, so their ratio holds on a machine whose speed drifts between
+ * runs. Returns 0, or -1 if a call failed; *msA and *msB get the best times in milliseconds. */
 static inline int bn_pairedBestMs(int (*fa)(void *ctx), void *ca, int (*fb)(void *ctx), void *cb, int maxRuns,
                                   double budget, double *msA, double *msB) {
   if (fa(ca) || fb(cb)) return -1;
   double ba = 1e300, bb = 1e300, spent = 0;
   for (int i = 0; i < maxRuns && (i == 0 || spent < 2 * budget || (i < 5 && spent < 10 * budget)); i++) {
-    double t0 = bn_now();
-    if (fa(ca)) return -1;
-    double t1 = bn_now();
-    if (fb(cb)) return -1;
-    double t2 = bn_now();
-    spent += t2 - t0;
-    if (t1 - t0 < ba) ba = t1 - t0;
-    if (t2 - t1 < bb) bb = t2 - t1;
+    for (int k = 0; k < 2; k++) {
+      const int a = (k == 0) == (i % 2 == 0);
+      double t0 = bn_now();
+      if (a ? fa(ca) : fb(cb)) return -1;
+      double dt = bn_now() - t0;
+      spent += dt;
+      if (a && dt < ba) ba = dt;
+      if (!a && dt < bb) bb = dt;
+    }
   }
   *msA = ba * 1e3;
   *msB = bb * 1e3;

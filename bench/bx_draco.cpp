@@ -474,8 +474,10 @@ int benchPaired(const char *name, const bn_Mesh &m, const Opts &o, const char *s
   if (slWhy.empty() && bn_pairedBestMs(decodeOnce, &best, slDecodeOnce, &sj, o.runs, o.budget, &dMs, &sMs)) dMs = sMs = -1;
   const char *scheme = bestMode ? "edgebreaker-poly" : "edgebreaker";
   printf("paired-draco,%s,%u,%u,%s,%d,%zu,,%.3f,,,1\n", name, m.nv, m.nf, scheme, bestLevel, best.size, dMs);
-  printf("paired-sublift,%s,%u,%u,stream,,%zu,,%.3f,,,%d\n", name, m.nv, m.nf, sl.size(), sMs, slWhy.empty() && sMs >= 0);
+  // verified says whether the stream reproduced the mesh; a failed timing shows as a negative time
+  printf("paired-sublift,%s,%u,%u,stream,,%zu,,%.3f,,,%d\n", name, m.nv, m.nf, sl.size(), sMs, slWhy.empty());
   fflush(stdout);
+  if (dMs < 0 && slWhy.empty()) fprintf(stderr, "bx_draco: %s: the paired timing failed\n", name);
   return slWhy.empty() && sMs >= 0 ? 0 : 1;
 }
 

@@ -480,7 +480,7 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
     }
     const int32_t *f = dp ? pred_frac(dp, nv + ed, nv + ne) : NULL;
     rc = dec_slot(e, d->cm, coef, nv + ed, base0, sum, mag, A->n + B->n, csum, cmag, nc, q0, sh, f, ed);
-    if (dp) pred_store(dp, nv + ed, coef);
+    if (dp && rc == SL_OK) pred_store(dp, nv + ed, coef);
     acc_add(A, coef + 3 * ((size_t)nv + ed));
     acc_add(B, coef + 3 * ((size_t)nv + ed));
   }
@@ -505,7 +505,7 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
       coarse_add(csum, cmag, &nc, coef, lv->faceVerts.idx[k], baseVerts);
     const int32_t *fq = dp ? pred_frac(dp, s, lv->nFine) : NULL;
     rc = dec_slot(e, d->cm, coef, s, base1, sum, mag, ns, csum, cmag, nc, q1, sh, fq, ne + f);
-    if (dp) pred_store(dp, s, coef);
+    if (dp && rc == SL_OK) pred_store(dp, s, coef);
   }
   return rc;
 }

@@ -429,7 +429,10 @@ static int prepare_common(void **state, const lift_Level *lv, double *sigmaFine,
   st->g[1] = (ip_Group){lv->nv + lv->ne, quad ? lv->nFine : lv->nv + lv->ne, NULL, NULL};
   if (quad) {
     st->lazy = 1;
-    for (uint32_t f = 0; f < lv->nf && st->lazy; f++) st->lazy = ring_len(&lv->faceVerts, f) <= IP_MAX_TERMS / 2;
+    for (uint32_t f = 0; f < lv->nf && st->lazy; f++) { /* as mesh_buildHier makes them: a stored plan checks */
+      const uint32_t d = ring_len(&lv->faceVerts, f);
+      st->lazy = d >= 3 && d <= IP_MAX_TERMS / 2 && ring_len(&lv->faceEdges, f) == d;
+    }
   } else {
     st->lazy = maxRow <= IP_MAX_TERMS / 2 - 1;
   }

@@ -9,10 +9,15 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cfloat>
+#include <climits>
 #include <cstring>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <sys/stat.h>
 
 namespace {
 
@@ -20,6 +25,38 @@ namespace {
 bool skipImage(tinygltf::Image *, const int, std::string *, std::string *, int, int, const unsigned char *, int, void *) {
   return true;
 }
+
+// External buffer files of a .gltf: only regular files inside the .gltf's directory (no absolute paths, no
+// "..", no symlinks out of it, no devices or pipes that would never end), at most 1 GB each. user: the
+// directory's real path, or "" (no external files at all).
+bool insideBase(const std::string &path, const std::string &base) {
+  if (base.empty()) return false;
+  char *real = realpath(path.c_str(), nullptr);
+  if (!real) return false;
+  const std::string r = real;
+  free(real);
+  struct stat st;
+  return r.compare(0, base.size() + 1, base + "/") == 0 && stat(r.c_str(), &st) == 0 && S_ISREG(st.st_mode) &&
+         st.st_size <= (1 << 30);
+}
+bool fsExists(const std::string &path, void *user) { return insideBase(path, *static_cast<std::string *>(user)); }
+std::string fsExpand(const std::string &path, void *) { return path; }
+bool fsRead(std::vector<unsigned char> *out, std::string *err, const std::string &path, void *user) {
+  if (!insideBase(path, *static_cast<std::string *>(user))) {
+    if (err) *err += "buffer file " + path + " is not a regular file beside the .gltf (or is over 1 GB)\n";
+    return false;
+  }
+  FILE *f = fopen(path.c_str(), "rb");
+  if (!f) return false;
+  unsigned char tmp[65536];
+  size_t n;
+  out->clear();
+  while ((n = fread(tmp, 1, sizeof tmp, f)) > 0 && out->size() <= (1u << 30)) out->insert(out->end(), tmp, tmp + n);
+  const bool ok = !ferror(f) && out->size() <= (1u << 30);
+  fclose(f);
+  return ok;
+}
+bool fsWrite(std::string *, const std::string &, const std::vector<unsigned char> &, void *) { return false; }
 
 // One accessor's elements, checked against its buffer view and buffer.
 struct View {
@@ -39,6 +76,11 @@ std::string viewOf(const tinygltf::Model &md, int ai, int comps, const int *type
   bool typeOk = false;
   for (int i = 0; i < ntypes; i++) typeOk |= a.componentType == types[i];
   if (!typeOk) return name + " has component type " + std::to_string(a.componentType) + " (not supported here)";
+  if (a.count == 0) { // nothing to read: no pointer arithmetic on offsets nobody checked
+    *v = View();
+    v->type = a.componentType;
+    return "";
+  }
   if (a.bufferView < 0 || (size_t)a.bufferView >= md.bufferViews.size()) return name + " has no buffer view";
   const tinygltf::BufferView &bv = md.bufferViews[(size_t)a.bufferView];
   if (bv.buffer < 0 || (size_t)bv.buffer >= md.buffers.size()) return name + ": buffer view without a buffer";
@@ -49,8 +91,8 @@ std::string viewOf(const tinygltf::Model &md, int ai, int comps, const int *type
   // offsets and lengths come from the file: compared without sums that could wrap
   if (bv.byteOffset > bufSize || bv.byteLength > bufSize - bv.byteOffset) return name + ": buffer view beyond its buffer";
   const size_t room = bv.byteLength; // bytes of the view after its start
-  if (a.count > 0 && (a.byteOffset > room || a.count > ((size_t)1 << 32) || elem > room - a.byteOffset ||
-                      (uint64_t)(a.count - 1) * stride > room - a.byteOffset - elem))
+  if (a.byteOffset > room || a.count > ((size_t)1 << 32) || elem > room - a.byteOffset ||
+      (uint64_t)(a.count - 1) * stride > room - a.byteOffset - elem)
     return name + ": " + std::to_string(a.count) + " elements do not fit in its buffer view";
   const size_t start = bv.byteOffset + a.byteOffset;
   v->base = md.buffers[(size_t)bv.buffer].data.data() + start;
@@ -73,7 +115,7 @@ int fail(mesh_Err *err, int code, const std::string &why) { return mesh_fail(err
 
 // The quantization a file from mesh_writeGltf carries in its mesh's extras, if any.
 bool readQuant(const tinygltf::Model &md, double origin[3], double *step) {
-  if (md.meshes.empty()) return false;
+  if (md.meshes.size() != 1) return false; // what this writer makes: the grid of that one mesh
   const tinygltf::Value &x = md.meshes[0].extras;
   if (!x.IsObject() || !x.Has("sublift")) return false;
   const tinygltf::Value &q = x.Get("sublift");
@@ -91,6 +133,11 @@ bool readQuant(const tinygltf::Model &md, double origin[3], double *step) {
 int readModel(mesh_Mesh *m, const tinygltf::Model &md, mesh_Err *err) {
   std::vector<double> pos;
   std::vector<uint32_t> idx;
+  std::map<int, std::pair<size_t, size_t>> seen; // POSITION accessor -> (first vertex, count): shared, read once
+  // Every element read needs a byte of some buffer unless the file references its data again and again (a
+  // small file could then ask for gigabytes): corners plus vertices read may not exceed the buffers' bytes.
+  uint64_t budget = 0, used = 0;
+  for (const tinygltf::Buffer &b : md.buffers) budget += b.data.size();
   static const int kFloat[] = {TINYGLTF_COMPONENT_TYPE_FLOAT};
   static const int kIndex[] = {TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT,
                                TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT};
@@ -105,18 +152,24 @@ int readModel(mesh_Mesh *m, const tinygltf::Model &md, mesh_Err *err) {
       View pv, iv;
       std::string why = viewOf(md, at->second, 3, kFloat, 1, &pv);
       if (!why.empty()) return fail(err, MESH_ERR_FORMAT, where + ": " + why);
-      const size_t base = pos.size() / 3;
-      if (pv.count > MESH_MAX_VERTICES - base)
-        return fail(err, MESH_ERR_LIMIT, "more than " + std::to_string(MESH_MAX_VERTICES) + " vertices");
-      for (size_t i = 0; i < pv.count; i++) {
-        float f[3];
-        memcpy(f, pv.base + i * pv.stride, sizeof f);
-        for (int c = 0; c < 3; c++) {
-          if (!std::isfinite(f[c])) return fail(err, MESH_ERR_FORMAT, where + ": a position is not finite");
-          pos.push_back(f[c]);
+      const auto again = seen.find(at->second);
+      const size_t base = again != seen.end() ? again->second.first : pos.size() / 3;
+      if (again == seen.end()) {
+        if (pv.count > MESH_MAX_VERTICES - base)
+          return fail(err, MESH_ERR_LIMIT, "more than " + std::to_string(MESH_MAX_VERTICES) + " vertices");
+        used += pv.count;
+        for (size_t i = 0; i < pv.count; i++) {
+          float f[3];
+          memcpy(f, pv.base + i * pv.stride, sizeof f);
+          for (int c = 0; c < 3; c++) {
+            if (!std::isfinite(f[c])) return fail(err, MESH_ERR_FORMAT, where + ": a position is not finite");
+            pos.push_back(f[c]);
+          }
         }
+        seen[at->second] = {base, pv.count};
       }
       size_t n = pv.count;
+      if (p.indices < -1) return fail(err, MESH_ERR_FORMAT, where + ": indices " + std::to_string(p.indices));
       if (p.indices >= 0) {
         why = viewOf(md, p.indices, 1, kIndex, 3, &iv);
         if (!why.empty()) return fail(err, MESH_ERR_FORMAT, where + ": " + why);
@@ -125,6 +178,9 @@ int readModel(mesh_Mesh *m, const tinygltf::Model &md, mesh_Err *err) {
       if (n % 3) return fail(err, MESH_ERR_FORMAT, where + ": " + std::to_string(n) + " corners are not whole triangles");
       if (n / 3 > MESH_MAX_FACES - idx.size() / 3)
         return fail(err, MESH_ERR_LIMIT, "more than " + std::to_string(MESH_MAX_FACES) + " faces");
+      if ((used += n) > budget)
+        return fail(err, MESH_ERR_LIMIT, "the primitives read " + std::to_string(used) + " elements from " +
+                                             std::to_string(budget) + " buffer bytes (data referenced again and again)");
       for (size_t i = 0; i < n; i++) {
         const uint32_t k = p.indices >= 0 ? indexAt(iv, i) : (uint32_t)i;
         if (k >= pv.count)
@@ -156,22 +212,27 @@ int readModel(mesh_Mesh *m, const tinygltf::Model &md, mesh_Err *err) {
   return MESH_OK;
 }
 
-// Both readers: bytes in memory; baseDir resolves a .gltf's relative buffer files. `name` prefixes messages.
-int readBytes(mesh_Mesh *m, const unsigned char *buf, size_t n, const std::string &baseDir, const char *name,
-              mesh_Err *err) {
+// Both readers: bytes in memory; baseDir resolves a .gltf's relative buffer files. Messages start with "glTF:", as
+// mesh_read's start with the format's name.
+int readBytes(mesh_Mesh *m, const unsigned char *buf, size_t n, const std::string &baseDir, mesh_Err *err) {
+  const char *name = "glTF";
   memset(m, 0, sizeof *m);
   if (n > 0x7fffffffu) return mesh_fail(err, MESH_ERR_LIMIT, "%s: larger than 2 GB", name);
   const bool binary = n >= 4 && !memcmp(buf, "glTF", 4);
   try {
     tinygltf::TinyGLTF g;
     g.SetImageLoader(skipImage, nullptr);
+    char *rb = baseDir.empty() ? nullptr : realpath(baseDir.c_str(), nullptr);
+    std::string base = rb ? rb : "";
+    free(rb);
+    g.SetFsCallbacks(tinygltf::FsCallbacks{fsExists, fsExpand, fsRead, fsWrite, &base});
     tinygltf::Model md;
     std::string e, w;
     const bool ok = binary ? g.LoadBinaryFromMemory(&md, &e, &w, buf, (unsigned)n, baseDir)
                            : g.LoadASCIIFromString(&md, &e, &w, (const char *)buf, (unsigned)n, baseDir);
     if (!ok) {
       while (!e.empty() && (e.back() == '\n' || e.back() == '\r')) e.pop_back();
-      return mesh_fail(err, MESH_ERR_FORMAT, "%s: not a readable glTF file: %s", name,
+      return mesh_fail(err, MESH_ERR_FORMAT, "%s: not readable: %s", name,
                        e.empty() ? "(no reason given)" : e.substr(0, e.find('\n')).c_str());
     }
     const int rc = readModel(m, md, err);
@@ -186,7 +247,7 @@ int readBytes(mesh_Mesh *m, const unsigned char *buf, size_t n, const std::strin
     return mesh_fail(err, MESH_ERR_MEMORY, "%s: out of memory", name);
   } catch (const std::exception &x) {
     mesh_free(m);
-    return mesh_fail(err, MESH_ERR_FORMAT, "%s: not a readable glTF file: %s", name, x.what());
+    return mesh_fail(err, MESH_ERR_FORMAT, "%s: not readable: %s", name, x.what());
   }
 }
 
@@ -208,11 +269,11 @@ extern "C" int mesh_readGltf(mesh_Mesh *m, const char *path, mesh_Err *err) {
   if (bad) return mesh_fail(err, MESH_ERR_IO, "cannot read %s", path);
   const std::string p = path;
   const size_t slash = p.find_last_of('/');
-  return readBytes(m, buf.data(), buf.size(), slash == std::string::npos ? "" : p.substr(0, slash), path, err);
+  return readBytes(m, buf.data(), buf.size(), slash == std::string::npos ? "." : slash ? p.substr(0, slash) : "/", err);
 }
 
 extern "C" int mesh_readGltfMem(mesh_Mesh *m, const void *buf, size_t n, const char *baseDir, mesh_Err *err) {
-  return readBytes(m, static_cast<const unsigned char *>(buf), n, baseDir ? baseDir : "", "glTF data", err);
+  return readBytes(m, static_cast<const unsigned char *>(buf), n, baseDir ? baseDir : ".", err);
 }
 
 extern "C" int mesh_writeGltf(const mesh_Mesh *m, const char *path, mesh_Err *err) {
@@ -229,6 +290,8 @@ extern "C" int mesh_writeGltf(const mesh_Mesh *m, const char *path, mesh_Err *er
     for (size_t i = 0; i < pos.size(); i++) {
       if (m->ipos && (m->ipos[i] > LIFT_MAX_COORD || m->ipos[i] < -LIFT_MAX_COORD))
         return mesh_fail(err, MESH_ERR_LIMIT, "coordinate %d is beyond 2^24: float32 cannot hold it exactly", m->ipos[i]);
+      if (m->fpos && !(std::fabs(m->fpos[i]) <= FLT_MAX))
+        return mesh_fail(err, MESH_ERR_LIMIT, "coordinate %g does not fit float32", m->fpos[i]);
       pos[i] = m->ipos ? (float)m->ipos[i] : (float)m->fpos[i];
       lo[i % 3] = std::min(lo[i % 3], pos[i]);
       hi[i % 3] = std::max(hi[i % 3], pos[i]);
@@ -293,7 +356,8 @@ extern "C" int mesh_writeGltf(const mesh_Mesh *m, const char *path, mesh_Err *er
     md.asset.version = "2.0";
     md.asset.generator = "sublift";
     const size_t n = strlen(path);
-    const bool binary = n >= 4 && (path[n - 1] | 0x20) == 'b' && (path[n - 2] | 0x20) == 'l' && (path[n - 3] | 0x20) == 'g';
+    const bool binary = n >= 4 && path[n - 4] == '.' && (path[n - 3] | 0x20) == 'g' && (path[n - 2] | 0x20) == 'l' &&
+                        (path[n - 1] | 0x20) == 'b';
     tinygltf::TinyGLTF g;
     std::ostringstream os; // to memory, then written here: tinygltf does not report a failed file write
     if (!g.WriteGltfSceneToStream(&md, os, !binary, binary)) return mesh_fail(err, MESH_ERR_IO, "cannot encode %s", path);

@@ -79,7 +79,43 @@ hostile "s/\"byteLength\": $((12 * nv)),/\"byteLength\": 99999999,/" 'beyond its
 hostile "s/\"count\": $((3 * nt)),/\"count\": $((3 * nt - 1)),/" 'not whole triangles'
 hostile 's/"target": 34962/"byteStride": 256, "target": 34962/' '[sS]tride'
 hostile 's/"componentType": 5126,/"byteOffset": 4294967296, "componentType": 5126,/' 'do not fit'
-WANT='not a readable glTF file'
+hostile 's/"count": [0-9]*,/"count": 0, "byteOffset": 9223372036854775808,/' 'beyond its 0 vertices\|no triangles'
+# external buffer files: only regular files beside the .gltf (not a device, not outside its directory)
+hostile 's|"uri": "data:[^"]*"|"uri": "/dev/zero"|' 'glTF: not readable'
+# a buffer file beside the .gltf is read; one reached through ".." is not
+python3 - <<'PY'
+import base64, json
+g = json.load(open("t.gltf"))
+uri = g["buffers"][0]["uri"]
+open("t.bin", "wb").write(base64.b64decode(uri.split(",", 1)[1]))
+g["buffers"][0]["uri"] = "t.bin"
+json.dump(g, open("ext.gltf", "w"))
+PY
+if "$SUBLIFT" encode ext.gltf -o ext.slift -q && cmp -s t.slift ext.slift; then ok; else bad "external buffer file"; fi
+mkdir -p sub && sed 's|"uri": "t.bin"|"uri": "../t.bin"|' ext.gltf > sub/up.gltf
+WANT='glTF: not readable'
+fails encode sub/up.gltf -o x.slift
+# one small accessor referenced by 3000 primitives: refused before it can ask for gigabytes
+python3 - <<'PY'
+import json
+g = json.load(open("t.gltf"))
+p = g["meshes"][0]["primitives"][0]
+g["meshes"][0]["primitives"] = [dict(p) for _ in range(3000)]
+json.dump(g, open("amp.gltf", "w"))
+PY
+WANT='referenced again and again'
+fails encode amp.gltf -o x.slift
+# two primitives sharing one POSITION accessor (submeshes of one vertex buffer) share their vertices
+python3 - <<'PY'
+import json
+g = json.load(open("t.gltf"))
+p = g["meshes"][0]["primitives"][0]
+g["meshes"][0]["primitives"] = [dict(p), dict(p)]
+json.dump(g, open("two.gltf", "w"))
+PY
+if "$SUBLIFT" info two.gltf >out.txt 2>&1 && grep -qxF "vertices:     $nv" out.txt && grep -qxF "faces:        $((2 * nt)) ($((6 * nt)) corners)" out.txt; then ok
+else bad "two primitives on one accessor: $(head -3 out.txt)"; fi
+WANT='glTF: not readable'
 head -c 1000 t.glb > cut.glb; fails encode cut.glb -o x.slift
 head -c 3000 t.ply > junk.glb; fails encode junk.glb -o x.slift
 : > empty.gltf; fails encode empty.gltf -o x.slift

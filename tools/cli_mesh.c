@@ -8,12 +8,15 @@
 #endif
 
 int cli_isGltf(const char *path) {
+  static const char *const k_ext[] = {".gltf", ".glb"};
   const size_t n = strlen(path);
-  const char *e = n >= 5 && path[n - 5] == '.' ? path + n - 4 : n >= 4 && path[n - 4] == '.' ? path + n - 3 : NULL;
-  if (!e) return 0;
-  char low[5] = {0};
-  for (int i = 0; e[i] && i < 4; i++) low[i] = (char)(e[i] | 0x20);
-  return !strcmp(low, "gltf") || !strcmp(low, "glb");
+  for (int e = 0; e < 2; e++) {
+    const size_t k = strlen(k_ext[e]);
+    int same = n >= k;
+    for (size_t i = 0; same && i < k; i++) same = (char)(path[n - k + i] | 0x20) == k_ext[e][i];
+    if (same) return 1;
+  }
+  return 0;
 }
 
 #ifndef SL_HAVE_GLTF
