@@ -63,6 +63,9 @@ TESTS      := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/t_*.c))
 ifeq ($(HAVE_OPENMESH),1)
   TESTS    += $(patsubst tests/%.cpp,$(BUILD)/tests/%,$(wildcard tests/tx_*.cpp))
 endif
+ifeq ($(HAVE_TINYGLTF),1)
+  TESTS    += $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/tg_*.c))
+endif
 BENCHES    := $(patsubst bench/%.c,$(BUILD)/bench/%,$(wildcard bench/b_*.c))
 ifeq ($(HAVE_DRACO),1)
   BENCHES  += $(patsubst bench/%.cpp,$(BUILD)/bench/%,$(wildcard bench/bx_*.cpp))
@@ -89,6 +92,8 @@ $(BUILD)/tests/%: $(BUILD)/tests/%.o $(NET_LIB) $(REMESH_LIB) $(LIB)
 	$(CC) $(LDFLAGS) $^ $(LDLIBS) -o $@
 $(BUILD)/tests/tx_%: $(BUILD)/tests/tx_%.o $(REMESH_LIB) $(LIB)
 	$(CXX) $(LDFLAGS) $^ -lOpenMeshTools -lOpenMeshCore $(LDLIBS) -o $@
+$(BUILD)/tests/tg_%: $(BUILD)/tests/tg_%.o $(GLTF_LIB) $(LIB)
+	$(CXX) $(LDFLAGS) $^ -ltinygltf $(LDLIBS) -o $@
 $(BUILD)/bench/%: $(BUILD)/bench/%.o $(REMESH_LIB) $(LIB)
 	$(CC) $(LDFLAGS) $^ $(LDLIBS) -o $@
 $(BUILD)/bench/bx_%: $(BUILD)/bench/bx_%.o $(REMESH_LIB) $(LIB)
@@ -126,8 +131,22 @@ bench-large: $(BENCHES) $(CLI)
 # replay drivers (no libFuzzer) with $(CC). golden-update rewrites tests/golden* (format changes only).
 FUZZ_SECONDS ?= 60
 FUZZ_CC      ?= clang
+FUZZ_CXX     ?= clang++
 FUZZ_SAN     := -fsanitize=address,undefined -fno-sanitize-recover=all
 FUZZ_NAMES   := $(patsubst tests/fuzz/fuzz_%.c,%,$(wildcard tests/fuzz/fuzz_*.c))
+ifneq ($(HAVE_TINYGLTF),1)
+  FUZZ_NAMES := $(filter-out gltf,$(FUZZ_NAMES))
+endif
+# the glTF target reads through libslgltf.a (C++ over libtinygltf): compiled as C, linked as C++
+$(BUILD)/fuzzers/fuzz_gltf: tests/fuzz/fuzz_gltf.c tests/fuzz/fuzz_util.h $(GLTF_LIB) $(LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) -fsanitize=fuzzer $(FUZZ_SAN) -c $< -o $@.o
+	$(CXX) $(CXXFLAGS) -fsanitize=fuzzer $(FUZZ_SAN) $@.o $(GLTF_LIB) $(LIB) -ltinygltf $(LDLIBS) -o $@
+$(BUILD)/fuzzers/replay_gltf: tests/fuzz/driver.c tests/fuzz/fuzz_gltf.c tests/fuzz/fuzz_util.h $(GLTF_LIB) $(LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) -c tests/fuzz/driver.c -o $@.driver.o
+	$(CC) $(CFLAGS) -c tests/fuzz/fuzz_gltf.c -o $@.o
+	$(CXX) $(LDFLAGS) $@.driver.o $@.o $(GLTF_LIB) $(LIB) -ltinygltf $(LDLIBS) -o $@
 $(BUILD)/fuzzers/fuzz_%: tests/fuzz/fuzz_%.c tests/fuzz/fuzz_util.h $(REMESH_LIB) $(LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) -fsanitize=fuzzer $(FUZZ_SAN) $< $(REMESH_LIB) $(LIB) $(LDLIBS) -o $@
@@ -135,7 +154,7 @@ $(BUILD)/fuzzers/replay_%: tests/fuzz/driver.c tests/fuzz/fuzz_%.c tests/fuzz/fu
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) $(LDFLAGS) tests/fuzz/driver.c tests/fuzz/fuzz_$*.c $(REMESH_LIB) $(LIB) $(LDLIBS) -o $@
 fuzz:
-	$(MAKE) BUILD=build/fuzz CC=$(FUZZ_CC) EXTRA_CFLAGS="-O1 -fsanitize=fuzzer-no-link $(FUZZ_SAN)" \
+	$(MAKE) BUILD=build/fuzz CC=$(FUZZ_CC) CXX=$(FUZZ_CXX) EXTRA_CFLAGS="-O1 -fsanitize=fuzzer-no-link $(FUZZ_SAN)" \
 	  $(FUZZ_NAMES:%=build/fuzz/fuzzers/fuzz_%)
 fuzz-run: fuzz
 	@for t in $(FUZZ_NAMES); do mkdir -p build/fuzz/corpus/$$t build/fuzz/artifacts; \
