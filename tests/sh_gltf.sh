@@ -43,6 +43,9 @@ for ext in glb gltf; do
 done
 head -c 4 t.glb | grep -q '^glTF$' && ok || bad ".glb is not binary glTF"
 grep -q '"generator": "sublift"' t.gltf && grep -q '"sublift"' t.gltf && ok || bad ".gltf lacks the quantization extras"
+# remesh writes glTF too: the same mesh, hence the same stream
+if "$SUBLIFT" remesh --preset two-blobs --topology tri --levels 3 -o r.glb >/dev/null 2>&1 &&
+   "$SUBLIFT" encode r.glb -o r.slift -q && cmp -s t.slift r.slift; then ok; else bad "remesh -o r.glb"; fi
 # --int: the integers without the node transform; the stream then has no quantization
 if "$SUBLIFT" decode t.slift -o ti.glb --int && "$SUBLIFT" encode ti.glb -o ti.slift -q &&
    "$SUBLIFT" verify t.ply ti.slift >/dev/null && ! cmp -s t.slift ti.slift; then ok; else bad "--int round trip"; fi

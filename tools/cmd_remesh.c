@@ -32,6 +32,9 @@ static void usage(FILE *f) {
           "                         boundary between voxels above and below --iso (smooth, converges)\n"
           "  --smooth S             Gaussian pre-smoothing of volumes, in voxels (default 0; 2 with --labels)\n"
           "  -o FILE                output: binary PLY, int32 coordinates, quantization in a comment\n"
+#ifdef SL_HAVE_GLTF
+          "                         (.glb/.gltf: glTF triangles, true scale through the node transform)\n"
+#endif
           "The quality report goes to stdout, progress (runs over a second) to stderr. Outputs over %u vertices\n"
           "are refused. Nothing is written when more than 1%% of the vertices fail to project.\n",
           rm_presetNames(), MESH_MAX_LEVELS, RM_CLI_MAX_VERTICES);
@@ -257,7 +260,12 @@ int cmd_remesh(int argc, char **argv) {
     rc = MESH_ERR_INVALID;
     goto done;
   }
-  if ((rc = rm_writePly(out, &result, &err))) goto done;
+  if (cli_isGltf(out)) {
+    mesh_WriteOpts wo = {MESH_FMT_AUTO, MESH_PLY_BINARY_LE, 1}; /* floats: the grid as the node's transform */
+    if ((rc = cli_writeMesh(&result, out, &wo, &err))) goto done;
+  } else if ((rc = rm_writePly(out, &result, &err))) {
+    goto done;
+  }
   rm_printReport(&rep, stdout);
   printf("quantization step %.17g, origin %.17g %.17g %.17g\n", result.step, result.origin[0], result.origin[1],
          result.origin[2]);
