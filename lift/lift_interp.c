@@ -467,22 +467,27 @@ static inline int64_t ip_round(int64_t s) {
 #define IP_INLINE static inline
 #endif
 
-/* The fixed-point sums S = 2^16 P of target t of group gi, per axis: from the stored terms, or (lazy plans)
- * from the rule evaluated here, which cannot fail. Weights are bounded by 2^17 and stencils by IP_MAX_TERMS
- * terms, so the int64 sums of int32 values stay below 2^54. */
+/* The stencil of target t of group gi (of this kind): the stored terms, or (lazy plans) the rule evaluated into
+ * buf, which cannot fail. Returns the term count; *terms points at them. */
+IP_INLINE int target_terms(const ip_State *st, const lift_Level *lv, int gi, int kind, uint32_t t, ip_Term *buf,
+                           const ip_Term **terms) {
+  const ip_Group *g = &st->g[gi];
+  if (!st->lazy) {
+    *terms = g->term + g->start[t - g->first];
+    return (int)(g->start[t - g->first + 1] - g->start[t - g->first]);
+  }
+  *terms = buf;
+  const int n = rule_terms(buf, lv, &st->zc, t - g->first, kind);
+  return n > 0 ? n : 0;
+}
+
+/* The fixed-point sums S = 2^16 P of target t of group gi, per axis. Weights are bounded by 2^17 and stencils by
+ * IP_MAX_TERMS terms, so the int64 sums of int32 values stay below 2^54. */
 IP_INLINE void stencil_sums(const ip_State *st, const lift_Level *lv, int gi, int kind, uint32_t t,
                             const int32_t *xyz, int64_t s[3]) {
-  const ip_Group *g = &st->g[gi];
   ip_Term buf[IP_MAX_TERMS];
-  const ip_Term *k = buf;
-  int n;
-  if (st->lazy) {
-    n = rule_terms(buf, lv, &st->zc, t - g->first, kind);
-    n = n > 0 ? n : 0;
-  } else {
-    k = g->term + g->start[t - g->first];
-    n = (int)(g->start[t - g->first + 1] - g->start[t - g->first]);
-  }
+  const ip_Term *k;
+  const int n = target_terms(st, lv, gi, kind, t, buf, &k);
   int64_t s0 = 0, s1 = 0, s2 = 0;
   for (int i = 0; i < n; i++) {
     const int32_t *x = xyz + 3 * (size_t)k[i].src;
@@ -565,17 +570,9 @@ static void ip_refineZero(const void *state, const lift_Level *lv, double *pos) 
   const ip_State *st = state;
   for (int gi = 0; gi < st->groups; gi++)
     for (uint32_t t = st->g[gi].first; t < st->g[gi].end; t++) {
-      const ip_Group *g = &st->g[gi];
       ip_Term buf[IP_MAX_TERMS];
-      const ip_Term *k = buf;
-      int n;
-      if (st->lazy) {
-        n = rule_terms(buf, lv, &st->zc, t - g->first, group_kind(st, gi));
-        n = n > 0 ? n : 0;
-      } else {
-        k = g->term + g->start[t - g->first];
-        n = (int)(g->start[t - g->first + 1] - g->start[t - g->first]);
-      }
+      const ip_Term *k;
+      const int n = target_terms(st, lv, gi, group_kind(st, gi), t, buf, &k);
       for (int c = 0; c < 3; c++) {
         double s = 0;
         for (int i = 0; i < n; i++) s += (double)k[i].w * pos[3 * (size_t)k[i].src + c];

@@ -39,6 +39,15 @@ bool insideBase(const std::string &path, const std::string &base) {
   return r.compare(0, base.size() + 1, base + "/") == 0 && stat(r.c_str(), &st) == 0 && S_ISREG(st.st_mode) &&
          st.st_size <= (1 << 30);
 }
+// The rest of f into out, stopping once it holds more than `limit` bytes (the caller refuses that); false on a
+// read error.
+bool readRest(FILE *f, std::vector<unsigned char> *out, size_t limit) {
+  unsigned char tmp[65536];
+  size_t n;
+  out->clear();
+  while (out->size() <= limit && (n = fread(tmp, 1, sizeof tmp, f)) > 0) out->insert(out->end(), tmp, tmp + n);
+  return !ferror(f);
+}
 bool fsExists(const std::string &path, void *user) { return insideBase(path, *static_cast<std::string *>(user)); }
 std::string fsExpand(const std::string &path, void *) { return path; }
 bool fsRead(std::vector<unsigned char> *out, std::string *err, const std::string &path, void *user) {
@@ -48,11 +57,7 @@ bool fsRead(std::vector<unsigned char> *out, std::string *err, const std::string
   }
   FILE *f = fopen(path.c_str(), "rb");
   if (!f) return false;
-  unsigned char tmp[65536];
-  size_t n;
-  out->clear();
-  while ((n = fread(tmp, 1, sizeof tmp, f)) > 0 && out->size() <= (1u << 30)) out->insert(out->end(), tmp, tmp + n);
-  const bool ok = !ferror(f) && out->size() <= (1u << 30);
+  const bool ok = readRest(f, out, 1u << 30) && out->size() <= (1u << 30);
   fclose(f);
   return ok;
 }
@@ -258,13 +263,7 @@ extern "C" int mesh_readGltf(mesh_Mesh *m, const char *path, mesh_Err *err) {
   FILE *f = fopen(path, "rb");
   if (!f) return mesh_fail(err, MESH_ERR_IO, "cannot open %s: %s", path, strerror(errno));
   std::vector<unsigned char> buf;
-  unsigned char tmp[65536];
-  size_t got;
-  while ((got = fread(tmp, 1, sizeof tmp, f)) > 0) {
-    if (buf.size() > 0x7fffffffu) break; // readBytes refuses it
-    buf.insert(buf.end(), tmp, tmp + got);
-  }
-  const bool bad = ferror(f) != 0;
+  const bool bad = !readRest(f, &buf, 0x7fffffffu); // readBytes refuses anything longer
   fclose(f);
   if (bad) return mesh_fail(err, MESH_ERR_IO, "cannot read %s", path);
   const std::string p = path;
