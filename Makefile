@@ -1,5 +1,5 @@
 # sublift -- plain Makefile, no configure step.
-#   make               library + CLI (libc and libm only; zlib if present, for .inr.gz)
+#   make               library + CLI (libc, libm and pthreads; zlib if present, for .inr.gz)
 #   make demo          the main job: remesh two-blobs, encode, decode, verify, print sizes
 #   make test          build and run every test; ends with "N passed, N failed"
 #   make sanitize      the tests under ASan + UBSan
@@ -13,9 +13,9 @@ CXX     ?= c++
 
 WARN    := -Wall -Wextra -Wshadow -Wcast-qual -Wstrict-prototypes -Wvla -Wno-unused-parameter
 INC     := -Icodec -Ientropy -Ilift -Imesh -Iremesh -Inet
-CFLAGS  := -std=c11 -g $(WARN) -ffp-contract=off $(INC) $(EXTRA_CFLAGS)
-CXXFLAGS:= -std=c++17 -g -Wall -Wextra -ffp-contract=off $(INC) $(EXTRA_CFLAGS)
-LDLIBS  := -lm
+CFLAGS  := -std=c11 -g -pthread $(WARN) -ffp-contract=off $(INC) $(EXTRA_CFLAGS)
+CXXFLAGS:= -std=c++17 -g -pthread -Wall -Wextra -ffp-contract=off $(INC) $(EXTRA_CFLAGS)
+LDLIBS  := -lm -pthread
 
 ifeq ($(config),release)
   CFLAGS   += -O2

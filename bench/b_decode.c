@@ -4,7 +4,8 @@
  * (917 k vertices). LARGE=1 adds two-blobs quad at 9 levels (3.7 M) and tri at 8 levels. Every stream is
  * decoded once and compared with its input (every coordinate and every face, as sets: the decoder returns
  * the hierarchy's vertex order) before it is timed.
- * Usage: b_decode [-n RUNS] [-t SECONDS] [FILE.slift ...]   (with files: time those streams only).
+ * Usage: b_decode [-n RUNS] [-t SECONDS] [-j THREADS] [FILE.slift ...]   (with files: time those streams only;
+ * -j: sl_dParams.threads, default 0 = the library's default).
  * Markdown on stdout; exit status 1 if a stream fails to decode or differs from its input. */
 #include "bench_util.h" /* first: it sets _GNU_SOURCE */
 
@@ -14,20 +15,24 @@
 typedef struct {
   const unsigned char *src;
   size_t n;
+  int threads;
 } bd_Job;
 
 static int bd_decode(void *ctx) {
   const bd_Job *j = (const bd_Job *)ctx;
   sl_Mesh out;
-  int rc = sl_decompress(&out, j->src, j->n, NULL);
+  sl_dParams dp;
+  sl_defaultDParams(&dp);
+  dp.threads = j->threads;
+  int rc = sl_decompress(&out, j->src, j->n, &dp);
   sl_freeMesh(&out);
   return rc < 0;
 }
 
 /* Timed runs: fewer on big meshes so the whole bench stays within a minute or two. */
 static void bd_row(const char *mesh, const char *topo, int levels, uint32_t nv, const char *scheme,
-                   const unsigned char *src, size_t n, int runs, double budget) {
-  bd_Job j = {src, n};
+                   const unsigned char *src, size_t n, int runs, double budget, int threads) {
+  bd_Job j = {src, n, threads};
   double ms = bn_bestMs(bd_decode, &j, nv > 100000 ? (runs < 3 ? runs : 3) : runs, budget);
   printf("| %-10s | %-4s | %2d | %9u | %-11s | %9zu | %9.2f | %7.2f |\n", mesh, topo, levels, nv, scheme, n, ms,
          ms > 0 ? nv / (ms * 1e3) : 0.0);
@@ -73,7 +78,7 @@ static int bd_same(const sl_Mesh *a, const mesh_Mesh *m, const int32_t *ref, int
   return same;
 }
 
-static int bd_mesh(const char *preset, lift_Topology topo, int levels, int runs, double budget) {
+static int bd_mesh(const char *preset, lift_Topology topo, int levels, int runs, double budget, int threads) {
   static const char *const topoName[] = {"?", "quad", "tri", "dual"};
   static const int quad[] = {SL_SCHEME_LINEAR, SL_SCHEME_CUBIC, SL_SCHEME_QUINTIC, SL_SCHEME_CATMULL_CLARK,
                              SL_SCHEME_INTERP_QUAD, SL_SCHEME_AUTO, -1};
@@ -117,7 +122,7 @@ static int bd_mesh(const char *preset, lift_Topology topo, int levels, int runs,
       bad = 1;
     } else {
       sl_freeMesh(&out);
-      bd_row(preset, topoName[topo], levels, m.nv, sl_schemeName(schemes[i]), dst, n, runs, budget);
+      bd_row(preset, topoName[topo], levels, m.nv, sl_schemeName(schemes[i]), dst, n, runs, budget, threads);
     }
     free(dst);
   }
@@ -126,7 +131,7 @@ static int bd_mesh(const char *preset, lift_Topology topo, int levels, int runs,
   return bad;
 }
 
-static int bd_file(const char *path, int runs, double budget) {
+static int bd_file(const char *path, int runs, double budget, int threads) {
   FILE *f = fopen(path, "rb");
   long size = -1;
   if (f && fseek(f, 0, SEEK_END) == 0) size = ftell(f);
@@ -142,7 +147,7 @@ static int bd_file(const char *path, int runs, double budget) {
   }
   static const char *const topoName[] = {"?", "quad", "tri", "dual"};
   const char *name = strrchr(path, '/') ? strrchr(path, '/') + 1 : path;
-  bd_Job j = {buf, (size_t)size};
+  bd_Job j = {buf, (size_t)size, threads};
   if (bd_decode(&j)) {
     fprintf(stderr, "b_decode: %s: decoding failed\n", path);
     free(buf);
@@ -150,39 +155,41 @@ static int bd_file(const char *path, int runs, double budget) {
   }
   int L = (int)fi.levels;
   bd_row(name, topoName[fi.topology], L, fi.vertexCount[L], L ? sl_schemeName(fi.scheme[L - 1]) : "-", buf,
-         (size_t)size, runs, budget);
+         (size_t)size, runs, budget, threads);
   free(buf);
   return 0;
 }
 
 int main(int argc, char **argv) {
-  int runs = 20, i = 1;
+  int runs = 20, i = 1, threads = 0;
   double budget = 0.5;
   for (; i < argc && argv[i][0] == '-'; i++) {
     if (!strcmp(argv[i], "-n") && i + 1 < argc) runs = atoi(argv[++i]) > 0 ? atoi(argv[i]) : 1;
     else if (!strcmp(argv[i], "-t") && i + 1 < argc) budget = atof(argv[++i]);
+    else if (!strcmp(argv[i], "-j") && i + 1 < argc) threads = atoi(argv[++i]) > 0 ? atoi(argv[i]) : 0;
     else {
-      fprintf(stderr, "usage: b_decode [-n RUNS] [-t SECONDS] [FILE.slift ...]\n");
+      fprintf(stderr, "usage: b_decode [-n RUNS] [-t SECONDS] [-j THREADS] [FILE.slift ...]\n");
       return 2;
     }
   }
   const char *large = getenv("LARGE");
-  printf("### Decoder throughput (sl_decompress, best of up to %d runs within %.1f s, 3 above 100k vertices)\n\n"
+  printf("### Decoder throughput (sl_decompress, best of up to %d runs within %.1f s, 3 above 100k vertices; "
+         "threads %s)\n\n"
          "| mesh | topo | L | vertices | scheme | bytes | decode ms | M vert/s |\n"
-         "|---|---|---|---|---|---|---|---|\n", runs, budget);
+         "|---|---|---|---|---|---|---|---|\n", runs, budget, threads == 0 ? "default" : threads == 1 ? "1" : "2");
   int bad = 0;
   if (i < argc) {
-    for (; i < argc; i++) bad |= bd_file(argv[i], runs, budget);
+    for (; i < argc; i++) bad |= bd_file(argv[i], runs, budget, threads);
     return bad;
   }
   static const lift_Topology topos[] = {LIFT_TOPO_QUAD, LIFT_TOPO_TRI, LIFT_TOPO_DUAL};
   static const char *const presets[] = {"two-blobs", "five-blobs"};
   for (int p = 0; p < 2; p++)
-    for (int t = 0; t < 3; t++) bad |= bd_mesh(presets[p], topos[t], 5, runs, budget);
-  bad |= bd_mesh("two-blobs", LIFT_TOPO_QUAD, 8, runs, budget);
+    for (int t = 0; t < 3; t++) bad |= bd_mesh(presets[p], topos[t], 5, runs, budget, threads);
+  bad |= bd_mesh("two-blobs", LIFT_TOPO_QUAD, 8, runs, budget, threads);
   if (large && !strcmp(large, "1")) {
-    bad |= bd_mesh("two-blobs", LIFT_TOPO_TRI, 8, runs, budget);
-    bad |= bd_mesh("two-blobs", LIFT_TOPO_QUAD, 9, runs, budget);
+    bad |= bd_mesh("two-blobs", LIFT_TOPO_TRI, 8, runs, budget, threads);
+    bad |= bd_mesh("two-blobs", LIFT_TOPO_QUAD, 9, runs, budget, threads);
   }
   return bad;
 }

@@ -411,12 +411,16 @@ bool readFile(const char *path, std::vector<char> *out) {
 struct SlJob {
   const void *src;
   size_t size;
+  int threads; // sl_dParams.threads: 0 the library's default, 1 one thread
 };
 
 int slDecodeOnce(void *ctx) {
   const SlJob *j = static_cast<const SlJob *>(ctx);
   sl_Mesh out;
-  const int rc = sl_decompress(&out, j->src, j->size, nullptr);
+  sl_dParams dp;
+  sl_defaultDParams(&dp);
+  dp.threads = j->threads;
+  const int rc = sl_decompress(&out, j->src, j->size, &dp);
   sl_freeMesh(&out);
   return rc < 0;
 }
@@ -438,13 +442,14 @@ std::string verifySublift(const SlJob &j, const bn_Mesh &m, const Reference &ref
 }
 
 // The smallest verified Draco encoding over the requested levels and both modes ("Draco best", as report.py
-// picks it), then its decoder and sl_decompress of `slift` timed alternately (bn_pairedBestMs). Prints a
-// paired-draco and a paired-sublift row.
+// picks it), then its decoder and sl_decompress of `slift` timed alternately (bn_pairedBestMs), twice: with the
+// library's default threads (paired-draco, paired-sublift rows) and with one thread (paired-draco-1t,
+// paired-sublift-1t).
 int benchPaired(const char *name, const bn_Mesh &m, const Opts &o, const char *slift) {
   std::vector<char> sl;
   if (!readFile(slift, &sl)) return 1;
   const Reference ref = makeReference(m);
-  SlJob sj = {sl.data(), sl.size()};
+  SlJob sj = {sl.data(), sl.size(), 0}, sj1 = {sl.data(), sl.size(), 1};
   const std::string slWhy = verifySublift(sj, m, ref);
   if (!slWhy.empty()) fprintf(stderr, "bx_draco: %s: %s does not reproduce the mesh: %s\n", name, slift, slWhy.c_str());
   std::unique_ptr<draco::Mesh> dm[2];
@@ -470,15 +475,21 @@ int benchPaired(const char *name, const bn_Mesh &m, const Opts &o, const char *s
   if (bestMode < 0) { fprintf(stderr, "bx_draco: %s: no lossless Draco encoding to pair with\n", name); return 1; }
   best.data = best.out.data();
   best.size = best.out.size();
-  double dMs = -1, sMs = -1;
-  if (slWhy.empty() && bn_pairedBestMs(decodeOnce, &best, slDecodeOnce, &sj, o.runs, o.budget, &dMs, &sMs)) dMs = sMs = -1;
   const char *scheme = bestMode ? "edgebreaker-poly" : "edgebreaker";
-  printf("paired-draco,%s,%u,%u,%s,%d,%zu,,%.3f,,,1\n", name, m.nv, m.nf, scheme, bestLevel, best.size, dMs);
-  // verified says whether the stream reproduced the mesh; a failed timing shows as a negative time
-  printf("paired-sublift,%s,%u,%u,stream,,%zu,,%.3f,,,%d\n", name, m.nv, m.nf, sl.size(), sMs, slWhy.empty());
-  fflush(stdout);
-  if (dMs < 0 && slWhy.empty()) fprintf(stderr, "bx_draco: %s: the paired timing failed\n", name);
-  return slWhy.empty() && sMs >= 0 ? 0 : 1;
+  int bad = !slWhy.empty();
+  for (int t = 0; t < 2; t++) {
+    double dMs = -1, sMs = -1;
+    if (slWhy.empty() && bn_pairedBestMs(decodeOnce, &best, slDecodeOnce, t ? &sj1 : &sj, o.runs, o.budget, &dMs, &sMs))
+      dMs = sMs = -1;
+    const char *suffix = t ? "-1t" : "";
+    printf("paired-draco%s,%s,%u,%u,%s,%d,%zu,,%.3f,,,1\n", suffix, name, m.nv, m.nf, scheme, bestLevel, best.size, dMs);
+    // verified says whether the stream reproduced the mesh; a failed timing shows as a negative time
+    printf("paired-sublift%s,%s,%u,%u,stream,,%zu,,%.3f,,,%d\n", suffix, name, m.nv, m.nf, sl.size(), sMs, slWhy.empty());
+    fflush(stdout);
+    if (dMs < 0 && slWhy.empty()) fprintf(stderr, "bx_draco: %s: the paired timing failed\n", name);
+    bad |= sMs < 0;
+  }
+  return bad;
 }
 
 // Decodes a .drc written by draco_encoder and checks it against the triangulated mesh.

@@ -46,7 +46,8 @@ def best(rows, key=lambda r: r["bytes"]):
 
 def label(r):
     if r["codec"].startswith("paired-"):
-        return "%s (paired)" % ("Draco -cl %s" % r["level"] if r["codec"] == "paired-draco" else "sublift stream")
+        return "%s (paired%s)" % ("Draco -cl %s" % r["level"] if r["codec"].startswith("paired-draco") else "sublift stream",
+                                  ", 1 thread" if r["codec"].endswith("-1t") else "")
     if r["codec"] == "draco":
         return "Draco %s -cl %d" % ("polygons" if r["scheme"].endswith("poly") else "triangles", r["level"])
     return "sublift %s" % r["scheme"]
@@ -184,6 +185,8 @@ def main():
             "sub": best([r for r in mr if r["codec"] == "sublift"]),
             "pd": best([r for r in mr if r["codec"] == "paired-draco" and r["dec_ms"] and r["dec_ms"] > 0]),
             "ps": best([r for r in mr if r["codec"] == "paired-sublift" and r["dec_ms"] and r["dec_ms"] > 0]),
+            "pd1": best([r for r in mr if r["codec"] == "paired-draco-1t" and r["dec_ms"] and r["dec_ms"] > 0]),
+            "ps1": best([r for r in mr if r["codec"] == "paired-sublift-1t" and r["dec_ms"] and r["dec_ms"] > 0]),
             "bad": [r for r in mr if r["verified"] != 1],
         }
         per_mesh[m] = g
@@ -221,14 +224,16 @@ def main():
           "preserved via the added_edges attribute). Ratio = sublift bytes / Draco best bytes (< 1: sublift is "
           "smaller). Decode speed = Draco best decode time / this decode time (> 1: faster than Draco); in the "
           "summary, **paired** = the same ratio with Draco best and the stream `sublift encode` writes by default "
-          "decoded alternately in one process (bx_draco --pair), so both best times come from the same minutes. "
+          "decoded alternately in one process (bx_draco --pair), so both best times come from the same minutes; "
+          "sublift with its default threads (a second thread builds Loop levels' weights when more than one CPU is "
+          "online), and again on one thread (**paired, 1 thread**; Draco's decoder has one). "
           "Times: best of N after a warm-up, in process; peak memory = growth of peak RSS during one call "
           "(forked child). raw / gzip / xz: the binary int32 PLY file, `gzip -9`, `xz -9`.", ""]
     if notes:
         L += ["Notes from this run:", ""] + ["- " + n for n in notes] + [""]
     L += ["## Summary: best sublift scheme against Draco best", ""]
-    L += ["| mesh | V | F | sublift best | bytes | bits/V | Draco best | bytes | bits/V | ratio | dec ms sublift | dec ms Draco | decode speed | paired: dec ms sublift / Draco | decode speed, paired | draco_encoder -cl 10 |",
-          "|---|---:|---:|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    L += ["| mesh | V | F | sublift best | bytes | bits/V | Draco best | bytes | bits/V | ratio | dec ms sublift | dec ms Draco | decode speed | paired: dec ms sublift / Draco | decode speed, paired | paired, 1 thread | draco_encoder -cl 10 |",
+          "|---|---:|---:|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for m in meshes:
         g, mt = per_mesh[m], meta[m]
         s, d = g["sub"], g["dbest"]
@@ -237,20 +242,25 @@ def main():
             cli += " (NOT lossless)"
         pd, ps = g["pd"], g["ps"]
         paired = pd["dec_ms"] / ps["dec_ms"] if pd and ps else None
-        L.append("| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
+        paired1 = g["pd1"]["dec_ms"] / g["ps1"]["dec_ms"] if g["pd1"] and g["ps1"] else None
+        L.append("| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
             m, g["V"], g["F"], s["scheme"] if s else "—", s["bytes"] if s else "", fmt(derived(s, m, d, g["dtimed"])["bpv"], "%.2f") if s else "",
             label(d) if d else "—", d["bytes"] if d else "", fmt(derived(d, m, d)["bpv"], "%.2f") if d else "",
             fmt(derived(s, m, d, g["dtimed"])["ratio"], "%.3f") if s and d else "", fmt(s["dec_ms"], "%.2f") if s else "",
             fmt(g["dtimed"]["dec_ms"], "%.2f") if g["dtimed"] else "", fmt(derived(s, m, d, g["dtimed"])["speed"], "%.2f×") if s and d else "",
-            "%.2f / %.2f" % (ps["dec_ms"], pd["dec_ms"]) if paired else "", fmt(paired, "%.2f×"), cli))
+            "%.2f / %.2f" % (ps["dec_ms"], pd["dec_ms"]) if paired else "", fmt(paired, "%.2f×"), fmt(paired1, "%.2f×"), cli))
     cmp = [derived(per_mesh[m]["sub"], m, per_mesh[m]["dbest"], per_mesh[m]["dtimed"]) for m in meshes
            if per_mesh[m]["sub"] and per_mesh[m]["dbest"]]
     smaller = sum(1 for d in cmp if d["ratio"] is not None and d["ratio"] < 1)
     faster = sum(1 for d in cmp if d["speed"] is not None and d["speed"] > 1)
     pairs = [per_mesh[m]["pd"]["dec_ms"] / per_mesh[m]["ps"]["dec_ms"] for m in meshes if per_mesh[m]["pd"] and per_mesh[m]["ps"]]
+    pairs1 = [per_mesh[m]["pd1"]["dec_ms"] / per_mesh[m]["ps1"]["dec_ms"] for m in meshes
+              if per_mesh[m]["pd1"] and per_mesh[m]["ps1"]]
     L += ["", "sublift (best scheme) is smaller than Draco best on %d of %d meshes and decodes faster on %d of %d "
-          "(paired: %d of %d). Meshes without a sublift row: no scheme applied or none reproduced the mesh (see below)."
-          % (smaller, len(cmp), faster, len(cmp), sum(1 for x in pairs if x > 1), len(pairs))]
+          "(paired: %d of %d; paired, 1 thread: %d of %d). Meshes without a sublift row: no scheme applied or none "
+          "reproduced the mesh (see below)."
+          % (smaller, len(cmp), faster, len(cmp), sum(1 for x in pairs if x > 1), len(pairs),
+             sum(1 for x in pairs1 if x > 1), len(pairs1))]
     L += ["", "## All schemes", ""]
     L += ["| mesh | V | F | codec / scheme | bytes | bits/V | ratio | enc ms | dec ms | dec M vert/s | peak MiB enc / dec | decode speed | raw | gzip | xz |",
           "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]

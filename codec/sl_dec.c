@@ -1,9 +1,12 @@
 /* sl_dec.c -- the decoder: frame header, progressive level-by-level decoding, one-shot decoding.
  * Every count is checked before it sizes an allocation; every block is CRC-checked before it is
  * decoded; the range decoder never reads outside its block. docs/FORMAT.md is the specification. */
+#define _POSIX_C_SOURCE 200809L /* pthreads, sysconf */
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 #include "sl_internal.h"
 
 /* Coefficients beyond this cannot come from a valid encoder (inputs are within 2^24); rejecting them
@@ -29,7 +32,91 @@ struct sl_DCtx_s {
   int decoded;           /* levels fully decoded so far (0 = none, 1 = base, ...)               */
   uint32_t *vertSlot, *faceSlot;
   uint8_t *faceRot;
+  struct dec_Finisher *fin; /* the thread finishing the plan's deferred steps, or NULL              */
 };
+
+/* ---- the plan's deferred steps ---------------------------------------------------------------------
+ * The plan is created deferred (lift_planCreateDeferred): Loop's update weights, most of a Loop plan's
+ * set-up, are only needed to synthesize their level. With a second thread, that thread builds them, coarse
+ * level first, while this one decodes; a level's synthesis that finds its step unfinished joins in
+ * (lift_planFinish shares a step's work between its callers). With one thread, each step is built just before
+ * its synthesis. The tables, hence the output, are the same either way. */
+typedef struct dec_Finisher {
+  pthread_t thread;
+  pthread_mutex_t mu;
+  pthread_cond_t cv;       /* broadcast after each step the thread has worked on                  */
+  lift_Plan *plan;
+  int levels;
+  int stop;                /* sl_freeDCtx: start no further step (under mu)                        */
+} dec_Finisher;
+
+static void *finisher_main(void *arg) {
+  dec_Finisher *f = arg;
+  for (int k = 0; k < f->levels; k++) {
+    pthread_mutex_lock(&f->mu);
+    int stop = f->stop;
+    pthread_mutex_unlock(&f->mu);
+    if (stop) break;
+    (void)lift_planFinish(f->plan, k); /* the decoding thread sees the result through lift_planStatus */
+    pthread_mutex_lock(&f->mu);
+    pthread_cond_broadcast(&f->cv);
+    pthread_mutex_unlock(&f->mu);
+  }
+  return NULL;
+}
+
+static int want_thread(const sl_dParams *dp) {
+  if (dp->threads == 1) return 0;
+  if (dp->threads > 1) return 1;
+  return sysconf(_SC_NPROCESSORS_ONLN) > 1;
+}
+
+/* Start the thread if a step is unfinished and a thread is wanted (if it cannot start, need_step does the work
+ * on this thread). */
+static void start_finisher(sl_DCtx *d) {
+  int L = d->h.levels, pending = 0;
+  for (int k = 0; k < L; k++) pending |= lift_planStatus(d->plan, k) == LIFT_BUSY;
+  if (!pending || !want_thread(&d->dp)) return;
+  dec_Finisher *f = calloc(1, sizeof *f);
+  if (!f) return;
+  f->plan = d->plan;
+  f->levels = L;
+  if (pthread_mutex_init(&f->mu, NULL) != 0) { free(f); return; }
+  if (pthread_cond_init(&f->cv, NULL) != 0) { pthread_mutex_destroy(&f->mu); free(f); return; }
+  if (pthread_create(&f->thread, NULL, finisher_main, f) != 0) {
+    pthread_cond_destroy(&f->cv);
+    pthread_mutex_destroy(&f->mu);
+    free(f);
+    return;
+  }
+  d->fin = f;
+}
+
+static void stop_finisher(sl_DCtx *d) {
+  dec_Finisher *f = d->fin;
+  if (!f) return;
+  pthread_mutex_lock(&f->mu);
+  f->stop = 1;
+  pthread_mutex_unlock(&f->mu);
+  pthread_join(f->thread, NULL);
+  pthread_cond_destroy(&f->cv);
+  pthread_mutex_destroy(&f->mu);
+  free(f);
+  d->fin = NULL;
+}
+
+/* Step k's tables, before its synthesis: SL_OK, SL_ERR_MEMORY, or SL_ERR_CORRUPT (a hierarchy whose weights
+ * cannot be built; lift_planCreate would have refused it). */
+static int need_step(sl_DCtx *d, int k) {
+  int rc = lift_planFinish(d->plan, k);
+  if (rc == LIFT_BUSY && d->fin) { /* the other thread holds the rest of the step: it broadcasts when done */
+    dec_Finisher *f = d->fin;
+    pthread_mutex_lock(&f->mu);
+    while ((rc = lift_planStatus(d->plan, k)) == LIFT_BUSY) pthread_cond_wait(&f->cv, &f->mu);
+    pthread_mutex_unlock(&f->mu);
+  }
+  return rc == LIFT_OK ? SL_OK : rc == LIFT_ERR_MEMORY ? SL_ERR_MEMORY : SL_ERR_CORRUPT;
+}
 
 /* ---- header ---------------------------------------------------------------------------------------- */
 static int parse_header(sl_frameInfo *fi, const uint8_t *p, size_t n, uint64_t maxVertices) {
@@ -116,6 +203,7 @@ sl_DCtx *sl_createDCtx(const sl_dParams *dp) {
 
 void sl_freeDCtx(sl_DCtx *d) {
   if (!d) return;
+  stop_finisher(d); /* before the plan and hierarchy it reads go */
   free(d->buf);
   mesh_freeHier(&d->h);
   lift_planFree(d->plan);
@@ -208,8 +296,9 @@ static int build_hierarchy(sl_DCtx *d, uint32_t nv, uint32_t nf, const uint32_t 
   }
   lift_Scheme sc[SL_MAX_LEVELS];
   for (int k = 0; k < L; k++) sc[k] = (lift_Scheme)fi->scheme[k];
-  int pr = L ? lift_planCreate(&d->plan, d->h.lev, L, sc) : LIFT_OK;
+  int pr = L ? lift_planCreateDeferred(&d->plan, d->h.lev, L, sc) : LIFT_OK;
   if (pr != LIFT_OK) return pr == LIFT_ERR_MEMORY ? SL_ERR_MEMORY : SL_ERR_CORRUPT;
+  if (L) start_finisher(d);
   return SL_OK;
 }
 
@@ -553,6 +642,8 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
     sl_freeFrac(&fr);
     if (rc != SL_OK) return rc;
   }
+  int rc = need_step(d, j - 1);
+  if (rc != SL_OK) return rc;
   memcpy(d->xyz + 3 * (size_t)first, dst, count * sizeof *dst);
   lift_synthesizeStep(d->plan, j - 1, d->xyz);
   return SL_OK;

@@ -125,6 +125,10 @@ typedef struct {
                                Decoding needs about 200 bytes per finest-level vertex, so this also
                                bounds what a hostile stream can make the decoder allocate: lower it
                                for untrusted input when the meshes you expect are smaller.         */
+  int threads;              /* at most this many threads: 0 (default) = 2 when more than one CPU is
+                               online, else 1; 1 = only the calling thread. A second thread builds
+                               the Loop levels' update weights while the caller decodes (the only
+                               work this version runs beside the decoding). Output is identical. */
 } sl_dParams;
 void sl_defaultDParams(sl_dParams *p);
 

@@ -84,7 +84,8 @@ typedef enum {
   LIFT_SCHEME_COUNT = 10
 } lift_Scheme;
 
-enum { LIFT_OK = 0, LIFT_ERR_PARAM = -1, LIFT_ERR_MEMORY = -2, LIFT_ERR_RANGE = -3, LIFT_ERR_TOPOLOGY = -4 };
+enum { LIFT_OK = 0, LIFT_ERR_PARAM = -1, LIFT_ERR_MEMORY = -2, LIFT_ERR_RANGE = -3, LIFT_ERR_TOPOLOGY = -4,
+       LIFT_BUSY = 1 /* lift_planFinish: another thread is completing the step */ };
 
 /* Supported input coordinate range: |x| <= LIFT_MAX_COORD. Larger input is rejected (LIFT_ERR_RANGE)
  * so that no intermediate overflows int32 storage or int64 accumulators. */
@@ -98,7 +99,7 @@ int lift_schemeTopology(lift_Scheme s);          /* LIFT_TOPO_* the scheme runs 
  * rule fits: they evaluate each one where it is used, which gives the same weights and costs less than
  * streaming a stored table.) schemes[k] is the scheme of step k (level k -> k+1), so
  * each level may use its own scheme of the hierarchy's topology. Plans are immutable after creation
- * and may be shared by threads. */
+ * (and, for deferred plans, after lift_planFinish of every step) and may be shared by threads. */
 typedef struct lift_Plan lift_Plan;
 /* lev[0..levels) is copied shallowly: the arrays it points to (the mesh_Hier) must outlive the plan.
  * Fails with LIFT_ERR_PARAM (unknown/unimplemented scheme), LIFT_ERR_TOPOLOGY (scheme/topology mismatch,
@@ -106,6 +107,19 @@ typedef struct lift_Plan lift_Plan;
  * range), LIFT_ERR_MEMORY. */
 int  lift_planCreate(lift_Plan **plan, const lift_Level *lev, int levels, const lift_Scheme *schemes);
 void lift_planFree(lift_Plan *plan); /* accepts NULL */
+/* For decoders: like lift_planCreate, but the expensive tables of some steps (Loop's update weights, most of a
+ * Loop plan's set-up) are left for lift_planFinish. Scales, previews, lift_refineZero and predictions work at
+ * once; lift_analyzeStep and lift_synthesizeStep of step k need lift_planStatus(plan, k) == LIFT_OK first
+ * (before that, analysis returns LIFT_ERR_PARAM and synthesis does nothing). The tables are lift_planCreate's.
+ * lift_planFinish(plan, k) builds step k's tables and returns LIFT_OK, or the error lift_planCreate would have
+ * returned (LIFT_ERR_RANGE, LIFT_ERR_TOPOLOGY, LIFT_ERR_MEMORY); once a step is complete it returns that
+ * result again at once. Threads may call it at the same time, for the same step or others: callers of one
+ * step share its work, one of them completes it, and the others return LIFT_BUSY when their share is done
+ * (then wait until lift_planStatus is no longer LIFT_BUSY), or LIFT_ERR_MEMORY if they could take no share.
+ * No thread may transform with a step while it is being finished. */
+int  lift_planCreateDeferred(lift_Plan **plan, const lift_Level *lev, int levels, const lift_Scheme *schemes);
+int  lift_planFinish(lift_Plan *plan, int k);
+int  lift_planStatus(const lift_Plan *plan, int k); /* LIFT_OK, LIFT_BUSY (not complete) or finish's error */
 
 /* One step in place over the first lev[k].nFine slots of xyz (interleaved xyz, int32):
  * analysis turns level k+1 positions into level k scaling values (slots < nv) + details (the rest);

@@ -329,4 +329,4 @@ static void ad_refineZero(const void *state, const lift_Level *lv, double *pos) 
 }
 
 const lift_SchemeOps lift_opsInterpDual = {LIFT_INTERP_DUAL, LIFT_TOPO_DUAL, "interp-dual", ad_prepare,
-                                           ad_free, ad_fwd, ad_inv, ad_refineZero, ad_predictRange, ad_invPredicted};
+                                           ad_free, ad_fwd, ad_inv, ad_refineZero, ad_predictRange, ad_invPredicted, NULL};

@@ -189,7 +189,7 @@ static void bs_free(void *state) { (void)state; }
   static int NAME##Fwd(const void *st, const lift_Level *lv, int32_t *xyz) { return bs_fwd(&SCHEME, lv, xyz); } \
   static void NAME##Inv(const void *st, const lift_Level *lv, int32_t *xyz) { bs_inv(&SCHEME, lv, xyz); }       \
   static void NAME##Zero(const void *st, const lift_Level *lv, double *pos) { bs_refineZero(&SCHEME, lv, pos); } \
-  const lift_SchemeOps lift_ops##NAME = {ID, LIFT_TOPO_QUAD, LABEL, NAME##Prep, bs_free, NAME##Fwd, NAME##Inv, NAME##Zero, NULL, NULL};
+  const lift_SchemeOps lift_ops##NAME = {ID, LIFT_TOPO_QUAD, LABEL, NAME##Prep, bs_free, NAME##Fwd, NAME##Inv, NAME##Zero, NULL, NULL, NULL};
 
 BS_OPS(Linear, LIFT_LINEAR, "linear", k_linear, 1.0)
 BS_OPS(Cubic, LIFT_CUBIC, "cubic", k_cubic, 0.25)

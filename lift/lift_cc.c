@@ -598,5 +598,5 @@ static void cc_refineZero(const void *state, const lift_Level *lv, double *pos) 
 }
 
 const lift_SchemeOps lift_opsCatmullClark = {
-  LIFT_CATMULL_CLARK, LIFT_TOPO_QUAD, "catmull-clark", cc_prepare, cc_free, cc_fwd, cc_inv, cc_refineZero, NULL, NULL,
+  LIFT_CATMULL_CLARK, LIFT_TOPO_QUAD, "catmull-clark", cc_prepare, cc_free, cc_fwd, cc_inv, cc_refineZero, NULL, NULL, NULL,
 };

@@ -345,5 +345,5 @@ static void ds_refineZero(const void *state, const lift_Level *lv, double *pos) 
 }
 
 const lift_SchemeOps lift_opsDooSabin = {
-  LIFT_DOO_SABIN, LIFT_TOPO_DUAL, "doo-sabin", ds_prepare, ds_free, ds_fwd, ds_inv, ds_refineZero, NULL, NULL,
+  LIFT_DOO_SABIN, LIFT_TOPO_DUAL, "doo-sabin", ds_prepare, ds_free, ds_fwd, ds_inv, ds_refineZero, NULL, NULL, NULL,
 };

@@ -37,6 +37,13 @@ typedef struct {
   int (*predict)(const void *state, const lift_Level *lv, const int32_t *xyz, uint32_t from, uint32_t to,
                  int64_t *pred, int32_t *frac);
   void (*invPredicted)(const void *state, const lift_Level *lv, int32_t *xyz, const int64_t *pred);
+  /* Optional (else NULL): the expensive part of prepare, which only fwd and inv need, so that decoders can
+   * defer it (lift_planCreateDeferred, lift_planFinish). sigmaFine and sigmaCoarse are the scales prepare saw
+   * and left (sigmaFine NULL: all 1, the finest level). Several threads may call it at once on one state and
+   * share the work; the call that completes the step sets *complete and returns the step's result, the others
+   * return LIFT_OK (their share done) or LIFT_ERR_MEMORY (they could take no share). Writes only into state. */
+  int (*finish)(void *state, const lift_Level *lv, const double *sigmaFine, const double *sigmaCoarse,
+                int *complete);
 } lift_SchemeOps;
 
 /* Floor division for a positive divisor: the only division kernels may use on signed values. */

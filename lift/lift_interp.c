@@ -582,6 +582,6 @@ static void ip_refineZero(const void *state, const lift_Level *lv, double *pos) 
 }
 
 const lift_SchemeOps lift_opsInterpQuad = {LIFT_INTERP_QUAD, LIFT_TOPO_QUAD, "interp-quad", ip_prepareQuad,
-                                           ip_free, ip_fwd, ip_inv, ip_refineZero, ip_predict, ip_invPredicted};
+                                           ip_free, ip_fwd, ip_inv, ip_refineZero, ip_predict, ip_invPredicted, NULL};
 const lift_SchemeOps lift_opsInterpTri = {LIFT_INTERP_TRI, LIFT_TOPO_TRI, "interp-tri", ip_prepareTri,
-                                          ip_free, ip_fwd, ip_inv, ip_refineZero, ip_predict, ip_invPredicted};
+                                          ip_free, ip_fwd, ip_inv, ip_refineZero, ip_predict, ip_invPredicted, NULL};

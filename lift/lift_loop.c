@@ -8,9 +8,12 @@
  * weights q_j with its own shift s: term = floor(sum q_j x_j / 2^s + 1/2). Rows keep sum |q_j| < 2^30,
  * so with int32 values every accumulator stays below 2^61. */
 #include <math.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 #include "lift_impl.h"
+
+#define LP_CHUNK 256u /* edges per chunk of lp_finish */
 
 typedef struct {
   uint32_t *start;  /* rows + 1 */
@@ -22,9 +25,18 @@ typedef struct {
 typedef struct {
   uint32_t nv, ne;
   double *beta, *delta; /* per coarse vertex, for the float refinement */
+  /* lp_finish's shared input and output, until it has built a3 */
+  double *alpha, *nbrW; /* per coarse vertex: lp_phi's self and neighbour weights           */
+  uint8_t *reg;         /* per coarse vertex: interior, valence 6, all neighbours so          */
+  uint32_t *upV;        /* 4 per edge: the vertices its detail updates (LIFT_NONE: unused)    */
+  double *upW;          /* 4 per edge: their true-unit weights                                */
+  uint32_t chunks;      /* ceil(ne / LP_CHUNK)                                                */
+  _Atomic uint64_t span; /* chunks not yet taken: [low 32 bits, high 32 bits)                */
+  atomic_uint left;     /* chunks not yet completed                                           */
+  atomic_uint callers;
   lp_Rows a1;           /* nv rows: v from its update edges            */
   lp_Rows a2;           /* ne rows of 4 (slot 0 / weight 0 padding)    */
-  lp_Rows a3;           /* nv rows: v from the details it is updated by */
+  lp_Rows a3;           /* nv rows: v from the details it is updated by (lp_finish) */
 } lp_State;
 
 static double lp_alpha(uint32_t n) {
@@ -110,6 +122,11 @@ static void lp_free(void *state) {
   if (!st) return;
   free(st->beta);
   free(st->delta);
+  free(st->alpha);
+  free(st->nbrW);
+  free(st->reg);
+  free(st->upV);
+  free(st->upW);
   lp_rowsFree(&st->a1);
   lp_rowsFree(&st->a2);
   lp_rowsFree(&st->a3);
@@ -546,6 +563,8 @@ static void lp_gramFree(lp_Gram *g) {
 }
 
 /* ---- prepare --------------------------------------------------------------------------------------- */
+/* Scales, beta and delta, and the A1 and A2 rows: cheap, and all that previews and the coarser levels need.
+ * The update weights (A3), most of a Loop plan's set-up, follow in lp_finish. */
 static int lp_prepare(void **state, const lift_Level *lv, double *sigF, double *sigC) {
   *state = NULL;
   if (lv->topo != LIFT_TOPO_TRI || lv->nFine != lv->nv + lv->ne || !lv->edgeWings) return LIFT_ERR_TOPOLOGY;
@@ -556,21 +575,26 @@ static int lp_prepare(void **state, const lift_Level *lv, double *sigF, double *
   if (!st) return LIFT_ERR_MEMORY;
   st->nv = nv;
   st->ne = ne;
-  double *alpha = malloc(((size_t)nv + 1) * sizeof *alpha), *nbrW = malloc(((size_t)nv + 1) * sizeof *nbrW);
-  double *dense = calloc((size_t)lv->nFine + 1, sizeof *dense);
-  uint32_t *list = malloc(8 * (LIFT_MAX_ROW + 8) * sizeof *list);
-  double *vals = malloc(8 * (LIFT_MAX_ROW + 8) * sizeof *vals);
-  uint32_t *upV = malloc(4 * ((size_t)ne + 1) * sizeof *upV);
-  double *upW = malloc(4 * ((size_t)ne + 1) * sizeof *upW);
   double *wtmp = malloc((2 * LIFT_MAX_ROW + 8) * sizeof *wtmp);
+  st->alpha = malloc(((size_t)nv + 1) * sizeof(double));
+  st->nbrW = malloc(((size_t)nv + 1) * sizeof(double));
   st->beta = malloc(((size_t)nv + 1) * sizeof(double));
   st->delta = malloc(((size_t)nv + 1) * sizeof(double));
-  int rc = (alpha && nbrW && dense && list && vals && upV && upW && wtmp && st->beta && st->delta) ? LIFT_OK : LIFT_ERR_MEMORY;
+  st->reg = malloc((size_t)nv + 1);
+  st->upV = malloc(4 * ((size_t)ne + 1) * sizeof *st->upV);
+  st->upW = malloc(4 * ((size_t)ne + 1) * sizeof *st->upW);
+  st->chunks = (uint32_t)(((uint64_t)ne + LP_CHUNK - 1) / LP_CHUNK);
+  atomic_init(&st->span, (uint64_t)st->chunks << 32);
+  atomic_init(&st->left, st->chunks);
+  atomic_init(&st->callers, 0);
+  int rc = (wtmp && st->alpha && st->nbrW && st->beta && st->delta && st->reg && st->upV && st->upW) ? LIFT_OK
+                                                                                                   : LIFT_ERR_MEMORY;
   if (rc == LIFT_OK) rc = lp_rowsAlloc(&st->a1, nv, lv->vertEdges.start[nv]);
   if (rc == LIFT_OK) rc = lp_rowsAlloc(&st->a2, ne, 4 * (size_t)ne);
   if (rc != LIFT_OK) goto done;
 
   lp_QuantLast qlast = {{0}, {0}, 0, 0};
+  double *alpha = st->alpha, *nbrW = st->nbrW;
   /* beta, delta, alpha; coarse scales; A1 rows */
   for (uint32_t v = 0; v < nv; v++) {
     const uint32_t n = lv->vertVerts.start[v + 1] - lv->vertVerts.start[v];
@@ -583,6 +607,15 @@ static int lp_prepare(void **state, const lift_Level *lv, double *sigF, double *
       st->delta[v] = n ? (1 - st->beta[v]) / (double)n : 0.0;
     }
     sigC[v] = st->beta[v] * sigF[v];
+  }
+  for (uint32_t v = 0; v < nv; v++) {
+    const uint32_t a = lv->vertVerts.start[v], b = lv->vertVerts.start[v + 1];
+    int ok = !lv->vertBoundary[v] && b - a == 6;
+    for (uint32_t j = a; j < b && ok; j++) {
+      const uint32_t x = lv->vertVerts.idx[j];
+      ok = !lv->vertBoundary[x] && lv->vertVerts.start[x + 1] - lv->vertVerts.start[x] == 6;
+    }
+    st->reg[v] = (uint8_t)ok;
   }
   for (uint32_t v = 0, k = 0; v < nv && rc == LIFT_OK; v++) {
     const uint32_t a = lv->vertEdges.start[v], b = lv->vertEdges.start[v + 1];
@@ -612,87 +645,131 @@ static int lp_prepare(void **state, const lift_Level *lv, double *sigF, double *
     }
     rc = lp_quantRow(&qlast, wtmp, 4, &st->a2.q[4 * e], &st->a2.shift[e]);
   }
-  /* update weights per edge, then gathered per vertex into A3 rows */
-  if (rc == LIFT_OK) {
-    lp_Gram gram;
-    lp_Ip ip = {lv, alpha, st->delta, dense, list, vals, 0, 0, &gram};
-    rc = lp_gramInit(&gram, lv);
-    gram.nbrW = nbrW;
-    size_t total = 0;
-    /* Fast path (most edges of fine levels): when both endpoints and wings are interior vertices of
-     * valence 6 whose neighbours are all interior of valence 6, the system is the regular one, whose
-     * exact solution MATH.md gives; it is used as is (any weights keep the transform lossless). */
-    uint8_t *reg = malloc((size_t)nv + 1), *regEdge = malloc((size_t)ne + 1);
-    if (!reg || !regEdge) rc = LIFT_ERR_MEMORY;
-    for (uint32_t v = 0; v < nv && reg; v++) {
-      const uint32_t a = lv->vertVerts.start[v], b = lv->vertVerts.start[v + 1];
-      int ok = !lv->vertBoundary[v] && b - a == 6;
-      for (uint32_t j = a; j < b && ok; j++) {
-        const uint32_t x = lv->vertVerts.idx[j];
-        ok = !lv->vertBoundary[x] && lv->vertVerts.start[x + 1] - lv->vertVerts.start[x] == 6;
-      }
-      reg[v] = (uint8_t)ok;
-    }
-    static const double k_regular[4] = {-10164.0 / 35675, -10164.0 / 35675, 2554.0 / 35675, 2554.0 / 35675};
-    for (uint32_t e = 0; e < ne && rc == LIFT_OK; e++) {
-      const uint32_t *v = &lv->edgeVerts[2 * e], *w = &lv->edgeWings[2 * e];
-      regEdge[e] = (uint8_t)(w[0] != LIFT_NONE && w[1] != LIFT_NONE && reg[v[0]] && reg[v[1]] && reg[w[0]] && reg[w[1]]);
-    }
-    for (uint32_t e = 0; e < ne && rc == LIFT_OK; e++) {
-      int m;
-      if (regEdge[e]) {
-        const uint32_t nb[4] = {lv->edgeVerts[2 * e], lv->edgeVerts[2 * e + 1], lv->edgeWings[2 * e], lv->edgeWings[2 * e + 1]};
-        for (int i = 0; i < 4; i++) { upV[4 * (size_t)e + i] = nb[i]; upW[4 * (size_t)e + i] = k_regular[i]; }
-        m = 4;
-      } else {
-        m = lp_omega(&ip, e, &upV[4 * (size_t)e], &upW[4 * (size_t)e]);
-      }
-      for (int i = m; i < 4; i++) upV[4 * (size_t)e + i] = LIFT_NONE;
-      total += (size_t)m;
-    }
-    free(reg);
-    free(regEdge);
-    lp_gramFree(&gram);
-    if (rc == LIFT_OK) rc = lp_rowsAlloc(&st->a3, nv, total);
-    if (rc == LIFT_OK) {
-      uint32_t *cnt = st->a3.start + 1; /* counting sort by vertex, edges ascending within a row */
-      for (size_t i = 0; i < 4 * (size_t)ne; i++)
-        if (upV[i] != LIFT_NONE) cnt[upV[i]]++;
-      for (uint32_t v = 0; v < nv; v++) st->a3.start[v + 1] += st->a3.start[v];
-      uint32_t *fill = malloc(((size_t)nv + 1) * sizeof *fill);
-      double *wq = malloc((total + 1) * sizeof *wq);
-      if (!fill || !wq) rc = LIFT_ERR_MEMORY;
-      if (rc == LIFT_OK) {
-        memcpy(fill, st->a3.start, (size_t)nv * sizeof *fill);
-        for (uint32_t e = 0; e < ne; e++)
-          for (int i = 0; i < 4; i++) {
-            const uint32_t u = upV[4 * (size_t)e + i];
-            if (u == LIFT_NONE) continue;
-            st->a3.slot[fill[u]] = nv + e;
-            wq[fill[u]++] = upW[4 * (size_t)e + i] * sigC[u] / sigF[nv + e];
-          }
-        for (uint32_t v = 0; v < nv && rc == LIFT_OK; v++) {
-          const uint32_t a = st->a3.start[v], m = st->a3.start[v + 1] - a;
-          if (m > 2 * LIFT_MAX_ROW) rc = LIFT_ERR_TOPOLOGY;
-          else rc = lp_quantRow(&qlast, &wq[a], m, &st->a3.q[a], &st->a3.shift[v]);
-        }
-      }
-      free(fill);
-      free(wq);
-    }
-  }
 done:
-  free(alpha);
-  free(nbrW);
-  free(dense);
-  free(list);
-  free(vals);
-  free(upV);
-  free(upW);
   free(wtmp);
   if (rc != LIFT_OK) { lp_free(st); return rc; }
   *state = st;
   return LIFT_OK;
+}
+
+/* The update weights (lp_omega per edge, MATH.md section 3), computed in chunks of LP_CHUNK edges that any
+ * number of lp_finish callers share: the first takes chunks from the front, later ones from the back, so each
+ * works through contiguous edges (its Gram cache stays warm). Every caller has its own cache and scratch; the
+ * weights of an edge do not depend on who computes them (the caches are exact memos). */
+/* Take the next chunk from the front or the back of the span [lo, hi) packed in *span. */
+static int lp_takeChunk(_Atomic uint64_t *span, int back, uint32_t *chunk) {
+  uint64_t cur = atomic_load(span);
+  for (;;) {
+    const uint32_t lo = (uint32_t)cur, hi = (uint32_t)(cur >> 32);
+    if (lo >= hi) return 0;
+    const uint64_t next = back ? ((uint64_t)(hi - 1) << 32) | lo : ((uint64_t)hi << 32) | (lo + 1);
+    if (atomic_compare_exchange_weak(span, &cur, next)) {
+      *chunk = back ? hi - 1 : lo;
+      return 1;
+    }
+  }
+}
+
+static void lp_edgeWeights(lp_State *st, lp_Ip *ip, const lift_Level *lv, uint32_t e0, uint32_t e1) {
+  /* Fast path (most edges of fine levels): when both endpoints and wings are interior vertices of valence 6
+   * whose neighbours are all interior of valence 6, the system is the regular one, whose exact solution
+   * MATH.md gives; it is used as is (any weights keep the transform lossless). */
+  static const double k_regular[4] = {-10164.0 / 35675, -10164.0 / 35675, 2554.0 / 35675, 2554.0 / 35675};
+  const uint8_t *reg = st->reg;
+  for (uint32_t e = e0; e < e1; e++) {
+    const uint32_t *v = &lv->edgeVerts[2 * e], *w = &lv->edgeWings[2 * e];
+    uint32_t *upV = &st->upV[4 * (size_t)e];
+    double *upW = &st->upW[4 * (size_t)e];
+    int m;
+    if (w[0] != LIFT_NONE && w[1] != LIFT_NONE && reg[v[0]] && reg[v[1]] && reg[w[0]] && reg[w[1]]) {
+      const uint32_t nb[4] = {v[0], v[1], w[0], w[1]};
+      for (int i = 0; i < 4; i++) { upV[i] = nb[i]; upW[i] = k_regular[i]; }
+      m = 4;
+    } else {
+      m = lp_omega(ip, e, upV, upW);
+    }
+    for (int i = m; i < 4; i++) upV[i] = LIFT_NONE;
+  }
+}
+
+/* The edges' weights gathered per vertex into the A3 rows, in stored units (sigF NULL: the finest level). */
+static int lp_gather(lp_State *st, const lift_Level *lv, const double *sigF, const double *sigC) {
+  const uint32_t nv = lv->nv, ne = lv->ne;
+  const uint32_t *upV = st->upV;
+  size_t total = 0;
+  for (size_t i = 0; i < 4 * (size_t)ne; i++) total += upV[i] != LIFT_NONE;
+  int rc = lp_rowsAlloc(&st->a3, nv, total);
+  if (rc != LIFT_OK) return rc;
+  uint32_t *cnt = st->a3.start + 1; /* counting sort by vertex, edges ascending within a row */
+  for (size_t i = 0; i < 4 * (size_t)ne; i++)
+    if (upV[i] != LIFT_NONE) cnt[upV[i]]++;
+  for (uint32_t v = 0; v < nv; v++) st->a3.start[v + 1] += st->a3.start[v];
+  uint32_t *fill = malloc(((size_t)nv + 1) * sizeof *fill);
+  double *wq = malloc((total + 1) * sizeof *wq);
+  lp_QuantLast qlast = {{0}, {0}, 0, 0};
+  if (!fill || !wq) rc = LIFT_ERR_MEMORY;
+  if (rc == LIFT_OK) {
+    memcpy(fill, st->a3.start, (size_t)nv * sizeof *fill);
+    for (uint32_t e = 0; e < ne; e++)
+      for (int i = 0; i < 4; i++) {
+        const uint32_t u = upV[4 * (size_t)e + i];
+        if (u == LIFT_NONE) continue;
+        st->a3.slot[fill[u]] = nv + e;
+        wq[fill[u]++] = st->upW[4 * (size_t)e + i] * sigC[u] / (sigF ? sigF[nv + e] : 1.0);
+      }
+    for (uint32_t v = 0; v < nv && rc == LIFT_OK; v++) {
+      const uint32_t a = st->a3.start[v], m = st->a3.start[v + 1] - a;
+      if (m > 2 * LIFT_MAX_ROW) rc = LIFT_ERR_TOPOLOGY;
+      else rc = lp_quantRow(&qlast, &wq[a], m, &st->a3.q[a], &st->a3.shift[v]);
+    }
+  }
+  free(fill);
+  free(wq);
+  return rc;
+}
+
+/* lift_SchemeOps.finish: this caller's share of the chunks; the caller that completes the last one gathers the
+ * A3 rows (*complete = 1, the step's result). Other callers return LIFT_OK (or LIFT_ERR_MEMORY if their scratch
+ * could not be allocated; then they took no chunk). */
+static int lp_finish(void *state, const lift_Level *lv, const double *sigF, const double *sigC, int *complete) {
+  lp_State *st = state;
+  *complete = 0;
+  const int back = atomic_fetch_add(&st->callers, 1) > 0;
+  double *dense = calloc((size_t)lv->nFine + 1, sizeof *dense);
+  uint32_t *list = malloc(8 * (LIFT_MAX_ROW + 8) * sizeof *list);
+  double *vals = malloc(8 * (LIFT_MAX_ROW + 8) * sizeof *vals);
+  lp_Gram gram;
+  int rc = lp_gramInit(&gram, lv);
+  if (!dense || !list || !vals) rc = LIFT_ERR_MEMORY;
+  int last = 0;
+  if (rc == LIFT_OK) {
+    lp_Ip ip;
+    uint32_t c;
+    for (int have = 0; lp_takeChunk(&st->span, back, &c); have = 1) {
+      if (!have) { /* st's inputs live until the last chunk completes, so only read them holding one */
+        gram.nbrW = st->nbrW;
+        ip = (lp_Ip){lv, st->alpha, st->delta, dense, list, vals, 0, 0, &gram};
+      }
+      const uint32_t e0 = c * LP_CHUNK, e1 = lv->ne - e0 > LP_CHUNK ? e0 + LP_CHUNK : lv->ne;
+      lp_edgeWeights(st, &ip, lv, e0, e1);
+      last |= atomic_fetch_sub(&st->left, 1) == 1;
+    }
+    if (st->chunks == 0) last = !atomic_exchange(&st->left, 1); /* no edges: the first caller completes */
+  }
+  lp_gramFree(&gram);
+  free(dense);
+  free(list);
+  free(vals);
+  if (!last) return rc;
+  *complete = 1;
+  rc = lp_gather(st, lv, sigF, sigC);
+  if (rc == LIFT_OK) { /* what only the chunks needed */
+    free(st->alpha), free(st->nbrW), free(st->reg), free(st->upV), free(st->upW);
+    st->alpha = st->nbrW = st->upW = NULL;
+    st->reg = NULL;
+    st->upV = NULL;
+  }
+  return rc;
 }
 
 /* ---- kernels --------------------------------------------------------------------------------------- */
@@ -753,7 +830,7 @@ static void lp_refineZero(const void *state, const lift_Level *lv, double *pos) 
     }
 }
 
-const lift_SchemeOps lift_opsLoop = {LIFT_LOOP, LIFT_TOPO_TRI, "loop", lp_prepare, lp_free, lp_fwd, lp_inv, lp_refineZero, NULL, NULL};
+const lift_SchemeOps lift_opsLoop = {LIFT_LOOP, LIFT_TOPO_TRI, "loop", lp_prepare, lp_free, lp_fwd, lp_inv, lp_refineZero, NULL, NULL, lp_finish};
 
 /* Test hook (lift_impl.h): true-unit update weights of edge e of a Loop level. */
 int lift_loopUpdateWeights(const lift_Level *lv, uint32_t e, uint32_t *verts, double *w) {

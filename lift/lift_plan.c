@@ -1,6 +1,7 @@
 /* lift_plan.c -- plans (per-level scheme state + scales) and the dispatch of lift.h through the
  * per-scheme ops tables of lift_impl.h. */
 #include <float.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 #include "lift_impl.h"
@@ -39,7 +40,9 @@ struct lift_Plan {
   const lift_SchemeOps **ops;   /* per step */
   void **state;                 /* per step */
   double **scale;               /* scale[k]: nVerts(k) scales of level k's slots, k < levels */
+  atomic_int *status;           /* per step: LIFT_OK, PENDING (not finished yet) or finish's error */
 };
+enum { PENDING = 1 };
 
 const char *lift_schemeName(lift_Scheme s) {
   return (s > 0 && s < LIFT_SCHEME_COUNT) ? k_names[s] : NULL;
@@ -56,10 +59,23 @@ void lift_planFree(lift_Plan *p) {
   free(p->ops);
   free(p->state);
   free(p->scale);
+  free(p->status);
   free(p);
 }
 
-int lift_planCreate(lift_Plan **out, const lift_Level *lev, int levels, const lift_Scheme *schemes) {
+/* finish() of step k, with the scales prepare saw (the finest level's are all 1: NULL). */
+static int finishStep(lift_Plan *p, int k) {
+  int st = atomic_load(&p->status[k]);
+  if (st != PENDING) return st;
+  int complete = 0;
+  int rc = p->ops[k]->finish(p->state[k], &p->lev[k], k + 1 < p->levels ? p->scale[k + 1] : NULL, p->scale[k],
+                             &complete);
+  if (!complete) return rc == LIFT_OK ? LIFT_BUSY : rc;
+  atomic_store(&p->status[k], rc);
+  return rc;
+}
+
+static int planBuild(lift_Plan **out, const lift_Level *lev, int levels, const lift_Scheme *schemes, int deferred) {
   if (!out) return LIFT_ERR_PARAM;
   *out = NULL;
   if (levels < 0 || levels > 30 || (levels > 0 && (!lev || !schemes))) return LIFT_ERR_PARAM;
@@ -78,8 +94,10 @@ int lift_planCreate(lift_Plan **out, const lift_Level *lev, int levels, const li
   p->ops = calloc(n, sizeof *p->ops);
   p->state = calloc(n, sizeof *p->state);
   p->scale = calloc(n, sizeof *p->scale);
+  p->status = calloc(n, sizeof *p->status);
   double *sig = levels > 0 ? malloc((size_t)lev[levels - 1].nFine * sizeof *sig + 1) : NULL;
-  int rc = (!p->lev || !p->ops || !p->state || !p->scale || (levels > 0 && !sig)) ? LIFT_ERR_MEMORY : LIFT_OK;
+  int rc = (!p->lev || !p->ops || !p->state || !p->scale || !p->status || (levels > 0 && !sig)) ? LIFT_ERR_MEMORY
+                                                                                                : LIFT_OK;
   if (rc == LIFT_OK && levels > 0) {
     for (uint32_t i = 0; i < lev[levels - 1].nFine; i++) sig[i] = 1.0;
     /* scales run finest to coarsest: step k sees the scales step k+1 left on level k+1's slots */
@@ -89,7 +107,10 @@ int lift_planCreate(lift_Plan **out, const lift_Level *lev, int levels, const li
       p->scale[k] = malloc(((size_t)lev[k].nv + 1) * sizeof(double));
       if (!p->scale[k]) { rc = LIFT_ERR_MEMORY; break; }
       rc = p->ops[k]->prepare(&p->state[k], &lev[k], sig, p->scale[k]);
-      if (rc == LIFT_OK) memcpy(sig, p->scale[k], (size_t)lev[k].nv * sizeof *sig);
+      if (rc != LIFT_OK) break;
+      memcpy(sig, p->scale[k], (size_t)lev[k].nv * sizeof *sig);
+      atomic_init(&p->status[k], p->ops[k]->finish ? PENDING : LIFT_OK);
+      if (!deferred) rc = finishStep(p, k);
     }
   }
   free(sig);
@@ -98,16 +119,32 @@ int lift_planCreate(lift_Plan **out, const lift_Level *lev, int levels, const li
   return LIFT_OK;
 }
 
+int lift_planCreate(lift_Plan **out, const lift_Level *lev, int levels, const lift_Scheme *schemes) {
+  return planBuild(out, lev, levels, schemes, 0);
+}
+int lift_planCreateDeferred(lift_Plan **out, const lift_Level *lev, int levels, const lift_Scheme *schemes) {
+  return planBuild(out, lev, levels, schemes, 1);
+}
+int lift_planStatus(const lift_Plan *p, int k) {
+  if (!p || k < 0 || k >= p->levels) return LIFT_ERR_PARAM;
+  int st = atomic_load(&p->status[k]);
+  return st == PENDING ? LIFT_BUSY : st;
+}
+int lift_planFinish(lift_Plan *p, int k) {
+  if (!p || k < 0 || k >= p->levels) return LIFT_ERR_PARAM;
+  return finishStep(p, k);
+}
+
 static uint32_t nVerts(const lift_Plan *p, int k) {
   return k < p->levels ? p->lev[k].nv : (p->levels > 0 ? p->lev[p->levels - 1].nFine : 0);
 }
 
 int lift_analyzeStep(const lift_Plan *p, int k, int32_t *xyz) {
-  if (!p || k < 0 || k >= p->levels) return LIFT_ERR_PARAM;
+  if (!p || k < 0 || k >= p->levels || atomic_load(&p->status[k]) != LIFT_OK) return LIFT_ERR_PARAM;
   return p->ops[k]->fwd(p->state[k], &p->lev[k], xyz) ? LIFT_ERR_RANGE : LIFT_OK;
 }
 void lift_synthesizeStep(const lift_Plan *p, int k, int32_t *xyz) {
-  if (!p || k < 0 || k >= p->levels) return;
+  if (!p || k < 0 || k >= p->levels || atomic_load(&p->status[k]) != LIFT_OK) return; /* caller's bug: not finished */
   p->ops[k]->inv(p->state[k], &p->lev[k], xyz);
 }
 

@@ -397,6 +397,74 @@ static void testPrefixes(t_Counts *tc) {
   mesh_free(&m);
 }
 
+/* Loop streams decode the same with one thread and with two (a second thread builds the update weights,
+ * sl_dParams.threads); progressively too, where contexts freed mid-stream stop that thread. */
+static void testThreads(t_Counts *tc) {
+  unsigned long long seed = 7;
+  mesh_Mesh m[2], g, tri;
+  mesh_Err err;
+  memset(m, 0, sizeof m);
+  memset(&g, 0, sizeof g);
+  memset(&tri, 0, sizeof tri);
+  CHECK(tc, rm_presetMesh("two-blobs", LIFT_TOPO_TRI, 3, &m[0], NULL, &err) == 0);
+  tg_genus2(&g);
+  tg_triangulate(&tri, &g);
+  CHECK(tc, refined(&m[1], &tri, LIFT_TOPO_TRI, 3, 1000, &seed) == 0);
+  for (int i = 0; i < 2; i++) {
+    size_t n;
+    sl_encodeInfo info;
+    int rc;
+    uint8_t *buf = encode(&m[i], SL_SCHEME_LOOP, 1, &n, &info, &rc);
+    CHECKF(tc, rc == SL_OK, "mesh %d: %s", i, sl_errorName(rc));
+    if (rc != SL_OK) continue;
+    sl_Mesh s = t_slView(&m[i]);
+    for (int threads = 1; threads <= 2; threads++) {
+      sl_dParams dp;
+      sl_defaultDParams(&dp);
+      dp.threads = threads;
+      sl_Mesh d;
+      rc = sl_decompress(&d, buf, n, &dp);
+      CHECKF(tc, rc == SL_OK && sameArrays(&s, &d), "mesh %d, %d threads: %s", i, threads, sl_errorName(rc));
+      sl_freeMesh(&d);
+    }
+    /* prefixes: every block end and its neighbours, and 200 more spread over the stream */
+    size_t ends[SL_MAX_LEVELS + 1], cuts[3 * (SL_MAX_LEVELS + 1) + 201];
+    int nc = 0;
+    ends[0] = info.headerBytes + info.baseBytes;
+    for (int k = 1; k <= info.levels; k++) ends[k] = ends[k - 1] + info.levelBytes[k - 1];
+    for (int k = 0; k <= info.levels; k++)
+      for (int b = -1; b <= 1; b++)
+        if (ends[k] + b <= n) cuts[nc++] = ends[k] + b;
+    for (int j = 0; j <= 200; j++) cuts[nc++] = n * (size_t)j / 200;
+    int ok = 1;
+    for (int c = 0; c < nc; c++) {
+      const size_t cut = cuts[c];
+      sl_dParams dp;
+      sl_defaultDParams(&dp);
+      dp.threads = 2;
+      sl_DCtx *dc = sl_createDCtx(&dp);
+      sl_Level lv;
+      int expect = 0, got = 0;
+      for (int k = 0; k <= info.levels; k++) expect += ends[k] <= cut;
+      rc = sl_feed(dc, buf, cut);
+      while (rc >= 0 && (rc = sl_nextLevel(dc, &lv)) == SL_OK) {
+        ok &= lv.level == got++;
+        if (lv.level == lv.levels) ok &= lv.vertexCount == m[i].nv && lv.pos != NULL;
+      }
+      ok &= got == expect && (cut == n ? rc == SL_DONE : rc == SL_AGAIN);
+      sl_freeDCtx(dc); /* mid-stream: the second thread may still be working */
+    }
+    CHECKF(tc, ok, "mesh %d: progressive decoding with two threads", i);
+    printf("t_codec: Loop mesh %d (%u vertices): one and two threads agree; %d prefixes with two threads\n", i,
+           m[i].nv, nc);
+    free(buf);
+  }
+  mesh_free(&m[0]);
+  mesh_free(&m[1]);
+  mesh_free(&g);
+  mesh_free(&tri);
+}
+
 /* Previews at true scale: the base preview's extent is within 30% of the finest level's. */
 static void testPreviewScale(t_Counts *tc) {
   mesh_Mesh m;
@@ -579,6 +647,7 @@ int main(void) {
   testShear(&tc);
   testRoundingOffsets(&tc);
   testPrefixes(&tc);
+  testThreads(&tc);
   testPreviewScale(&tc);
   testBitFlips(&tc);
   testHostile(&tc);

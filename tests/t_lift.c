@@ -3,6 +3,7 @@
  * independent references (bicubic/bilinear tensor rules on a torus, Loop subdivision), Loop update
  * weights, scales, error paths. */
 #include <math.h>
+#include <pthread.h>
 #include <string.h>
 #include "lift_impl.h"
 #include "mesh_hier.h"
@@ -473,6 +474,62 @@ static void omegaTest(t_Counts *tc) {
   }
 }
 
+/* ---- deferred plans ------------------------------------------------------------------------------ */
+typedef struct {
+  lift_Plan *plan;
+  int k, rc;
+} FinishJob;
+static void *finishThread(void *arg) {
+  FinishJob *j = arg;
+  j->rc = lift_planFinish(j->plan, j->k);
+  return NULL;
+}
+
+/* lift_planCreateDeferred + lift_planFinish, each step finished by two threads at once (they share its chunks),
+ * gives lift_planCreate's transform exactly; unfinished steps refuse to transform. */
+static void deferredTest(t_Counts *tc, const Base *b, int L, const lift_Scheme *sch, unsigned long long *seed) {
+  mesh_Hier h;
+  if (!build(tc, &h, b, LIFT_TOPO_TRI, L)) return;
+  lift_Plan *eager = NULL, *lazy = NULL;
+  CHECK(tc, lift_planCreate(&eager, h.lev, L, sch) == LIFT_OK);
+  CHECK(tc, lift_planCreateDeferred(&lazy, h.lev, L, sch) == LIFT_OK);
+  const uint32_t n = h.nVerts[L];
+  int32_t *x = malloc(3 * (size_t)n * sizeof *x), *y = malloc(3 * (size_t)n * sizeof *y);
+  if (!eager || !lazy || !x || !y) goto done;
+  for (int k = 0; k < L; k++) {
+    CHECK(tc, lift_planStatus(eager, k) == LIFT_OK);
+    CHECK(tc, lift_planStatus(lazy, k) == (sch[k] == LIFT_LOOP ? LIFT_BUSY : LIFT_OK));
+  }
+  fill(x, &h, PAT_RANDOM, seed);
+  memcpy(y, x, 3 * (size_t)n * sizeof *x);
+  if (sch[L - 1] == LIFT_LOOP) CHECK(tc, lift_analyzeStep(lazy, L - 1, y) == LIFT_ERR_PARAM);
+  CHECK(tc, memcmp(x, y, 3 * (size_t)n * sizeof *x) == 0);
+  int shared = 1;
+  for (int k = 0; k < L; k++) {
+    FinishJob j = {lazy, k, 99};
+    pthread_t t;
+    int started = pthread_create(&t, NULL, finishThread, &j) == 0;
+    int rc = lift_planFinish(lazy, k);
+    if (started) pthread_join(t, NULL);
+    /* one caller completes the step (LIFT_OK); the other is done with its share (LIFT_BUSY) or came late (OK) */
+    shared &= (rc == LIFT_OK || rc == LIFT_BUSY) && (!started || j.rc == LIFT_OK || j.rc == LIFT_BUSY) &&
+              (rc == LIFT_OK || j.rc == LIFT_OK);
+    CHECK(tc, lift_planStatus(lazy, k) == LIFT_OK && lift_planFinish(lazy, k) == LIFT_OK);
+  }
+  CHECKF(tc, shared, "%s: a finishing thread got an unexpected result", b->name);
+  CHECK(tc, lift_analyze(eager, x) == LIFT_OK && lift_analyze(lazy, y) == LIFT_OK);
+  CHECKF(tc, memcmp(x, y, 3 * (size_t)n * sizeof *x) == 0, "%s L=%d: deferred plan's coefficients differ", b->name, L);
+  lift_synthesize(eager, x, L);
+  lift_synthesize(lazy, y, L);
+  CHECK(tc, memcmp(x, y, 3 * (size_t)n * sizeof *x) == 0);
+done:
+  free(x);
+  free(y);
+  lift_planFree(eager);
+  lift_planFree(lazy);
+  mesh_freeHier(&h);
+}
+
 static void scaleTest(t_Counts *tc) {
   Base b;
   mesh_Hier h;
@@ -740,6 +797,18 @@ int main(void) {
     loopZeroTest(&tc, &b, 2, &seed);
   }
   roundTrips(&tc, &seed);
+  {
+    Base b;
+    const lift_Scheme loop[4] = {LIFT_LOOP, LIFT_LOOP, LIFT_LOOP, LIFT_LOOP};
+    const lift_Scheme mixed[4] = {LIFT_LOOP, LIFT_INTERP_TRI, LIFT_LOOP, LIFT_INTERP_TRI};
+    bipyramid(&b, 11); /* 8 448 edges at the last step: 33 chunks to share */
+    deferredTest(&tc, &b, 4, loop, &seed);
+    deferredTest(&tc, &b, 4, mixed, &seed);
+    disk(&b, 7); /* boundary rules */
+    deferredTest(&tc, &b, 4, loop, &seed);
+    tetra(&b); /* one edge chunk per step at the coarse levels */
+    deferredTest(&tc, &b, 1, loop, &seed);
+  }
   {
     Base b;
     cube(&b);

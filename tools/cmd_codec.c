@@ -326,7 +326,7 @@ int cmd_encode(int argc, char **argv) {
 
 /* ---- decode ------------------------------------------------------------------------------------------ */
 static void decodeUsage(FILE *f) {
-  fprintf(f, "usage: sublift decode IN.slift -o OUT." CLI_MESH_EXT " [--level K] [--int]\n\n"
+  fprintf(f, "usage: sublift decode IN.slift -o OUT." CLI_MESH_EXT " [--level K] [--int] [--threads N]\n\n"
              "Decode a stream. The output format follows the extension (PLY: binary). Coordinates are\n"
              "integers, written as floats (origin + step * i) when the stream carries a quantization,\n"
              "unless --int is given (PLY keeps the quantization in a comment).\n"
@@ -334,12 +334,15 @@ static void decodeUsage(FILE *f) {
              "glTF (.glb binary, .gltf text) holds triangles: polygons are split into fans. The integers are\n"
              "stored as float32 (exact) and the quantization as the node's translation and scale.\n"
 #endif
-             "  --level K   decode only levels 0..K and write level K's true-scale preview (floats)\n");
+             "  --level K   decode only levels 0..K and write level K's true-scale preview (floats)\n"
+             "  --threads N 1: decode on one thread; 2: a second thread builds the Loop levels' weights\n"
+             "              (default: 2 when more than one CPU is online). The output is the same.\n");
 }
 
 /* Progressive decode up to `level`; fills m (float preview for level < L, integers at L). */
-static int decodeLevel(const uint8_t *buf, size_t n, int level, mesh_Mesh *m, int *levels, char *why, size_t whyCap) {
-  sl_DCtx *d = sl_createDCtx(NULL);
+static int decodeLevel(const uint8_t *buf, size_t n, int level, const sl_dParams *dp, mesh_Mesh *m, int *levels,
+                       char *why, size_t whyCap) {
+  sl_DCtx *d = sl_createDCtx(dp);
   if (!d) return snprintf(why, whyCap, "out of memory"), -1;
   int rc = sl_feed(d, buf, n);
   sl_Level lv;
@@ -377,10 +380,13 @@ static int decodeLevel(const uint8_t *buf, size_t n, int level, mesh_Mesh *m, in
 int cmd_decode(int argc, char **argv) {
   const char *in = NULL, *out = NULL;
   int level = -1, asInt = 0;
+  sl_dParams dp;
+  sl_defaultDParams(&dp);
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
     if (!strcmp(a, "--help") || !strcmp(a, "-h")) { decodeUsage(stdout); return 0; }
     else if (!strcmp(a, "-o") && i + 1 < argc) out = argv[++i];
+    else if (!strcmp(a, "--threads") && i + 1 < argc) { if (cli_parseInt("decode", a, argv[++i], 1, 2, &dp.threads)) return 2; }
     else if (!strcmp(a, "--level") && i + 1 < argc) { if (cli_parseInt("decode", a, argv[++i], 0, SL_MAX_LEVELS, &level)) return 2; }
     else if (!strcmp(a, "--int")) asInt = 1;
     else if (a[0] == '-' && a[1]) return cli_fail("decode", "unknown or incomplete option '%s' (see sublift decode --help)", a), 2;
@@ -398,13 +404,13 @@ int cmd_decode(int argc, char **argv) {
   if (level >= 0 && level < (int)fi.levels) {
     int L;
     char why[512];
-    if (decodeLevel(buf, n, level, &m, &L, why, sizeof why)) {
+    if (decodeLevel(buf, n, level, &dp, &m, &L, why, sizeof why)) {
       free(buf);
       return cli_fail("decode", "%s: %s", in, why);
     }
   } else {
     sl_Mesh s;
-    rc = sl_decompress(&s, buf, n, NULL);
+    rc = sl_decompress(&s, buf, n, &dp);
     if (rc < 0) {
       free(buf);
       return cli_fail("decode", "%s: %s", in, sl_errorName(rc));
