@@ -9,7 +9,8 @@
  *    SL_DONE). `if (rc < 0)` always means stop. sl_errorName(rc) gives a short English name.
  *  - Ownership: arrays passed in are caller-owned and never kept or freed by the library. Arrays the
  *    library allocates for you are released with sl_freeMesh().
- *  - No global state: every function is reentrant; distinct contexts may be used from distinct threads.
+ *  - No global state: every function is reentrant; distinct contexts may be used from distinct threads. A
+ *    decoding context may run one thread of its own (sl_dParams.threads), joined by sl_freeDCtx.
  *  - Untrusted input: the decoders are safe on any input (truncated, corrupted, hostile): they return an
  *    error and never read or write out of bounds, and every count in a header is checked against
  *    sl_dParams.maxVertices before anything is allocated. A stream that passes all checks but was
