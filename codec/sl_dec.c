@@ -161,6 +161,7 @@ static int parse_header(sl_frameInfo *fi, const uint8_t *p, size_t n, uint64_t m
   if (fi->hasQuant && (!isfinite(fi->origin[0]) || !isfinite(fi->origin[1]) || !isfinite(fi->origin[2]) ||
                        !isfinite(fi->step) || !(fi->step > 0)))
     return SL_ERR_CORRUPT;
+  if (maxVertices > UINT32_MAX) maxVertices = UINT32_MAX; /* no count exceeds it; keeps 8 * maxVertices exact */
   for (uint32_t k = 0; k <= fi->levels; k++) {
     if (fi->vertexCount[k] > maxVertices || fi->faceCount[k] > 4 * maxVertices ||
         fi->cornerCount[k] > 8 * maxVertices + 64)
@@ -628,11 +629,12 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
       rc = sl_fracEdges(&fr, d->plan, &d->h, j, d->xyz); /* interp-dual: one chain over the level */
     }
     if (rc == SL_OK) rc = decode_coded(d, j, sl_levelClass(j, d->h.levels), p[0], shear.lead ? &shear : NULL, &fr, dp, &e);
+    const int predicted = dp != NULL;
     sl_freeShear(&shear);
     free(dp);
     if (rc == SL_OK && e.over) rc = SL_ERR_CORRUPT;
     if (rc == SL_OK) rc = dec_finish(&e, n - 1);
-    if (rc == SL_OK && dp) return SL_OK; /* xyz holds the final values */
+    if (rc == SL_OK && predicted) return SL_OK; /* xyz holds the final values */
     if (rc == SL_OK && fr.frac) { /* synthesis with the predictions the offsets came with */
       memcpy(d->xyz + 3 * (size_t)first, dst, count * sizeof *dst);
       lift_synthesizeStepPredicted(d->plan, j - 1, d->xyz, fr.pred);

@@ -534,6 +534,12 @@ static void testBitFlips(t_Counts *tc) {
   sl_defaultDParams(&dp);
   dp.maxVertices = m.nv - 1;
   CHECK(tc, sl_decompress(&d, buf, n, &dp) == SL_ERR_LIMIT);
+  dp.maxVertices = m.nv; /* the limit is inclusive, and "no limit" (the largest value) does not wrap around */
+  CHECK(tc, sl_decompress(&d, buf, n, &dp) == SL_OK);
+  sl_freeMesh(&d);
+  dp.maxVertices = UINT64_MAX;
+  CHECK(tc, sl_decompress(&d, buf, n, &dp) == SL_OK);
+  sl_freeMesh(&d);
   free(longer);
   free(buf);
   mesh_free(&m);
