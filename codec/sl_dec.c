@@ -1,9 +1,11 @@
 /* sl_dec.c -- the decoder: frame header, progressive level-by-level decoding, one-shot decoding.
  * Every count is checked before it sizes an allocation; every block is CRC-checked before it is
  * decoded; the range decoder never reads outside its block. docs/FORMAT.md is the specification. */
-#define _POSIX_C_SOURCE 200809L /* pthreads, sysconf */
+#define _GNU_SOURCE /* pthreads, sysconf; sched_getaffinity on Linux */
 #include <math.h>
 #include <pthread.h>
+#include <sched.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -65,25 +67,40 @@ static void *finisher_main(void *arg) {
   return NULL;
 }
 
-static int want_thread(const sl_dParams *dp) {
-  if (dp->threads == 1) return 0;
-  if (dp->threads > 1) return 1;
-  return sysconf(_SC_NPROCESSORS_ONLN) > 1;
+/* CPUs this thread may run on (its affinity mask, which cgroup and taskset limits narrow), else those online. */
+static long usable_cpus(void) {
+#if defined(__linux__) && defined(CPU_COUNT)
+  cpu_set_t set;
+  if (sched_getaffinity(0, sizeof set, &set) == 0) return CPU_COUNT(&set);
+#endif
+  return sysconf(_SC_NPROCESSORS_ONLN);
 }
 
-/* Start the thread if a step is unfinished and a thread is wanted (if it cannot start, need_step does the work
- * on this thread). */
+/* Below this many edges in unfinished steps a thread costs more to start and join than it saves. */
+enum { DEC_THREAD_MIN_EDGES = 4096 };
+
+/* Start the thread if a step is unfinished and a thread is wanted: threads >= 2 asks for one; by default, one
+ * when there are two CPUs to use and enough work (if it cannot start, need_step does the work on this thread).
+ * Library threads take no signals: all are blocked in it. */
 static void start_finisher(sl_DCtx *d) {
-  int L = d->h.levels, pending = 0;
-  for (int k = 0; k < L; k++) pending |= lift_planStatus(d->plan, k) == LIFT_BUSY;
-  if (!pending || !want_thread(&d->dp)) return;
+  int L = d->h.levels;
+  uint64_t edges = 0, pending = 0;
+  for (int k = 0; k < L; k++)
+    if (lift_planStatus(d->plan, k) == LIFT_BUSY) edges += d->h.lev[k].ne, pending++;
+  if (!pending || d->dp.threads == 1 || (d->dp.threads <= 0 && (edges < DEC_THREAD_MIN_EDGES || usable_cpus() < 2)))
+    return;
   dec_Finisher *f = calloc(1, sizeof *f);
   if (!f) return;
   f->plan = d->plan;
   f->levels = L;
   if (pthread_mutex_init(&f->mu, NULL) != 0) { free(f); return; }
   if (pthread_cond_init(&f->cv, NULL) != 0) { pthread_mutex_destroy(&f->mu); free(f); return; }
-  if (pthread_create(&f->thread, NULL, finisher_main, f) != 0) {
+  sigset_t all, old;
+  sigfillset(&all);
+  const int masked = pthread_sigmask(SIG_SETMASK, &all, &old) == 0; /* the new thread inherits the mask */
+  const int started = pthread_create(&f->thread, NULL, finisher_main, f) == 0;
+  if (masked) pthread_sigmask(SIG_SETMASK, &old, NULL);
+  if (!started) {
     pthread_cond_destroy(&f->cv);
     pthread_mutex_destroy(&f->mu);
     free(f);
@@ -98,6 +115,7 @@ static void stop_finisher(sl_DCtx *d) {
   pthread_mutex_lock(&f->mu);
   f->stop = 1;
   pthread_mutex_unlock(&f->mu);
+  lift_planCancel(d->plan); /* the step in progress stops within a chunk */
   pthread_join(f->thread, NULL);
   pthread_cond_destroy(&f->cv);
   pthread_mutex_destroy(&f->mu);

@@ -123,13 +123,17 @@ int sl_compressAlloc(void **dst, size_t *dstSize, const sl_Mesh *m, const sl_cPa
 /* ---- decoding ------------------------------------------------------------------------------------- */
 typedef struct {
   uint64_t maxVertices;     /* reject streams whose finest level exceeds this (default 2^26).
-                               Decoding needs about 200 bytes per finest-level vertex, so this also
+                               Decoding needs about 300 bytes per finest-level vertex, so this also
                                bounds what a hostile stream can make the decoder allocate: lower it
                                for untrusted input when the meshes you expect are smaller.         */
-  int threads;              /* at most this many threads: 0 (default) = 2 when more than one CPU is
-                               online, else 1; 1 = only the calling thread. A second thread builds
-                               the Loop levels' update weights while the caller decodes (the only
-                               work this version runs beside the decoding). Output is identical. */
+  int threads;              /* at most this many threads: 1 = only the calling thread; 2 or more = a
+                               second thread builds the Loop levels' update weights while the caller
+                               decodes (the only work this version runs beside the decoding); <= 0
+                               (default 0) = that second thread when this thread may run on more than
+                               one CPU and the Loop levels have 4096 edges or more. The output is the
+                               same whatever the setting. Do not fork() while a decoding
+                               context of the parent may still run its thread (create contexts after
+                               the fork, or free them before).                                      */
 } sl_dParams;
 void sl_defaultDParams(sl_dParams *p);
 

@@ -119,7 +119,11 @@ void lift_planFree(lift_Plan *plan); /* accepts NULL */
  * No thread may transform with a step while it is being finished. */
 int  lift_planCreateDeferred(lift_Plan **plan, const lift_Level *lev, int levels, const lift_Scheme *schemes);
 int  lift_planFinish(lift_Plan *plan, int k);
-int  lift_planStatus(const lift_Plan *plan, int k); /* LIFT_OK, LIFT_BUSY (not complete) or finish's error */
+/* LIFT_OK, LIFT_BUSY (not complete), finish's error, or LIFT_ERR_PARAM (no plan, k out of range) */
+int  lift_planStatus(const lift_Plan *plan, int k);
+/* Callers of lift_planFinish, now and later, stop taking work and return LIFT_BUSY soon (within a chunk of
+ * their work): for abandoning a deferred plan, which then may only be freed. */
+void lift_planCancel(lift_Plan *plan);
 
 /* One step in place over the first lev[k].nFine slots of xyz (interleaved xyz, int32):
  * analysis turns level k+1 positions into level k scaling values (slots < nv) + details (the rest);

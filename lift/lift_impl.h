@@ -41,9 +41,11 @@ typedef struct {
    * defer it (lift_planCreateDeferred, lift_planFinish). sigmaFine and sigmaCoarse are the scales prepare saw
    * and left (sigmaFine NULL: all 1, the finest level). Several threads may call it at once on one state and
    * share the work; the call that completes the step sets *complete and returns the step's result, the others
-   * return LIFT_OK (their share done) or LIFT_ERR_MEMORY (they could take no share). Writes only into state. */
+   * return LIFT_OK (their share done) or LIFT_ERR_MEMORY (they could take no share). Once *cancel is set, callers
+   * take no more work and return (the step then never completes: only freeing the plan may follow). Writes only
+   * into state. */
   int (*finish)(void *state, const lift_Level *lv, const double *sigmaFine, const double *sigmaCoarse,
-                int *complete);
+                const _Atomic int *cancel, int *complete);
 } lift_SchemeOps;
 
 /* Floor division for a positive divisor: the only division kernels may use on signed values. */

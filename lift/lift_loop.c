@@ -731,7 +731,8 @@ static int lp_gather(lp_State *st, const lift_Level *lv, const double *sigF, con
 /* lift_SchemeOps.finish: this caller's share of the chunks; the caller that completes the last one gathers the
  * A3 rows (*complete = 1, the step's result). Other callers return LIFT_OK (or LIFT_ERR_MEMORY if their scratch
  * could not be allocated; then they took no chunk). */
-static int lp_finish(void *state, const lift_Level *lv, const double *sigF, const double *sigC, int *complete) {
+static int lp_finish(void *state, const lift_Level *lv, const double *sigF, const double *sigC, const _Atomic int *cancel,
+                     int *complete) {
   lp_State *st = state;
   *complete = 0;
   const int back = atomic_fetch_add(&st->callers, 1) > 0;
@@ -747,7 +748,7 @@ static int lp_finish(void *state, const lift_Level *lv, const double *sigF, cons
   if (rc == LIFT_OK) {
     lp_Ip ip;
     uint32_t c;
-    for (int have = 0; lp_takeChunk(&st->span, back, &c); have = 1) {
+    for (int have = 0; !atomic_load(cancel) && lp_takeChunk(&st->span, back, &c); have = 1) {
       if (!have) { /* st's inputs live until the last chunk completes, so only read them holding one */
         gram.nbrW = st->nbrW;
         ip = (lp_Ip){lv, st->alpha, st->delta, dense, list, vals, 0, 0, &gram};

@@ -41,6 +41,7 @@ struct lift_Plan {
   void **state;                 /* per step */
   double **scale;               /* scale[k]: nVerts(k) scales of level k's slots, k < levels */
   atomic_int *status;           /* per step: LIFT_OK, PENDING (not finished yet) or finish's error */
+  atomic_int cancel;            /* lift_planCancel: finishing callers stop taking work             */
 };
 enum { PENDING = 1 };
 
@@ -69,7 +70,7 @@ static int finishStep(lift_Plan *p, int k) {
   if (st != PENDING) return st;
   int complete = 0;
   int rc = p->ops[k]->finish(p->state[k], &p->lev[k], k + 1 < p->levels ? p->scale[k + 1] : NULL, p->scale[k],
-                             &complete);
+                             &p->cancel, &complete);
   if (!complete) return rc == LIFT_OK ? LIFT_BUSY : rc;
   atomic_store(&p->status[k], rc);
   return rc;
@@ -89,6 +90,7 @@ static int planBuild(lift_Plan **out, const lift_Level *lev, int levels, const l
   lift_Plan *p = calloc(1, sizeof *p);
   if (!p) return LIFT_ERR_MEMORY;
   p->levels = levels;
+  atomic_init(&p->cancel, 0);
   size_t n = levels > 0 ? (size_t)levels : 1;
   p->lev = calloc(n, sizeof *p->lev);
   p->ops = calloc(n, sizeof *p->ops);
@@ -124,6 +126,9 @@ int lift_planCreate(lift_Plan **out, const lift_Level *lev, int levels, const li
 }
 int lift_planCreateDeferred(lift_Plan **out, const lift_Level *lev, int levels, const lift_Scheme *schemes) {
   return planBuild(out, lev, levels, schemes, 1);
+}
+void lift_planCancel(lift_Plan *p) {
+  if (p) atomic_store(&p->cancel, 1);
 }
 int lift_planStatus(const lift_Plan *p, int k) {
   if (!p || k < 0 || k >= p->levels) return LIFT_ERR_PARAM;

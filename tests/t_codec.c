@@ -427,6 +427,31 @@ static void testThreads(t_Counts *tc) {
       CHECKF(tc, rc == SL_OK && sameArrays(&s, &d), "mesh %d, %d threads: %s", i, threads, sl_errorName(rc));
       sl_freeMesh(&d);
     }
+    /* every level's preview (and the finest positions) the same with one thread and with two */
+    {
+      sl_DCtx *dc[2];
+      int same = 1, levels = 0;
+      for (int t = 0; t < 2; t++) {
+        sl_dParams dp;
+        sl_defaultDParams(&dp);
+        dp.threads = t + 1;
+        dc[t] = sl_createDCtx(&dp);
+        same &= dc[t] && sl_feed(dc[t], buf, n) == SL_OK;
+      }
+      for (;;) {
+        sl_Level a, b;
+        int ra = same ? sl_nextLevel(dc[0], &a) : SL_ERR_PARAM, rb = same ? sl_nextLevel(dc[1], &b) : SL_ERR_PARAM;
+        if (ra != SL_OK || rb != SL_OK) { same &= ra == SL_DONE && rb == SL_DONE; break; }
+        same &= a.level == b.level && a.vertexCount == b.vertexCount &&
+                !memcmp(a.preview, b.preview, 3 * (size_t)a.vertexCount * sizeof *a.preview) &&
+                (a.pos == NULL) == (b.pos == NULL) &&
+                (!a.pos || !memcmp(a.pos, b.pos, 3 * (size_t)a.vertexCount * sizeof *a.pos));
+        levels++;
+      }
+      CHECKF(tc, same && levels == info.levels + 1, "mesh %d: previews differ between one and two threads", i);
+      sl_freeDCtx(dc[0]);
+      sl_freeDCtx(dc[1]);
+    }
     /* prefixes: every block end and its neighbours, and 200 more spread over the stream */
     size_t ends[SL_MAX_LEVELS + 1], cuts[3 * (SL_MAX_LEVELS + 1) + 201];
     int nc = 0;

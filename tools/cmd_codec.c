@@ -336,7 +336,8 @@ static void decodeUsage(FILE *f) {
 #endif
              "  --level K   decode only levels 0..K and write level K's true-scale preview (floats)\n"
              "  --threads N 1: decode on one thread; 2: a second thread builds the Loop levels' weights\n"
-             "              (default: 2 when more than one CPU is online). The output is the same.\n");
+             "              (default: 2 when two CPUs are usable and the Loop levels are not tiny).\n"
+             "              The output is the same.\n");
 }
 
 /* Progressive decode up to `level`; fills m (float preview for level < L, integers at L). */
