@@ -108,7 +108,8 @@ $(BUILD)/%.o: %.cpp
 
 -include $(shell find $(BUILD) -name "*.d" 2>/dev/null)
 
-test: $(TESTS) $(CLI)
+# tests/spec_dump.c is not a t_ test: tests/sh_spec.sh runs it (the generic $(BUILD)/tests/% rule builds it)
+test: $(TESTS) $(CLI) $(BUILD)/tests/spec_dump
 ifneq ($(HAVE_OPENMESH),1)
 	@echo "note: libopenmesh-dev not installed: OpenMesh oracle tests (tests/tx_*.cpp) not built"
 endif
