@@ -305,7 +305,9 @@ static int build_hierarchy(sl_DCtx *d, uint32_t nv, uint32_t nf, const uint32_t 
   const sl_frameInfo *fi = &d->fi;
   mesh_Err err;
   int L = (int)fi->levels;
-  int hr = mesh_buildHier(&d->h, (lift_Topology)fi->topology, L, nv, nf, fs, fx, d->dp.maxVertices, &err);
+  /* the header's counts go in as expectations: a base that disagrees fails before its levels are allocated */
+  int hr = mesh_buildHierExpect(&d->h, (lift_Topology)fi->topology, L, nv, nf, fs, fx, d->dp.maxVertices,
+                                fi->vertexCount, fi->faceCount, &err);
   if (hr < 0) return hr == MESH_ERR_MEMORY ? SL_ERR_MEMORY : hr == MESH_ERR_LIMIT ? SL_ERR_LIMIT : SL_ERR_CORRUPT;
   for (int k = 0; k <= L; k++) {
     const lift_Csr *f = mesh_hierFaces(&d->h, k);

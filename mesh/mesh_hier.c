@@ -650,6 +650,12 @@ void mesh_freeHier(mesh_Hier *h) {
 
 int mesh_buildHier(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, uint32_t nf,
                    const uint32_t *faceStart, const uint32_t *faceIdx, uint64_t maxVertices, mesh_Err *err) {
+  return mesh_buildHierExpect(h, topo, levels, nv, nf, faceStart, faceIdx, maxVertices, NULL, NULL, err);
+}
+
+int mesh_buildHierExpect(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, uint32_t nf,
+                         const uint32_t *faceStart, const uint32_t *faceIdx, uint64_t maxVertices,
+                         const uint32_t *expectVerts, const uint32_t *expectFaces, mesh_Err *err) {
   if (!h) return mesh_fail(err, MESH_ERR_PARAM, "no hierarchy given");
   memset(h, 0, sizeof *h);
   if (topo != LIFT_TOPO_QUAD && topo != LIFT_TOPO_TRI && topo != LIFT_TOPO_DUAL)
@@ -711,6 +717,10 @@ int mesh_buildHier(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, ui
             rc = mesh_fail(err, MESH_ERR_INVALID, "edge (%u,%u) is on a boundary; the dual topology needs a closed mesh",
                       c.edgeV[2 * e], c.edgeV[2 * e + 1]);
       if (rc >= 0) rc = predict_counts(h, nv, c.ne, nf, c.nh, maxVertices ? maxVertices : UINT64_MAX, err);
+      for (int j = 0; rc >= 0 && expectVerts && expectFaces && j <= levels; j++)
+        if (h->nVerts[j] != expectVerts[j] || h->nFaces[j] != expectFaces[j])
+          rc = mesh_fail(err, MESH_ERR_INVALID, "level %d would have %u vertices and %u faces, not %u and %u", j,
+                         h->nVerts[j], h->nFaces[j], expectVerts[j], expectFaces[j]);
     }
     uint32_t edgeBase = keepRings ? c.nv : 0, faceBase = keepRings && topo == LIFT_TOPO_QUAD ? c.nv + c.ne : 0;
     if (rc >= 0 && split) rc = split_rings(&c, &pc, &pr, topo, tmp, s, &r, err);

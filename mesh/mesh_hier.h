@@ -32,6 +32,12 @@ const lift_Csr *mesh_hierFaces(const mesh_Hier *h, int k);
 int mesh_buildHier(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, uint32_t nf,
                    const uint32_t *faceStart, const uint32_t *faceIdx, uint64_t maxVertices,
                    mesh_Err *err);
+/* mesh_buildHier that also fails, with MESH_ERR_INVALID, unless level k (k = 0..levels) will have expectVerts[k]
+ * vertices and expectFaces[k] faces, which it knows before building any refined level: a decoder checking a
+ * stream header's counts allocates nothing for a base that disagrees with them. */
+int mesh_buildHierExpect(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, uint32_t nf,
+                         const uint32_t *faceStart, const uint32_t *faceIdx, uint64_t maxVertices,
+                         const uint32_t *expectVerts, const uint32_t *expectFaces, mesh_Err *err);
 void mesh_freeHier(mesh_Hier *h); /* accepts a zeroed struct */
 /* Hands the finest level's face arrays (start, idx) over to the caller, who frees them with free(); the
  * hierarchy keeps pointing at them, so afterwards it may only be freed. 0, or -1 (nothing changed). */

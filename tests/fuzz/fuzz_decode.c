@@ -5,8 +5,8 @@
  * 1..31: that many, 32..63: (b - 31) * 1024; the default 2^26 would let a valid 200-byte stream ask for
  * gigabytes, by design, beyond -malloc_limit_mb); byte 1 picks where the progressive decoder's input is
  * split in two feeds; the rest is the stream.
- * Properties: no crash, leak, UB or hang; no single allocation beyond 64 * maxVertices (+ the input size and
- * the fixed model table);
+ * Properties: no crash, leak, UB or hang; no single allocation beyond 64 * min(maxVertices, the header's V_L)
+ * (+ the input size and the fixed model table);
  * one-shot and progressive decoding agree on success; a decoded mesh is well formed, within the limit,
  * matches its frame info, and the progressive decoder yields levels 0..L in order ending in the same mesh;
  * a decoded mesh re-encodes (keep-order) and decodes back to identical arrays. */
@@ -156,16 +156,19 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   if (data[0] & 128) fz_fixCrcs(s, n);
   size_t split = n * data[1] / 256;
 
+  /* what the header promises bounds the allocations, below the limit: a base whose hierarchy disagrees with the
+   * header's counts is refused before that hierarchy is built */
+  sl_frameInfo fi;
+  int rf = sl_getFrameInfo(&fi, s, n);
+  uint64_t promised = rf != SL_OK ? 0 : fi.vertexCount[fi.levels] < dp.maxVertices ? fi.vertexCount[fi.levels] : dp.maxVertices;
   int watch = fz_allocBegin();
   sl_Mesh m;
   int rc1 = sl_decompress(&m, s, n, &dp);
   size_t peak = fz_allocEnd();
   if (watch)
-    FZ_REQUIRE(peak <= fzd_allocBound(dp.maxVertices, n), "one-shot allocated %zu bytes (maxVertices %llu)", peak,
-               (unsigned long long)dp.maxVertices);
+    FZ_REQUIRE(peak <= fzd_allocBound(promised, n), "one-shot allocated %zu bytes (header V_L %llu, maxVertices %llu)",
+               peak, (unsigned long long)promised, (unsigned long long)dp.maxVertices);
   FZ_REQUIRE(rc1 == SL_OK || fzd_isError(rc1), "one-shot returned %d", rc1);
-  sl_frameInfo fi;
-  int rf = sl_getFrameInfo(&fi, s, n);
   if (rc1 == SL_OK) {
     FZ_REQUIRE(rf == SL_OK, "frame info %s on a decodable stream", sl_errorName(rf));
     FZ_REQUIRE(m.vertexCount <= dp.maxVertices, "%u vertices > limit", m.vertexCount);
@@ -192,7 +195,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   sl_freeDCtx(d);
   peak = fz_allocEnd();
   if (watch)
-    FZ_REQUIRE(peak <= fzd_allocBound(dp.maxVertices, n), "progressive allocated %zu bytes", peak);
+    FZ_REQUIRE(peak <= fzd_allocBound(promised, n), "progressive allocated %zu bytes", peak);
   FZ_REQUIRE(rc == SL_OK || fzd_isError(rc), "progressive returned %d", rc);
   FZ_REQUIRE((rc == SL_OK) == (rc1 == SL_OK), "one-shot %s but progressive %s (split %zu of %zu)",
              sl_errorName(rc1), sl_errorName(rc), split, n);

@@ -539,6 +539,11 @@ def check_base_mesh(h, faces, limit):
             raise StreamError('SL_ERR_LIMIT', 'level %d of the hierarchy would have %d vertices, %d corners'
                               % (k + 1, V, C))
         counts.append((V, F, C))
+    # V_k and F_k against the header before anything else (a decoder must not build a hierarchy larger than the
+    # header promises); the corner counts once the base is known to be sound
+    for k in range(h.levels + 1):
+        if counts[k][:2] != (h.V[k], h.F[k]):
+            corrupt('level %d: the hierarchy has V, F = %s, the header %s' % (k, counts[k][:2], (h.V[k], h.F[k])))
     # rings: interior v from its first corner in face order, boundary v from its outgoing boundary edge,
     # turning to the face across the edge that enters v (FORMAT.md Hierarchy numbering: Rings)
     first = [None] * V0
