@@ -170,7 +170,7 @@ typedef struct sl_DCtx_s sl_DCtx;
 typedef struct {
   int level, levels;        /* this level, and the stream's finest level                        */
   uint32_t vertexCount, faceCount;
-  const double *preview;    /* 3*vertexCount true-scale positions (MATH.md preview rule)         */
+  const double *preview;    /* 3*vertexCount true-scale positions (docs/SCHEMES.md 0.5)         */
   const int32_t *pos;       /* level == levels: the exact decoded coordinates; else NULL         */
   const uint32_t *faceStart, *faceIndex; /* faces of this level (hierarchy order)               */
 } sl_Level;               /* all pointers are owned by the context, valid until the next call  */

@@ -94,8 +94,8 @@ enum { LIFT_OK = 0, LIFT_ERR_PARAM = -1, LIFT_ERR_MEMORY = -2, LIFT_ERR_RANGE = 
 const char *lift_schemeName(lift_Scheme s);      /* "cubic", ...; NULL for an unknown id              */
 int lift_schemeTopology(lift_Scheme s);          /* LIFT_TOPO_* the scheme runs on, 0 if unknown      */
 
-/* A plan holds everything that depends on connectivity only: fixed-point weights, per-slot scales
- * (scale tracking, MATH.md R3) and scratch. (interp-quad and interp-tri plans keep no stencils where every
+/* A plan holds everything that depends on connectivity only: fixed-point weights, per-slot scales (scale
+ * tracking, docs/SCHEMES.md 0.5) and scratch. (interp-quad and interp-tri plans keep no stencils where every
  * rule fits: they evaluate each one where it is used, which gives the same weights and costs less than
  * streaming a stored table.) schemes[k] is the scheme of step k (level k -> k+1), so
  * each level may use its own scheme of the hierarchy's topology. Plans are immutable after creation
@@ -141,7 +141,7 @@ void lift_synthesize(const lift_Plan *plan, int32_t *xyz, int upto);
 
 /* True-scale preview of level k (0..L) from its stored scaling values (after synthesis to level k):
  * out[3*i+c] = xyz[3*i+c] / scale(k, i). scale(k, i) = sigma, the factor by which stored values exceed
- * true-unit values (MATH.md preview rule), a product over the levels above k: each B-spline level
+ * true-unit values (docs/SCHEMES.md 0.5), a product over the levels above k: each B-spline level
  * contributes b^2 of its last s-lift (linear 1, cubic 1/4, quintic 1/16), a scale-tracked level beta (or
  * its scheme's factor) per slot, an interpolating level 1; scale(L, i) = 1. */
 void lift_preview(const lift_Plan *plan, int k, const int32_t *xyz, double *out);
