@@ -5,8 +5,8 @@
  * 1..31: that many, 32..63: (b - 31) * 1024; the default 2^26 would let a valid 200-byte stream ask for
  * gigabytes, by design, beyond -malloc_limit_mb); byte 1 picks where the progressive decoder's input is
  * split in two feeds; the rest is the stream.
- * Properties: no crash, leak, UB or hang; no single allocation beyond 64 * min(maxVertices, the header's V_L)
- * (+ the input size and the fixed model table);
+ * Properties: no crash, leak, UB or hang; no single allocation beyond 64 * min(maxVertices, the larger of the
+ * header's V_L and C_0) (+ the input size and the fixed model table);
  * one-shot and progressive decoding agree on success; a decoded mesh is well formed, within the limit,
  * matches its frame info, and the progressive decoder yields levels 0..L in order ending in the same mesh;
  * a decoded mesh re-encodes (keep-order) and decodes back to identical arrays. */
@@ -156,11 +156,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   if (data[0] & 128) fz_fixCrcs(s, n);
   size_t split = n * data[1] / 256;
 
-  /* what the header promises bounds the allocations, below the limit: a base whose hierarchy disagrees with the
-   * header's counts is refused before that hierarchy is built */
+  /* what the header promises bounds the allocations, below the limit: the finest level, and the base's corners
+   * (a base of few vertices may have many faces: up to about V_0^2 corners), which are read before the hierarchy
+   * is built; a base whose hierarchy disagrees with the header's counts is refused before that hierarchy is built */
   sl_frameInfo fi;
   int rf = sl_getFrameInfo(&fi, s, n);
-  uint64_t promised = rf != SL_OK ? 0 : fi.vertexCount[fi.levels] < dp.maxVertices ? fi.vertexCount[fi.levels] : dp.maxVertices;
+  uint64_t promised = 0;
+  if (rf == SL_OK) {
+    promised = fi.vertexCount[fi.levels] > fi.cornerCount[0] ? fi.vertexCount[fi.levels] : fi.cornerCount[0];
+    if (promised > dp.maxVertices) promised = dp.maxVertices;
+  }
   int watch = fz_allocBegin();
   sl_Mesh m;
   int rc1 = sl_decompress(&m, s, n, &dp);
