@@ -132,12 +132,9 @@ static int bd_mesh(const char *preset, lift_Topology topo, int levels, int runs,
 }
 
 static int bd_file(const char *path, int runs, double budget, int threads) {
-  FILE *f = fopen(path, "rb");
-  long size = -1;
-  if (f && fseek(f, 0, SEEK_END) == 0) size = ftell(f);
-  unsigned char *buf = size >= 0 ? (unsigned char *)malloc((size_t)size + 1) : NULL;
-  int ok = buf && fseek(f, 0, SEEK_SET) == 0 && fread(buf, 1, (size_t)size, f) == (size_t)size;
-  if (f) fclose(f);
+  unsigned char *buf = NULL;
+  size_t size = 0;
+  int ok = bn_readFile(path, &buf, &size) == 0;
   sl_frameInfo fi;
   int rc = ok ? sl_getFrameInfo(&fi, buf, (size_t)size) : SL_ERR_PARAM;
   if (rc != SL_OK) {

@@ -132,22 +132,14 @@ static int bp_preset(const char *preset, lift_Topology topo, int levels, int run
 }
 
 static int bp_file(const char *path, int runs) {
-  FILE *f = fopen(path, "rb");
-  if (!f) {
-    fprintf(stderr, "b_progressive: cannot open %s\n", path);
+  unsigned char *buf = NULL;
+  size_t size = 0;
+  if (bn_readFile(path, &buf, &size)) {
+    fprintf(stderr, "b_progressive: cannot read %s\n", path);
     return 1;
   }
-  fseek(f, 0, SEEK_END);
-  long size = ftell(f);
-  fseek(f, 0, SEEK_SET);
-  unsigned char *buf = size > 0 ? malloc((size_t)size) : NULL;
-  int bad = !buf || fread(buf, 1, (size_t)size, f) != (size_t)size;
-  fclose(f);
-  if (bad) fprintf(stderr, "b_progressive: cannot read %s\n", path);
-  else {
-    const char *name = strrchr(path, '/');
-    bad = bp_row(name ? name + 1 : path, buf, (size_t)size, runs);
-  }
+  const char *name = strrchr(path, '/');
+  int bad = bp_row(name ? name + 1 : path, buf, size, runs);
   free(buf);
   return bad;
 }

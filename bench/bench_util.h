@@ -43,6 +43,23 @@ static inline void bn_free(bn_Mesh *m) {
   memset(m, 0, sizeof *m);
 }
 
+/* The whole file into a malloc'd buffer (*data, free() it); 0, or -1 if it cannot be read. */
+static inline int bn_readFile(const char *path, unsigned char **data, size_t *size) {
+  FILE *f = fopen(path, "rb");
+  long n = -1;
+  if (f && fseek(f, 0, SEEK_END) == 0) n = ftell(f);
+  unsigned char *buf = n >= 0 ? (unsigned char *)malloc((size_t)n + 1) : NULL;
+  int ok = buf && fseek(f, 0, SEEK_SET) == 0 && fread(buf, 1, (size_t)n, f) == (size_t)n;
+  if (f) fclose(f);
+  if (!ok) {
+    free(buf);
+    return -1;
+  }
+  *data = buf;
+  *size = (size_t)n;
+  return 0;
+}
+
 static inline double bn_now(void) {
   struct timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);

@@ -49,16 +49,12 @@ typedef struct dec_Finisher {
   pthread_cond_t cv;       /* broadcast after each step the thread has worked on                  */
   lift_Plan *plan;
   int levels;
-  int stop;                /* sl_freeDCtx: start no further step (under mu)                        */
 } dec_Finisher;
 
+/* Once sl_freeDCtx cancels the plan, every remaining lift_planFinish returns at once. */
 static void *finisher_main(void *arg) {
   dec_Finisher *f = arg;
   for (int k = 0; k < f->levels; k++) {
-    pthread_mutex_lock(&f->mu);
-    int stop = f->stop;
-    pthread_mutex_unlock(&f->mu);
-    if (stop) break;
     (void)lift_planFinish(f->plan, k); /* the decoding thread sees the result through lift_planStatus */
     pthread_mutex_lock(&f->mu);
     pthread_cond_broadcast(&f->cv);
@@ -112,10 +108,7 @@ static void start_finisher(sl_DCtx *d) {
 static void stop_finisher(sl_DCtx *d) {
   dec_Finisher *f = d->fin;
   if (!f) return;
-  pthread_mutex_lock(&f->mu);
-  f->stop = 1;
-  pthread_mutex_unlock(&f->mu);
-  lift_planCancel(d->plan); /* the step in progress stops within a chunk */
+  lift_planCancel(d->plan); /* the step in progress stops within a chunk, later ones do not start */
   pthread_join(f->thread, NULL);
   pthread_cond_destroy(&f->cv);
   pthread_mutex_destroy(&f->mu);

@@ -737,7 +737,8 @@ static int lp_finish(void *state, const lift_Level *lv, const double *sigF, cons
   *complete = 0;
   const int back = atomic_fetch_add(&st->callers, 1) > 0;
   const uint64_t span = atomic_load(&st->span);
-  if (st->chunks && (uint32_t)span >= (uint32_t)(span >> 32)) return LIFT_OK; /* all taken: spare the scratch */
+  if (atomic_load(cancel) || (st->chunks && (uint32_t)span >= (uint32_t)(span >> 32)))
+    return LIFT_OK; /* cancelled, or all taken: spare the scratch */
   double *dense = calloc((size_t)lv->nFine + 1, sizeof *dense);
   uint32_t *list = malloc(8 * (LIFT_MAX_ROW + 8) * sizeof *list);
   double *vals = malloc(8 * (LIFT_MAX_ROW + 8) * sizeof *vals);
