@@ -405,58 +405,20 @@ oom:
  * decoder get the same bits. */
 int sl_buildShear(sl_Shear *sh, const lift_Plan *plan, const mesh_Hier *h, int j, const int32_t *xyz) {
   const lift_Level *lv = &h->lev[j - 1];
-  const lift_Csr *faces = mesh_hierFaces(h, j - 1);
-  const uint32_t nv = lv->nv, n = lv->nFine - nv;
-  double *pos = malloc(3 * (size_t)nv * sizeof *pos), *vn = calloc(3 * (size_t)nv, sizeof *vn);
-  uint32_t *owner = lv->topo == LIFT_TOPO_DUAL ? malloc((size_t)n * sizeof *owner + 1) : NULL;
+  const uint32_t n = lv->nFine - lv->nv;
+  double *pos = malloc(3 * (size_t)lv->nv * sizeof *pos + 1);
   sh->lead = malloc((size_t)n + 1);
   sh->ratio = malloc(2 * (size_t)n * sizeof *sh->ratio + 1);
-  if (!pos || !vn || (lv->topo == LIFT_TOPO_DUAL && !owner) || !sh->lead || !sh->ratio) {
-    free(pos), free(vn), free(owner);
+  int rc = pos && sh->lead && sh->ratio ? LIFT_OK : LIFT_ERR_MEMORY;
+  if (rc == LIFT_OK) {
+    lift_preview(plan, j - 1, xyz, pos);
+    rc = lift_shearFrames(lv, mesh_hierFaces(h, j - 1), pos, sh->lead, sh->ratio);
+  }
+  free(pos);
+  if (rc != LIFT_OK) {
     sl_freeShear(sh);
     return SL_ERR_MEMORY;
   }
-  lift_preview(plan, j - 1, xyz, pos);
-  /* vertex normals: the Newell vectors of the level's faces, added to each corner in face order */
-  for (uint32_t f = 0; f < faces->rows; f++) {
-    const uint32_t a = faces->start[f], b = faces->start[f + 1];
-    double nn[3] = {0, 0, 0};
-    for (uint32_t i = a; i < b; i++) {
-      const double *p = pos + 3 * (size_t)faces->idx[i], *q = pos + 3 * (size_t)faces->idx[i + 1 < b ? i + 1 : a];
-      nn[0] += (p[1] - q[1]) * (p[2] + q[2]);
-      nn[1] += (p[2] - q[2]) * (p[0] + q[0]);
-      nn[2] += (p[0] - q[0]) * (p[1] + q[1]);
-    }
-    for (uint32_t i = a; i < b; i++)
-      for (int c = 0; c < 3; c++) vn[3 * (size_t)faces->idx[i] + c] += nn[c];
-  }
-  if (owner)
-    for (uint32_t v = 0; v < nv; v++)
-      for (uint32_t i = lv->vertCorners.start[v]; i < lv->vertCorners.start[v + 1]; i++)
-        if (lv->vertCorners.idx[i] >= nv) owner[lv->vertCorners.idx[i] - nv] = v;
-  for (uint32_t i = 0; i < n; i++) {
-    const uint32_t s = nv + i;
-    double nn[3] = {0, 0, 0};
-    if (owner) { /* Doo-Sabin corner: its vertex */
-      for (int c = 0; c < 3; c++) nn[c] = vn[3 * (size_t)owner[i] + c];
-    } else if (s < nv + lv->ne) { /* edge point: its endpoints */
-      const uint32_t *ev = &lv->edgeVerts[2 * (size_t)(s - nv)];
-      for (int c = 0; c < 3; c++) nn[c] = vn[3 * (size_t)ev[0] + c] + vn[3 * (size_t)ev[1] + c];
-    } else { /* quad face point: its corners */
-      const uint32_t f = s - nv - lv->ne;
-      for (uint32_t k = lv->faceVerts.start[f]; k < lv->faceVerts.start[f + 1]; k++)
-        for (int c = 0; c < 3; c++) nn[c] += vn[3 * (size_t)lv->faceVerts.idx[k] + c];
-    }
-    const double m0 = fabs(nn[0]), m1 = fabs(nn[1]), m2 = fabs(nn[2]);
-    const int k = m0 >= m1 ? (m0 >= m2 ? 0 : 2) : (m1 >= m2 ? 1 : 2);
-    sh->lead[i] = (uint8_t)k;
-    for (int c = 0, t = 0; c < 3; c++) {
-      if (c == k) continue;
-      const double q = 256.0 * nn[c] / nn[k]; /* in [-256, 256], or NaN when nn[k] is 0 */
-      sh->ratio[2 * (size_t)i + t++] = (int16_t)(q >= -256.0 && q <= 256.0 ? floor(q + 0.5) : 0.0);
-    }
-  }
-  free(pos), free(vn), free(owner);
   return SL_OK;
 }
 

@@ -474,7 +474,7 @@ static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_
     for (int a = 0, t = 0; a < 3; a++) {
       if (a == k) continue;
       const int m = SL_CTX_SHEARED + ctx[a];
-      v[a] = ent_decSIntS(e, &cm->m[m], &cm->sign[m][sctx[a]]) + sl_shearTerm(sh->ratio[2 * (size_t)i + t++], lead) + pr[a];
+      v[a] = ent_decSIntS(e, &cm->m[m], &cm->sign[m][sctx[a]]) + lift_shearTerm(sh->ratio[2 * (size_t)i + t++], lead) + pr[a];
     }
   } else if (frac) {
     for (int a = 0; a < 3; a++) {

@@ -95,7 +95,7 @@ static size_t code_level(const sl_LevelCtx *c, int levelClass, const int32_t *co
     ent_encSIntS(&e, &cm->m[ctx[k]], &cm->sign[ctx[k]][sctx[k]], (int32_t)lead);
     for (int a = 0, t = 0; a < 3; a++) {
       if (a == k) continue;
-      const int64_t v = (int64_t)x[a] - p[a] - sl_shearTerm(sh->ratio[2 * (size_t)i + t++], lead);
+      const int64_t v = (int64_t)x[a] - p[a] - lift_shearTerm(sh->ratio[2 * (size_t)i + t++], lead);
       if (v > INT32_MAX || v < -INT32_MAX) return 0;
       const int m = SL_CTX_SHEARED + ctx[a];
       ent_encSIntS(&e, &cm->m[m], &cm->sign[m][sctx[a]], (int32_t)v);

@@ -190,8 +190,8 @@ static inline int sl_levelClass(int level, int levels) {
 /* ---- normal shear (FORMAT.md#normal-shear) ------------------------------------------------------------
  * Details of noisy levels point mostly along the surface normal. A level coded in shear frames codes each slot's
  * lead axis k (where the coarse normal n is largest) first, then each other axis c minus the share of the lead
- * residual that n predicts for it: floor((r_c * residual_k + 128) / 256) with r_c = round(256 n_c / n_k), so
- * |r_c| <= 256. Exactly invertible given n, which both sides compute from level j-1. */
+ * residual that n predicts for it: lift_shearTerm(r_c, residual_k) with r_c = round(256 n_c / n_k), so
+ * |r_c| <= 256. Exactly invertible given n, which both sides compute from level j-1 (lift_shearFrames). */
 typedef struct {
   uint8_t *lead;  /* per detail slot of the level: k                                        */
   int16_t *ratio; /* per detail slot: r_c of the two other axes, in increasing axis order     */
@@ -200,11 +200,6 @@ typedef struct {
  * plan. SL_OK or SL_ERR_MEMORY. */
 int sl_buildShear(sl_Shear *sh, const lift_Plan *plan, const mesh_Hier *h, int j, const int32_t *xyz);
 void sl_freeShear(sl_Shear *sh);
-/* floor((r x + 128) / 256), |r| <= 256, |x| < 2^40 */
-static inline int64_t sl_shearTerm(int r, int64_t x) {
-  int64_t t = (int64_t)r * x + 128;
-  return t >= 0 ? t / 256 : -((-t + 255) / 256);
-}
 
 /* ---- base mesh models (FORMAT.md#base_block) -------------------------------------------------------- */
 typedef struct {

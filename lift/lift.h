@@ -166,6 +166,18 @@ int  lift_synthesizeStepPredicted(const lift_Plan *plan, int k, int32_t *xyz, co
 /* Refine positions of level k to level k+1 with zero details, in floating point (previews, LOD). */
 void lift_refineZero(const lift_Plan *plan, int k, double *pos);
 
+/* Normal shear frames (docs/FORMAT.md#normal-shear) of step k's detail slots [nv, nFine), from level k's faces
+ * (faces: mesh_hierFaces of level k) and true-scale positions pos (3*nv doubles, e.g. lift_preview). Detail slot
+ * nv+i gets lead[i], the axis where its normal is largest, and ratio[2i], ratio[2i+1] = round(256 n_c / n_lead)
+ * for the two other axes c in increasing order. A detail d is coded in the frame as d_lead and, per other axis,
+ * d_c - lift_shearTerm(r_c, d_lead). LIFT_OK or LIFT_ERR_MEMORY. */
+int lift_shearFrames(const lift_Level *lv, const lift_Csr *faces, const double *pos, uint8_t *lead, int16_t *ratio);
+/* floor((r x + 128) / 256), |r| <= 256, |x| < 2^40: the share of a lead-axis value that a ratio r predicts */
+static inline int64_t lift_shearTerm(int r, int64_t x) {
+  int64_t t = (int64_t)r * x + 128;
+  return t >= 0 ? t / 256 : -((-t + 255) / 256);
+}
+
 int lift_checkRange(const int32_t *xyz, size_t slots); /* LIFT_OK or LIFT_ERR_RANGE */
 
 #ifdef __cplusplus
