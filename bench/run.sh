@@ -105,6 +105,18 @@ if [ -f "$liver" ]; then
   mk liver-tri-3 "$S" remesh "$liver" --labels --topology tri --levels 3
   mk liver-dual-3 "$S" remesh "$liver" --labels --topology dual --levels 3 --bits 12
 fi
+# normal remeshes (remesh --normal auto): the finest levels' new vertices on their normal lines, so that each
+# codes as one number; the same surfaces, quanta and connectivity as the smooth remeshes above
+for preset in two-blobs five-blobs; do
+  for topo in quad tri; do mk "$preset-$topo-5-normal" "$S" remesh --preset "$preset" --topology "$topo" --levels 5 --normal auto; done
+done
+mk two-blobs-quad-7-normal "$S" remesh --preset two-blobs --levels 7 --normal auto
+if [ -f "$liver" ]; then
+  mk liver-quad-3-normal "$S" remesh "$liver" --labels --topology quad --levels 3 --normal auto
+  mk liver-quad-3-b12-normal "$S" remesh "$liver" --labels --topology quad --levels 3 --bits 12 --normal auto
+  mk liver-quad-3-b2000-normal "$S" remesh "$liver" --labels --topology quad --levels 3 --base-faces 2000 --bits 12 --normal auto
+  mk liver-tri-3-normal "$S" remesh "$liver" --labels --topology tri --levels 3 --normal auto
+fi
 M=corpus/data/meshes
 mk_om elephant-loop-2 loop 2 "$M/elephant.off"
 mk_om cow-cc-2 cc 2 "$M/cow.off"

@@ -2,7 +2,9 @@
  *
  * Pipeline (rm_remesh): a coarse base mesh around the surface F = iso, projected onto it; then L times one
  * smooth subdivision step of the topology (Catmull-Clark, Loop, Doo-Sabin) on the hierarchy tables of
- * mesh_buildHier, followed by a safeguarded Newton projection of every vertex; then quantization. The output
+ * mesh_buildHier, followed by a safeguarded Newton projection of every vertex; then quantization. Normal
+ * remeshing (rm_Options.normal) replaces the finest levels: new vertices on the integer lattice, along the
+ * normal frames the codec codes them in. The output
  * vertex order is the finest level's slot order and its faces are the finest level's faces, so the output has
  * exactly the hierarchy the codec detects.
  *
@@ -104,6 +106,11 @@ int rm_project(const rm_Field *f, double iso, const rm_ProjectOpts *o, double p[
 int rm_projectNear(const rm_Field *f, double iso, const rm_ProjectOpts *o, double p[3], const double dir[3],
                    double reach, double *res);
 
+/* The crossing of F = iso on the line p0 + t dir nearest to t = 0 within |t| <= reach (units of dir): Newton on
+ * the line, then a bracketed search. 1 if found (*t, *res as above), else 0. */
+int rm_projectLine(const rm_Field *f, double iso, const rm_ProjectOpts *o, const double p0[3], const double dir[3],
+                   double reach, double *t, double *res);
+
 /* ---- smooth subdivision on hierarchy tables (float) ----------------------------------------------- */
 /* One step of lev's topology rule: Catmull-Clark (quad, with boundary rules), Loop (tri, with boundary
  * rules), Doo-Sabin (dual). coarse: 3*lev->nv doubles, fine: 3*lev->nFine doubles (distinct arrays). */
@@ -123,6 +130,11 @@ typedef struct {
   int foldRepair;       /* > 0: project each level along the mesh normal (details stay normal offsets),
                            then up to foldRepair rounds of local tangential smoothing around faces flipped
                            against the gradient. 0 (default, the presets' path): gradient projection only */
+  int normal;           /* normal remeshing of the finest `normal` levels (quad, tri; needs bits or a step):
+                           each new vertex on the normal line through its interpolating prediction, on the
+                           integer lattice, so that sublift codes its detail as one number (rm_normal.c); the
+                           levels below are the smooth remesh, quantized. 0 (default): the smooth remesh only;
+                           >= levels: every level */
   void (*progress)(void *ud, int level, int levels, uint32_t verts); /* after each level; may be NULL */
   void *progressUd;
 } rm_Options;
@@ -140,6 +152,7 @@ typedef struct {
   double maxResQ;          /* the same at the quantized positions (0 if not quantized)        */
   double minAngle;         /* smallest polygon corner angle, degrees                          */
   uint32_t flipped;        /* faces whose normal points along grad F                          */
+  uint32_t offLine;        /* normal remeshing: new vertices not on their normal line (fallback projection) */
   double seconds;          /* wall time of rm_remesh (not written to any output)              */
 } rm_Report;
 
@@ -151,6 +164,13 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
  * levels of topology topo. */
 int rm_presetMesh(const char *name, lift_Topology topo, int levels, mesh_Mesh *out, rm_Report *rep,
                   mesh_Err *err);
+
+/* Normal remeshing of h's levels 1..L (quad or tri): xyz (3 nVerts[L] int32, slots of level 0 filled with the
+ * quantized base) gets every finer slot, level by level; world = origin + step * xyz. *offLine counts vertices
+ * placed by the fallback projection, *failed those where that failed too (left at their prediction). */
+int rm_normalLevels(const rm_Field *f, double iso, const rm_ProjectOpts *po, const mesh_Hier *h, int first,
+                    const double origin[3], double step, int32_t *xyz, uint32_t *offLine, uint32_t *failed,
+                    mesh_Err *err);
 
 /* Print the report (human readable, several lines) to f. */
 void rm_printReport(const rm_Report *rep, FILE *out);

@@ -153,3 +153,30 @@ int rm_projectNear(const rm_Field *f, double iso, const rm_ProjectOpts *opts, do
 int rm_project(const rm_Field *f, double iso, const rm_ProjectOpts *opts, double p[3], double *res) {
   return rm_projectNear(f, iso, opts, p, NULL, 0, res);
 }
+
+int rm_projectLine(const rm_Field *f, double iso, const rm_ProjectOpts *opts, const double p0[3], const double dir[3],
+                   double reach, double *t, double *res) {
+  const double tolAbs = (opts && opts->tol > 0 ? opts->tol : 1e-9) * (f->unit > 0 ? f->unit : 1.0);
+  double dn = sqrt(dot3(dir, dir));
+  *t = 0;
+  *res = HUGE_VAL;
+  if (!(dn > 0) || !isfinite(dn) || !(reach > 0)) return 0;
+  const double d[3] = {dir[0] / dn, dir[1] / dn, dir[2] / dn};
+  /* Newton on the line first: it lands on the nearest crossing whenever the surface is locally flat */
+  double x = 0, fx, dfx, gx;
+  for (int it = 0; it < 30; it++) {
+    if (lineEval(f, iso, p0, d, x, &fx, &dfx, &gx)) break;
+    if (gx > 0 && fabs(fx) / gx <= tolAbs) {
+      *t = x / dn;
+      *res = fabs(fx) / gx;
+      return 1;
+    }
+    if (!(fabs(dfx) > 0.3 * gx)) break; /* the line runs nearly along the surface */
+    x -= fx / dfx;
+    if (!(fabs(x) <= reach * dn)) break;
+  }
+  double q[3] = {p0[0], p0[1], p0[2]};
+  if (!bracketSolve(f, iso, tolAbs, d, reach * dn, q, res)) return 0;
+  *t = dot3((const double[3]){q[0] - p0[0], q[1] - p0[1], q[2] - p0[2]}, d) / dn;
+  return 1;
+}

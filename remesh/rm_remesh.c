@@ -291,6 +291,10 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
   if (!f || !f->eval || !base || !o) return mesh_fail(err, MESH_ERR_PARAM, "missing field, base mesh or options");
   if (o->topo != LIFT_TOPO_QUAD && o->topo != LIFT_TOPO_TRI && o->topo != LIFT_TOPO_DUAL)
     return mesh_fail(err, MESH_ERR_PARAM, "unknown topology %d", (int)o->topo);
+  if (o->normal && o->topo == LIFT_TOPO_DUAL)
+    return mesh_fail(err, MESH_ERR_PARAM, "normal remeshing supports quad and tri topologies, not dual");
+  if (o->normal && !(o->bits > 0 || o->step > 0))
+    return mesh_fail(err, MESH_ERR_PARAM, "normal remeshing places vertices on the integer lattice: give bits or a step");
   if (o->levels < 0 || o->levels > MESH_MAX_LEVELS)
     return mesh_fail(err, MESH_ERR_PARAM, "levels must be 0..%d", MESH_MAX_LEVELS);
   if (o->bits < 0 || o->bits > 24) return mesh_fail(err, MESH_ERR_PARAM, "bits must be 1..24");
@@ -316,7 +320,7 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
   }
   const int L = o->levels;
   const uint32_t nFine = h.nVerts[L];
-  double *cur = malloc(sizeof(double) * 3 * ((size_t)nFine + 1));
+  double *base0 = NULL, *cur = malloc(sizeof(double) * 3 * ((size_t)nFine + 1));
   double *nxt = malloc(sizeof(double) * 3 * ((size_t)nFine + 1));
   double *res = malloc(sizeof(double) * ((size_t)nFine + 1));
   float *nrm = malloc(sizeof(float) * 3 * ((size_t)nFine + 1)), *reach = malloc(sizeof(float) * ((size_t)nFine + 1));
@@ -340,6 +344,13 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
     rc = mesh_fail(err, MESH_ERR_INVALID, "no isosurface F = %g reachable from the base mesh (no vertex converged)", o->iso);
     goto done;
   }
+  /* normal remeshing places the finest `normal` levels; it starts from the smooth remesh of the levels below */
+  const int K = o->normal <= 0 ? L : o->normal >= L ? 0 : L - o->normal;
+  if (K < L && !(base0 = malloc(sizeof(double) * 3 * (size_t)h.nVerts[K]))) {
+    rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
+    goto done;
+  }
+  if (K == 0 && base0) memcpy(base0, cur, sizeof(double) * 3 * b->nv);
   rep.levels = L;
   for (int k = 0; k <= L; k++) {
     rep.nVerts[k] = h.nVerts[k];
@@ -356,10 +367,48 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
     double *t = cur;
     cur = nxt;
     nxt = t;
+    if (k + 1 == K && base0) memcpy(base0, cur, sizeof(double) * 3 * (size_t)h.nVerts[K]);
     if (o->progress) o->progress(o->progressUd, k + 1, L, h.nVerts[k + 1]);
   }
   rep.nonConverged = bad;
   const double unit = f->unit > 0 ? f->unit : 1.0;
+  double origin[3] = {0, 0, 0}, step = o->step;
+  if (o->bits > 0) { /* the quantum: bits over the largest extent of the smooth remesh */
+    double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL}, ext = 0;
+    for (uint32_t i = 0; i < nFine; i++)
+      for (int k = 0; k < 3; k++) {
+        lo[k] = fmin(lo[k], cur[3 * i + k]);
+        hi[k] = fmax(hi[k], cur[3 * i + k]);
+      }
+    for (int k = 0; k < 3; k++) {
+      origin[k] = lo[k];
+      ext = fmax(ext, hi[k] - lo[k]);
+    }
+    step = ext > 0 ? ext / (double)((1u << o->bits) - 1) : 1.0;
+  }
+  if (K < L) {
+    if (!(out->ipos = malloc(sizeof(int32_t) * 3 * ((size_t)nFine + 1)))) {
+      rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
+      goto done;
+    }
+    for (uint32_t i = 0; i < 3 * h.nVerts[K]; i++) {
+      const double t = floor((base0[i] - origin[i % 3]) / step + 0.5);
+      if (!(fabs(t) <= (double)LIFT_MAX_COORD)) {
+        rc = mesh_fail(err, MESH_ERR_LIMIT, "quantized coordinate %.0f exceeds +-%d: use a larger step", t, LIFT_MAX_COORD);
+        goto done;
+      }
+      out->ipos[i] = (int32_t)t;
+    }
+    uint32_t failed;
+    if ((rc = rm_normalLevels(f, o->iso, &po, &h, K, origin, step, out->ipos, &rep.offLine, &failed, err))) goto done;
+    rep.nonConverged = failed;
+    for (size_t i = 0; i < 3 * (size_t)nFine; i++) cur[i] = origin[i % 3] + step * out->ipos[i];
+    for (uint32_t i = 0; i < nFine; i++) { /* residuals of the lattice positions */
+      double v, g[3], gn;
+      res[i] = f->eval(f, cur + 3 * (size_t)i, &v, g) == 0 && (gn = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])) > 0
+             ? fabs(v - o->iso) / gn : HUGE_VAL;
+    }
+  }
   double sum2 = 0, mx = 0;
   for (uint32_t i = 0; i < nFine; i++) {
     double r = res[i] / unit;
@@ -386,22 +435,7 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
   memcpy(out->faceStart, F->start, sizeof(uint32_t) * ((size_t)F->rows + 1));
   memcpy(out->faceIdx, F->idx, sizeof(uint32_t) * F->start[F->rows]);
   if (o->bits > 0 || o->step > 0) {
-    double origin[3] = {0, 0, 0}, step = o->step;
-    if (o->bits > 0) {
-      double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL}, ext = 0;
-      for (uint32_t i = 0; i < nFine; i++)
-        for (int k = 0; k < 3; k++) {
-          lo[k] = fmin(lo[k], cur[3 * i + k]);
-          hi[k] = fmax(hi[k], cur[3 * i + k]);
-        }
-      for (int k = 0; k < 3; k++) {
-        origin[k] = lo[k];
-        ext = fmax(ext, hi[k] - lo[k]);
-      }
-      step = ext > 0 ? ext / (double)((1u << o->bits) - 1) : 1.0;
-    }
-    out->ipos = malloc(sizeof(int32_t) * 3 * ((size_t)nFine + 1));
-    if (!out->ipos) {
+    if (!out->ipos && !(out->ipos = malloc(sizeof(int32_t) * 3 * ((size_t)nFine + 1)))) {
       rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
       goto done;
     }
@@ -409,7 +443,7 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
     for (uint32_t i = 0; i < nFine; i++) {
       double q[3];
       for (int k = 0; k < 3; k++) {
-        double t = floor((cur[3 * i + k] - origin[k]) / step + 0.5);
+        double t = floor((cur[3 * i + k] - origin[k]) / step + 0.5); /* normal remeshing: cur is on the lattice */
         if (!(fabs(t) <= (double)LIFT_MAX_COORD)) {
           rc = mesh_fail(err, MESH_ERR_LIMIT, "quantized coordinate %.0f exceeds +-%d: use a larger step", t,
                     LIFT_MAX_COORD);
@@ -437,6 +471,7 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
   if (repOut) *repOut = rep;
 done:
   if (rc) mesh_free(out);
+  free(base0);
   free(cur);
   free(nxt);
   free(res);
@@ -470,6 +505,7 @@ void rm_printReport(const rm_Report *r, FILE *fp) {
   fprintf(fp, "mesh        %u vertices, %u edges, %u faces, %d component%s, genus %ld%s\n", r->nv, r->ne, r->nf,
           r->components, r->components == 1 ? "" : "s", r->genus, r->genus < 0 ? " (has boundary)" : "");
   fprintf(fp, "projection  %u of %u vertices not converged\n", r->nonConverged, r->nv);
+  if (r->offLine) fprintf(fp, "normal      %u of %u new vertices off their normal line\n", r->offLine, r->nv - r->nVerts[0]);
   fprintf(fp, "residual    max %.3g, rms %.3g (|F-iso|/|grad F|, field units)", r->maxRes, r->rmsRes);
   if (r->maxResQ > 0) fprintf(fp, "; max %.3g after quantization", r->maxResQ);
   fprintf(fp, "\nquality     min angle %.2f deg, %u face%s flipped against the gradient\n", r->minAngle, r->flipped,

@@ -58,7 +58,26 @@ LC_ALL=C awk 'BEGIN{n=20; for(z=0;z<n;z++)for(y=0;y<n;y++)for(x=0;x<n;x++){d=(x-
 expect_ok raw i.ply --raw ball.raw --dims 20,20,20 --type uint8 --iso 100 --levels 2 -o i.ply
 grep -q '1 component, genus 0' raw.log && ok || bad "raw ball: one genus-0 component"
 
+# normal remeshing: same counts; auto keeps the smallest stream, so never larger than the smooth remesh
+expect_ok normal-all j.ply --preset five-blobs --topology tri --levels 4 --normal all -o j.ply
+grep -q '2562 vertices, 7680 edges, 5120 faces' normal-all.log && ok || bad "normal: counts"
+grep -q '^projection  0 of 2562 vertices not converged' normal-all.log && ok || bad "normal: convergence"
+cmp -s d.ply j.ply && bad "normal: same bytes as the smooth remesh" || ok
+expect_ok normal-auto k.ply --preset five-blobs --topology tri --levels 4 --normal auto -o k.ply
+grep -q '^normal      the finest [0-4] of 4 levels' normal-auto.log && ok || bad "normal auto: choice reported"
+if "$SUBLIFT" encode d.ply -o d.slift >/dev/null 2>&1 && "$SUBLIFT" encode k.ply -o k.slift >/dev/null 2>&1 &&
+   "$SUBLIFT" verify k.ply k.slift >/dev/null 2>&1 &&
+   [ "$(wc -c <k.slift)" -le "$(wc -c <d.slift)" ]; then ok
+else bad "normal auto: $(wc -c <k.slift 2>/dev/null) bytes, smooth remesh $(wc -c <d.slift 2>/dev/null)"; fi
+expect_ok normal-2 l.ply --preset five-blobs --topology quad --levels 3 --normal 2 -o l.ply
+expect_ok normal-0 m.ply --preset five-blobs --topology quad --levels 3 --normal 0 -o m.ply
+"$SUBLIFT" remesh --preset five-blobs --topology quad --levels 3 -o n.ply >/dev/null 2>&1
+cmp -s m.ply n.ply && ok || bad "--normal 0 is the smooth remesh"
+
 # bad input: usage errors (exit 2) and runtime errors (exit 1)
+expect_fail normal-dual 2 --preset two-blobs --topology dual --normal auto -o out.ply
+expect_fail normal-bad 2 --preset two-blobs --normal sideways -o out.ply
+expect_fail normal-levels 2 --preset two-blobs --normal 13 -o out.ply
 expect_fail no-source 2 -o out.ply
 expect_fail two-sources 2 --preset two-blobs --gaussians two.txt -o out.ply
 expect_fail no-output 2 --preset two-blobs

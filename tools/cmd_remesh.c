@@ -8,8 +8,10 @@
 #include <time.h>
 #include "cli.h"
 #include "remesh.h"
+#include "sublift.h"
 
 static const char *k_name = "remesh";
+enum { NORMAL_AUTO = -1 }; /* --normal auto */
 #define RM_CLI_MAX_VERTICES (1u << 25) /* ~5 GB of working memory; refused before allocating */
 
 static void usage(FILE *f) {
@@ -31,6 +33,11 @@ static void usage(FILE *f) {
           "  --labels               the volume is a segmentation: remesh the signed distance to the\n"
           "                         boundary between voxels above and below --iso (smooth, converges)\n"
           "  --smooth S             Gaussian pre-smoothing of volumes, in voxels (default 0; 2 with --labels)\n"
+          "  --normal N|all|auto    normal remeshing of the finest N levels (quad, tri): each new vertex on the\n"
+          "                         normal line through its interpolating prediction, so that sublift codes it\n"
+          "                         as one number; the levels below are the smooth remesh. auto: try N = 0..L\n"
+          "                         and keep the mesh that sublift encodes smallest (L+1 remeshes and encodes).\n"
+          "                         Default 0 (the smooth remesh; its triangles are more regular)\n"
           "  -o FILE                output: binary PLY, int32 coordinates, quantization in a comment\n"
 #ifdef SL_HAVE_GLTF
           "                         (.glb/.gltf: glTF triangles, true scale through the node transform)\n"
@@ -98,11 +105,58 @@ static int usageError(const char *msg, const char *arg) {
   return 2;
 }
 
+/* Bytes of m's stream with the default encoder settings, or 0 if it does not encode. */
+static size_t encodedSize(const mesh_Mesh *m) {
+  sl_Mesh s;
+  cli_viewMesh(&s, m);
+  void *buf = NULL;
+  size_t n = 0;
+  if (sl_compressAlloc(&buf, &n, &s, NULL, NULL, NULL, 0) != SL_OK) n = 0;
+  free(buf);
+  return n;
+}
+
+/* --normal auto: the remesh with N = 0..L normal levels whose stream is smallest (fewer normal levels on ties). */
+static int remeshSmallest(const rm_Field *f, const mesh_Mesh *b, rm_Options *o, mesh_Mesh *out, rm_Report *rep,
+                          int *chosen, Progress *prog, mesh_Err *err) {
+  size_t best = 0;
+  memset(out, 0, sizeof *out);
+  o->progress = NULL; /* one line per trial instead */
+  for (int n = 0; n <= o->levels; n++) {
+    mesh_Mesh m;
+    rm_Report r;
+    o->normal = n;
+    int rc = rm_remesh(f, b, o, &m, &r, err);
+    if (rc) {
+      mesh_free(out);
+      return rc;
+    }
+    const size_t size = encodedSize(&m);
+    if (prog->shown || nowSec() - prog->t0 > 1.0) {
+      prog->shown = 1;
+      fprintf(stderr, "sublift remesh: --normal %d: %zu bytes encoded, %.1f s\n", n, size, nowSec() - prog->t0);
+    }
+    if (size && (!best || size < best)) {
+      mesh_free(out);
+      *out = m;
+      *rep = r;
+      *chosen = n;
+      best = size;
+    } else {
+      mesh_free(&m);
+    }
+  }
+  if (best) return 0;
+  o->normal = 0; /* nothing encodes (no hierarchy the codec takes): the smooth remesh */
+  *chosen = 0;
+  return rm_remesh(f, b, o, out, rep, err);
+}
+
 int cmd_remesh(int argc, char **argv) {
   const char *preset = NULL, *gauss = NULL, *volume = NULL, *raw = NULL, *out = NULL, *dimsArg = NULL,
              *typeArg = NULL, *spacingArg = NULL;
   double iso = 0, step = 0, smooth = 0;
-  int haveIso = 0, haveSmooth = 0, trilinear = 0, labels = 0, bits = 0, levels = -1, baseFaces = -1;
+  int haveIso = 0, haveSmooth = 0, trilinear = 0, labels = 0, normal = 0, bits = 0, levels = -1, baseFaces = -1;
   lift_Topology topo = LIFT_TOPO_QUAD;
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
@@ -118,6 +172,7 @@ int cmd_remesh(int argc, char **argv) {
     } else if (!strcmp(a, "--labels")) {
       labels = 1;
       continue;
+
     } else if (a[0] != '-') {
       if (volume) return usageError("more than one volume given:", a);
       volume = a;
@@ -151,6 +206,11 @@ int cmd_remesh(int argc, char **argv) {
       bits = (int)n;
     } else if (!strcmp(a, "--step")) {
       if (!parseDouble(v, &step) || !(step > 0)) return usageError("--step must be positive, not", v);
+    } else if (!strcmp(a, "--normal")) {
+      if (!strcmp(v, "auto")) normal = NORMAL_AUTO;
+      else if (!strcmp(v, "all")) normal = MESH_MAX_LEVELS;
+      else if (parseInt(v, 0, MESH_MAX_LEVELS, &n)) normal = (int)n;
+      else return usageError("--normal must be auto, all or a level count 0..12, not", v);
     } else if (!strcmp(a, "--smooth")) {
       if (!parseDouble(v, &smooth) || smooth < 0 || smooth > 100) return usageError("bad --smooth", v);
       haveSmooth = 1;
@@ -160,6 +220,7 @@ int cmd_remesh(int argc, char **argv) {
   if (sources != 1) return usageError("give exactly one of --preset, --gaussians, VOLUME, --raw", NULL);
   if (!out) return usageError("missing -o out.ply", NULL);
   if (bits && step > 0) return usageError("give --bits or --step, not both", NULL);
+  if (normal && topo == LIFT_TOPO_DUAL) return usageError("--normal applies to quad and tri topologies, not dual", NULL);
   if (preset && baseFaces > 0) return usageError("--base-faces applies to automatic base meshes, not presets", NULL);
   if (!raw && (dimsArg || typeArg || spacingArg)) return usageError("--dims/--type/--spacing need --raw", NULL);
   if (raw && (!dimsArg || !typeArg)) return usageError("--raw needs --dims X,Y,Z and --type", NULL);
@@ -252,7 +313,13 @@ int cmd_remesh(int argc, char **argv) {
   o.bits = bits;
   o.step = bits ? 0 : step;
   rm_Report rep;
-  if ((rc = rm_remesh(f, b, &o, &result, &rep, &err))) goto done;
+  int chosen = -1;
+  if (normal == NORMAL_AUTO) {
+    if ((rc = remeshSmallest(f, b, &o, &result, &rep, &chosen, &prog, &err))) goto done;
+  } else {
+    o.normal = normal;
+    if ((rc = rm_remesh(f, b, &o, &result, &rep, &err))) goto done;
+  }
   if (rep.nonConverged > rep.nv / 100) {
     snprintf(err.msg, sizeof err.msg,
              "projection failed for %u of %u vertices (try other --levels or --base-faces); nothing written",
@@ -267,6 +334,7 @@ int cmd_remesh(int argc, char **argv) {
     goto done;
   }
   rm_printReport(&rep, stdout);
+  if (chosen >= 0) printf("normal      the finest %d of %d levels (--normal auto: the smallest stream)\n", chosen, o.levels);
   printf("quantization step %.17g, origin %.17g %.17g %.17g\n", result.step, result.origin[0], result.origin[1],
          result.origin[2]);
   if (rep.nonConverged)
