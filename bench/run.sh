@@ -108,7 +108,7 @@ fi
 # normal remeshes (remesh --normal auto): the finest levels' new vertices on their normal lines, so that each
 # codes as one number; the same surfaces, quanta and connectivity as the smooth remeshes above
 for preset in two-blobs five-blobs; do
-  for topo in quad tri; do mk "$preset-$topo-5-normal" "$S" remesh --preset "$preset" --topology "$topo" --levels 5 --normal auto; done
+  for topo in quad tri dual; do mk "$preset-$topo-5-normal" "$S" remesh --preset "$preset" --topology "$topo" --levels 5 --normal auto; done
 done
 mk two-blobs-quad-7-normal "$S" remesh --preset two-blobs --levels 7 --normal auto
 if [ -f "$liver" ]; then

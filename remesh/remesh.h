@@ -130,11 +130,12 @@ typedef struct {
   int foldRepair;       /* > 0: project each level along the mesh normal (details stay normal offsets),
                            then up to foldRepair rounds of local tangential smoothing around faces flipped
                            against the gradient. 0 (default, the presets' path): gradient projection only */
-  int normal;           /* normal remeshing of the finest `normal` levels (quad, tri; needs bits or a step):
-                           each new vertex on the normal line through its interpolating prediction, on the
-                           integer lattice, so that sublift codes its detail as one number (rm_normal.c); the
-                           levels below are the smooth remesh, quantized. 0 (default): the smooth remesh only;
-                           >= levels: every level */
+  int normal;           /* normal remeshing of the finest `normal` levels (needs bits or a step): each new
+                           vertex on the normal line through its interpolating prediction, on the integer
+                           lattice, so that sublift codes its detail as one number (rm_normal.c); the levels
+                           below are the smooth remesh, quantized. Quad and tri vertices stay within half a grid
+                           diagonal of the surface; dual ones only on fine levels of smooth surfaces (check
+                           rm_Report.maxResQ). 0 (default): the smooth remesh only; >= levels: every level */
   void (*progress)(void *ud, int level, int levels, uint32_t verts); /* after each level; may be NULL */
   void *progressUd;
 } rm_Options;
@@ -165,8 +166,8 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
 int rm_presetMesh(const char *name, lift_Topology topo, int levels, mesh_Mesh *out, rm_Report *rep,
                   mesh_Err *err);
 
-/* Normal remeshing of h's levels 1..L (quad or tri): xyz (3 nVerts[L] int32, slots of level 0 filled with the
- * quantized base) gets every finer slot, level by level; world = origin + step * xyz. *offLine counts vertices
+/* Normal remeshing of steps first..L-1 of h: xyz (3 nVerts[L] int32) holds level `first` quantized (dual: level
+ * first+1, whose corners' means start it) and gets every finer slot, level by level; world = origin + step * xyz. *offLine counts vertices
  * placed by the fallback projection, *failed those where that failed too (left at their prediction). */
 int rm_normalLevels(const rm_Field *f, double iso, const rm_ProjectOpts *po, const mesh_Hier *h, int first,
                     const double origin[3], double step, int32_t *xyz, uint32_t *offLine, uint32_t *failed,

@@ -9,7 +9,16 @@
  * both tangential axes, and t is the signed distance to the surface along the normal (Guskov et al.'s normal
  * meshes, on the integer lattice). The t chosen is the lattice point nearest to where the line crosses F = iso,
  * the crossing nearest to p; a vertex whose line finds no crossing within the local edge length falls back to
- * the gradient projection of p, rounded (a full 3-axis detail). */
+ * the gradient projection of p, rounded (a full 3-axis detail).
+ *
+ * Dual (interp-dual): levels are not nested; a coarse vertex's value is the rounded mean chain of its corners,
+ * and synthesis rebuilds corner i (= k-1 .. 1) from the running mean g as D + g - R(D / (i+1)), D = its
+ * predicted chain difference plus its detail. Each corner i >= 1 gets the detail (t, shear(t), shear(t)) in
+ * the frame of its vertex, t chosen to put it on the surface as above; the designated corner (slot v) is what
+ * the mean leaves, so the corners share its distance from the surface (placeDualVertex). That stays within
+ * about two grid steps only where the corners' mean lies near the surface, i.e. on fine levels of smooth
+ * surfaces (callers check: remesh --normal auto). The first normal step starts from the codec's own means of
+ * the smooth remesh's corners. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -58,6 +67,181 @@ static int placeSlot(const rm_Field *f, double iso, const rm_ProjectOpts *po, co
   return ok ? 0 : -1;
 }
 
+/* Corner i of a dual vertex with running mean g: synthesis' position for chain difference D (per axis). */
+static int64_t floorDiv(int64_t a, int64_t d) { /* d > 0 */
+  return a >= 0 ? a / d : -((-a + d - 1) / d);
+}
+static void dualCorner(const int64_t g[3], const int64_t D[3], uint32_t i, int64_t x[3]) {
+  for (int c = 0; c < 3; c++) x[c] = D[c] + g[c] - floorDiv(2 * D[c] + (int64_t)i + 1, 2 * ((int64_t)i + 1));
+}
+
+#define RM_MAX_CORNERS 1024 /* interp-dual's largest valence (docs/SCHEMES.md 9): plans refuse more */
+
+/* One dual vertex under construction: its corners' frames and predictions, and per detail corner i the lattice
+ * parameter u[i] of its line (or, off the line, its chain difference D). */
+typedef struct {
+  uint32_t k;
+  const uint32_t *cs; /* vertCorners row */
+  int64_t m[3];       /* coarse value: the corners' rounded mean chain */
+  int64_t u[RM_MAX_CORNERS];
+  uint8_t onLine[RM_MAX_CORNERS];
+  int64_t Doff[RM_MAX_CORNERS][3];
+} DualVertex;
+
+/* Chain difference of detail corner i for line parameter u. */
+static void dualD(const lift_Level *lv, const DualVertex *dv, const int64_t *pred, const uint8_t *lead,
+                  const int16_t *ratio, uint32_t i, int64_t u, int64_t D[3]) {
+  const uint32_t d = dv->cs[i] - lv->nv;
+  const int16_t *r = ratio + 2 * (size_t)d;
+  for (int c = 0, j = 0; c < 3; c++) D[c] = pred[3 * (size_t)d + c] + (c == lead[d] ? u : lift_shearTerm(r[j++], u));
+}
+
+/* Synthesis of dv's corners from its parameters, as the decoder computes them: xs[i] for i = k-1 .. 0. */
+static void dualCorners(const lift_Level *lv, const DualVertex *dv, const int64_t *pred, const uint8_t *lead,
+                        const int16_t *ratio, const int64_t *delta, int64_t (*xs)[3]) {
+  int64_t g[3] = {dv->m[0], dv->m[1], dv->m[2]}, D[3];
+  for (uint32_t i = dv->k - 1; i >= 1; i--) {
+    if (dv->onLine[i]) dualD(lv, dv, pred, lead, ratio, i, dv->u[i] + (delta ? delta[i] : 0), D);
+    else memcpy(D, dv->Doff[i], sizeof D);
+    dualCorner(g, D, i, xs[i]);
+    for (int c = 0; c < 3; c++) g[c] = xs[i][c] - D[c];
+  }
+  memcpy(xs[0], g, sizeof g);
+}
+
+/* s(x) = (F(x) - iso) / (grad F(x) . dhat): the signed distance along the unit direction dhat from the surface to
+ * lattice point x; NaN outside the field or where dhat runs along the surface. */
+static double lineOffset(const rm_Field *f, double iso, const double origin[3], double step, const int64_t x[3],
+                         const double dhat[3]) {
+  double q[3], v, g[3];
+  for (int c = 0; c < 3; c++) q[c] = origin[c] + step * (double)x[c];
+  if (f->eval(f, q, &v, g) || !isfinite(v)) return NAN;
+  const double gd = g[0] * dhat[0] + g[1] * dhat[1] + g[2] * dhat[2];
+  return fabs(gd) > 0 ? (v - iso) / gd : NAN;
+}
+
+/* Detail corners i = k-1 .. 1 of dv in turn, each at the lattice point of its line whose offset from the surface
+ * along the line is nearest to a (world units); off the line (no crossing), the chain difference that inverts
+ * the gradient projection. Sets dv->u / onLine / Doff and dhat (the lines' common direction); returns the number
+ * of corners off their line. */
+static uint32_t dualSequential(const rm_Field *f, double iso, const rm_ProjectOpts *po, const double origin[3],
+                               double step, const lift_Level *lv, DualVertex *dv, const int64_t *pred,
+                               const uint8_t *lead, const int16_t *ratio, double a, double dhat[3]) {
+  int64_t g[3] = {dv->m[0], dv->m[1], dv->m[2]}, D[3], x[3];
+  uint32_t off = 0;
+  for (uint32_t i = dv->k - 1; i >= 1; i--) {
+    const uint32_t d = dv->cs[i] - lv->nv;
+    const int64_t *pd = pred + 3 * (size_t)d;
+    const int ld = lead[d];
+    const int16_t *r = ratio + 2 * (size_t)d;
+    const double w = (double)i / (double)(i + 1); /* corner i moves by about w per unit of D */
+    double p0[3], dir[3], R = 4, t, res, best = HUGE_VAL;
+    for (int c = 0, j = 0; c < 3; c++) {
+      p0[c] = origin[c] + step * ((double)g[c] + w * (double)pd[c]);
+      dir[c] = step * w * (c == ld ? 1.0 : r[j++] / 256.0);
+      R = fmax(R, 4 + 2 * fabs((double)pd[c]));
+    }
+    const double dn = sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+    for (int c = 0; c < 3; c++) dhat[c] = dir[c] / dn; /* the same frame for every corner of v */
+    dv->onLine[i] = 0;
+    if (rm_projectLine(f, iso, po, p0, dir, R, &t, &res)) {
+      const int64_t t0 = (int64_t)floor(t + a / dn);
+      for (int64_t u = t0 - 1; u <= t0 + 2; u++) {
+        dualD(lv, dv, pred, lead, ratio, i, u, D);
+        dualCorner(g, D, i, x);
+        const double e = fabs(lineOffset(f, iso, origin, step, x, dhat) - a);
+        if (e < best) { /* NaN never wins */
+          best = e;
+          dv->u[i] = u;
+          dv->onLine[i] = 1;
+        }
+      }
+    }
+    if (dv->onLine[i]) {
+      dualD(lv, dv, pred, lead, ratio, i, dv->u[i], D);
+    } else {
+      double q[3] = {p0[0], p0[1], p0[2]};
+      const int ok = rm_projectNear(f, iso, po, q, dir, R * step, &res);
+      for (int c = 0; c < 3; c++)
+        D[c] = ok ? (int64_t)floor(((q[c] - origin[c]) / step - (double)g[c]) / w + 0.5) : pd[c];
+      memcpy(dv->Doff[i], D, sizeof D);
+      off++;
+    }
+    dualCorner(g, D, i, x);
+    for (int c = 0; c < 3; c++) g[c] = x[c] - D[c];
+  }
+  return off;
+}
+
+/* Largest distance to the surface of corners xs[0..k). */
+static double worstResidual(const rm_Field *f, double iso, const double origin[3], double step, const int64_t (*xs)[3],
+                            uint32_t k, double stopAt) {
+  double e = 0;
+  for (uint32_t i = 0; i < k && e < stopAt; i++) e = fmax(e, latticeResidual(f, iso, origin, step, xs[i]));
+  return e;
+}
+
+/* Places the corners of dual vertex v. The corners' mean is fixed, so the designated corner takes what the others
+ * leave: with the others on the surface it lies s0 off it (along their lines' direction), and moving the k-1
+ * others by a moves it by about -(k-1) a, so a = s0 / k balances them. The chain's rounding makes that rough:
+ * where a corner stays farther than half a grid diagonal from the surface, the others' line parameters are
+ * searched around the balanced choice (+-3 for up to 3 detail corners, +-1 for up to 6) for the placement whose
+ * largest distance to the surface is smallest. Returns how many detail corners fell back off their line.
+ * xs: scratch for 2k corners. */
+static uint32_t placeDualVertex(const rm_Field *f, double iso, const rm_ProjectOpts *po, const double origin[3],
+                                double step, const lift_Level *lv, uint32_t v, const int64_t *pred,
+                                const uint8_t *lead, const int16_t *ratio, int32_t *xyz, DualVertex *dv,
+                                int64_t (*xs)[3]) {
+  dv->cs = lv->vertCorners.idx + lv->vertCorners.start[v];
+  dv->k = lv->vertCorners.start[v + 1] - lv->vertCorners.start[v];
+  const uint32_t k = dv->k;
+  for (int c = 0; c < 3; c++) dv->m[c] = xyz[3 * (size_t)v + c];
+  double dhat[3] = {0, 0, 0};
+  uint32_t off = dualSequential(f, iso, po, origin, step, lv, dv, pred, lead, ratio, 0, dhat);
+  dualCorners(lv, dv, pred, lead, ratio, NULL, xs);
+  const double enough = 0.5 * sqrt(3.0) * step;
+  double worst = worstResidual(f, iso, origin, step, (const int64_t(*)[3])xs, k, HUGE_VAL);
+  if (worst > enough && off == 0 && k >= 2) {
+    const double s0 = lineOffset(f, iso, origin, step, xs[0], dhat);
+    if (isfinite(s0)) { /* the balanced placement, kept if it is better */
+      DualVertex keep = *dv;
+      const uint32_t o = dualSequential(f, iso, po, origin, step, lv, dv, pred, lead, ratio, s0 / k, dhat);
+      dualCorners(lv, dv, pred, lead, ratio, NULL, xs + k);
+      const double e = o ? HUGE_VAL : worstResidual(f, iso, origin, step, (const int64_t(*)[3])(xs + k), k, worst);
+      if (e < worst) {
+        worst = e;
+        memcpy(xs, xs + k, sizeof *xs * k);
+      } else {
+        *dv = keep;
+      }
+    }
+  }
+  const int span = k <= 4 ? 3 : 1;
+  if (worst > enough && off == 0 && k >= 2 && k <= 7) {
+    int64_t delta[8] = {0}, bestDelta[8] = {0};
+    for (uint32_t i = 1; i < k; i++) delta[i] = -span;
+    for (;;) {
+      dualCorners(lv, dv, pred, lead, ratio, delta, xs + k);
+      const double e = worstResidual(f, iso, origin, step, (const int64_t(*)[3])(xs + k), k, worst);
+      if (e < worst) {
+        worst = e;
+        memcpy(bestDelta, delta, sizeof delta);
+      }
+      uint32_t i = 1; /* the next combination, odometer order */
+      while (i < k && delta[i] == span) delta[i++] = -span;
+      if (i == k) break;
+      delta[i]++;
+    }
+    for (uint32_t i = 1; i < k; i++) dv->u[i] += bestDelta[i];
+    dualCorners(lv, dv, pred, lead, ratio, NULL, xs);
+  }
+  for (uint32_t i = 0; i < k; i++)
+    for (int c = 0; c < 3; c++) /* clamped so that the caller's range check sees what left it */
+      xyz[3 * (size_t)dv->cs[i] + c] = (int32_t)(xs[i][c] > LIFT_MAX_COORD ? LIFT_MAX_COORD + 1
+                                               : xs[i][c] < -LIFT_MAX_COORD ? -LIFT_MAX_COORD - 1 : xs[i][c]);
+  return off;
+}
+
 /* Reach of a detail slot: 1 + the largest per-axis extent of its sources (edge endpoints, face corners). */
 static double slotReach(const int32_t *xyz, const uint32_t *src, uint32_t n) {
   double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL}, e = 0;
@@ -74,11 +258,10 @@ int rm_normalLevels(const rm_Field *f, double iso, const rm_ProjectOpts *po, con
                     const double origin[3], double step, int32_t *xyz, uint32_t *offLine, uint32_t *failed,
                     mesh_Err *err) {
   const int L = h->levels;
-  const lift_Scheme s = h->topo == LIFT_TOPO_QUAD ? LIFT_INTERP_QUAD : LIFT_INTERP_TRI;
+  const lift_Scheme s = h->topo == LIFT_TOPO_QUAD ? LIFT_INTERP_QUAD
+                       : h->topo == LIFT_TOPO_TRI  ? LIFT_INTERP_TRI : LIFT_INTERP_DUAL;
   *offLine = *failed = 0;
-  if (h->topo != LIFT_TOPO_QUAD && h->topo != LIFT_TOPO_TRI)
-    return mesh_fail(err, MESH_ERR_PARAM, "normal remeshing needs quad or tri topology");
-  if (L == 0) return 0;
+  if (L == 0 || first >= L) return 0;
   lift_Scheme schemes[MESH_MAX_LEVELS];
   for (int k = 0; k < L; k++) schemes[k] = s;
   lift_Plan *plan = NULL;
@@ -90,13 +273,32 @@ int rm_normalLevels(const rm_Field *f, double iso, const rm_ProjectOpts *po, con
   int32_t *frac = malloc(sizeof *frac * 3 * ((size_t)nFine + 1));
   uint8_t *lead = malloc((size_t)nFine + 1);
   int16_t *ratio = malloc(sizeof *ratio * 2 * ((size_t)nFine + 1));
+  int64_t (*xs)[3] = s == LIFT_INTERP_DUAL ? malloc(sizeof *xs * 2 * RM_MAX_CORNERS) : NULL; /* a vertex's corners */
+  DualVertex *dv = s == LIFT_INTERP_DUAL ? malloc(sizeof *dv) : NULL;
   int rc = 0;
-  if (!pos || !pred || !frac || !lead || !ratio) {
+  if (!pos || !pred || !frac || !lead || !ratio || (s == LIFT_INTERP_DUAL && (!xs || !dv))) {
     rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory (%u vertices)", nFine);
+    goto done;
+  }
+  if (s == LIFT_INTERP_DUAL && lift_analyzeStep(plan, first, xyz) != LIFT_OK) { /* the corners' means */
+    rc = mesh_fail(err, MESH_ERR_LIMIT, "coordinates out of range at level %d", first + 1);
     goto done;
   }
   for (int k = first; k < L && !rc; k++) {
     const lift_Level *lv = &h->lev[k];
+    if (s == LIFT_INTERP_DUAL) {
+      for (size_t i = 0; i < 3 * (size_t)lv->nv; i++) pos[i] = xyz[i];
+      if (lift_shearFrames(lv, mesh_hierFaces(h, k), pos, lead, ratio) != LIFT_OK ||
+          lift_predictRange(plan, k, xyz, lv->nv, lv->nFine, pred, frac) != LIFT_OK) {
+        rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
+        break;
+      }
+      for (uint32_t v = 0; v < lv->nv; v++)
+        *offLine += placeDualVertex(f, iso, po, origin, step, lv, v, pred, lead, ratio, xyz, dv, xs);
+      if (lift_checkRange(xyz, lv->nFine) != LIFT_OK)
+        rc = mesh_fail(err, MESH_ERR_LIMIT, "a quantized coordinate exceeds +-%d: use a larger step", LIFT_MAX_COORD);
+      continue;
+    }
     for (size_t i = 0; i < 3 * (size_t)lv->nv; i++) pos[i] = xyz[i]; /* interpolating levels: scale 1 */
     if (lift_shearFrames(lv, mesh_hierFaces(h, k), pos, lead, ratio) != LIFT_OK) {
       rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
@@ -142,6 +344,6 @@ int rm_normalLevels(const rm_Field *f, double iso, const rm_ProjectOpts *po, con
   }
 done:
   lift_planFree(plan);
-  free(pos), free(pred), free(frac), free(lead), free(ratio);
+  free(pos), free(pred), free(frac), free(lead), free(ratio), free(xs), free(dv);
   return rc;
 }

@@ -291,8 +291,6 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
   if (!f || !f->eval || !base || !o) return mesh_fail(err, MESH_ERR_PARAM, "missing field, base mesh or options");
   if (o->topo != LIFT_TOPO_QUAD && o->topo != LIFT_TOPO_TRI && o->topo != LIFT_TOPO_DUAL)
     return mesh_fail(err, MESH_ERR_PARAM, "unknown topology %d", (int)o->topo);
-  if (o->normal && o->topo == LIFT_TOPO_DUAL)
-    return mesh_fail(err, MESH_ERR_PARAM, "normal remeshing supports quad and tri topologies, not dual");
   if (o->normal && !(o->bits > 0 || o->step > 0))
     return mesh_fail(err, MESH_ERR_PARAM, "normal remeshing places vertices on the integer lattice: give bits or a step");
   if (o->levels < 0 || o->levels > MESH_MAX_LEVELS)
@@ -346,11 +344,12 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
   }
   /* normal remeshing places the finest `normal` levels; it starts from the smooth remesh of the levels below */
   const int K = o->normal <= 0 ? L : o->normal >= L ? 0 : L - o->normal;
-  if (K < L && !(base0 = malloc(sizeof(double) * 3 * (size_t)h.nVerts[K]))) {
+  const int K0 = K < L && o->topo == LIFT_TOPO_DUAL ? K + 1 : K; /* dual starts from level K+1's corners */
+  if (K < L && !(base0 = malloc(sizeof(double) * 3 * (size_t)h.nVerts[K0]))) {
     rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
     goto done;
   }
-  if (K == 0 && base0) memcpy(base0, cur, sizeof(double) * 3 * b->nv);
+  if (K0 == 0 && base0) memcpy(base0, cur, sizeof(double) * 3 * b->nv);
   rep.levels = L;
   for (int k = 0; k <= L; k++) {
     rep.nVerts[k] = h.nVerts[k];
@@ -367,7 +366,7 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
     double *t = cur;
     cur = nxt;
     nxt = t;
-    if (k + 1 == K && base0) memcpy(base0, cur, sizeof(double) * 3 * (size_t)h.nVerts[K]);
+    if (k + 1 == K0 && base0) memcpy(base0, cur, sizeof(double) * 3 * (size_t)h.nVerts[K0]);
     if (o->progress) o->progress(o->progressUd, k + 1, L, h.nVerts[k + 1]);
   }
   rep.nonConverged = bad;
@@ -391,7 +390,7 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
       rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
       goto done;
     }
-    for (uint32_t i = 0; i < 3 * h.nVerts[K]; i++) {
+    for (uint32_t i = 0; i < 3 * h.nVerts[K0]; i++) {
       const double t = floor((base0[i] - origin[i % 3]) / step + 0.5);
       if (!(fabs(t) <= (double)LIFT_MAX_COORD)) {
         rc = mesh_fail(err, MESH_ERR_LIMIT, "quantized coordinate %.0f exceeds +-%d: use a larger step", t, LIFT_MAX_COORD);

@@ -73,9 +73,16 @@ expect_ok normal-2 l.ply --preset five-blobs --topology quad --levels 3 --normal
 expect_ok normal-0 m.ply --preset five-blobs --topology quad --levels 3 --normal 0 -o m.ply
 "$SUBLIFT" remesh --preset five-blobs --topology quad --levels 3 -o n.ply >/dev/null 2>&1
 cmp -s m.ply n.ply && ok || bad "--normal 0 is the smooth remesh"
+# dual: auto skips the remeshes whose vertices stray more than two grid steps from the surface
+expect_ok normal-dual o.ply --preset two-blobs --topology dual --levels 5 --normal auto -o o.ply
+grep -q '^normal      the finest [0-5] of 5 levels' normal-dual.log && ok || bad "normal dual: choice reported"
+grep -q 'skipped' normal-dual.log && ok || bad "normal dual: no remesh skipped"
+expect_ok smooth-dual p.ply --preset two-blobs --topology dual --levels 5 -o p.ply
+if "$SUBLIFT" encode o.ply -o o.slift >/dev/null 2>&1 && "$SUBLIFT" encode p.ply -o p.slift >/dev/null 2>&1 &&
+   "$SUBLIFT" verify o.ply o.slift >/dev/null 2>&1 && [ "$(wc -c <o.slift)" -lt "$(wc -c <p.slift)" ]; then ok
+else bad "normal dual: $(wc -c <o.slift 2>/dev/null) bytes, smooth remesh $(wc -c <p.slift 2>/dev/null)"; fi
 
 # bad input: usage errors (exit 2) and runtime errors (exit 1)
-expect_fail normal-dual 2 --preset two-blobs --topology dual --normal auto -o out.ply
 expect_fail normal-bad 2 --preset two-blobs --normal sideways -o out.ply
 expect_fail normal-levels 2 --preset two-blobs --normal 13 -o out.ply
 expect_fail no-source 2 -o out.ply

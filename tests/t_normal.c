@@ -1,7 +1,7 @@
 /* t_normal.c -- normal remeshing (rm_Options.normal): every new vertex on the lattice line of its slot's normal
  * shear frame through its interpolating prediction (checked with the lift kernels' analysis, not the remesher's
- * own prediction path), every vertex within half a grid diagonal of the surface, the same counts as the smooth
- * remesh, lossless round trips with every level in shear frames, smaller streams than the smooth remesh,
+ * own prediction path), every vertex within half a grid diagonal of the surface (dual: two grid steps), the same
+ * counts as the smooth remesh, lossless round trips with every level in shear frames, smaller streams than the smooth remesh,
  * determinism and the option's errors. */
 #include <math.h>
 #include <stdint.h>
@@ -61,7 +61,8 @@ static void testPreset(t_Counts *tc, const char *name, lift_Topology topo, int L
   }
   CHECK(tc, mesh_buildHier(&h, topo, L, b->nv, b->nf, b->faceStart, b->faceIdx, 0, &err) == 0);
   lift_Scheme sch[MESH_MAX_LEVELS];
-  for (int k = 0; k < L; k++) sch[k] = topo == LIFT_TOPO_QUAD ? LIFT_INTERP_QUAD : LIFT_INTERP_TRI;
+  for (int k = 0; k < L; k++)
+    sch[k] = topo == LIFT_TOPO_QUAD ? LIFT_INTERP_QUAD : topo == LIFT_TOPO_TRI ? LIFT_INTERP_TRI : LIFT_INTERP_DUAL;
   lift_Plan *plan = NULL;
   CHECK(tc, lift_planCreate(&plan, h.lev, L, sch) == LIFT_OK);
   int32_t *det = malloc(12 * (size_t)m.nv);
@@ -71,12 +72,11 @@ static void testPreset(t_Counts *tc, const char *name, lift_Topology topo, int L
   uint32_t off = 0, total = 0;
   if (plan && det && pos && lead && ratio) {
     memcpy(det, m.ipos, 12 * (size_t)m.nv);
-    CHECK(tc, lift_analyze(plan, det) == LIFT_OK);
-    for (int k = 0; k < L; k++) {
+    for (int k = L - 1; k >= K; k--) { /* step by step: level k's values are then det's first slots */
       const lift_Level *lv = &h.lev[k];
-      for (size_t i = 0; i < 3 * (size_t)lv->nv; i++) pos[i] = m.ipos[i];
-      CHECK(tc, memcmp(det, m.ipos, 12 * (size_t)h.nVerts[0]) == 0); /* base values kept */
-      if (k < K) continue;
+      CHECK(tc, lift_analyzeStep(plan, k, det) == LIFT_OK);
+      for (size_t i = 0; i < 3 * (size_t)lv->nv; i++) pos[i] = det[i];
+      if (topo != LIFT_TOPO_DUAL) CHECK(tc, memcmp(det, m.ipos, 12 * (size_t)lv->nv) == 0); /* nested levels */
       CHECK(tc, lift_shearFrames(lv, mesh_hierFaces(&h, k), pos, lead, ratio) == LIFT_OK);
       for (uint32_t s2 = lv->nv; s2 < lv->nFine; s2++) {
         const int32_t *d = det + 3 * (size_t)s2;
@@ -104,7 +104,9 @@ static void testPreset(t_Counts *tc, const char *name, lift_Topology topo, int L
     p.field.eval(&p.field, q, &v, g);
     worst = fmax(worst, fabs(v - p.iso) / sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]));
   }
-  CHECKF(tc, worst <= 0.5 * sqrt(3.0) * m.step * 1.01 && fabs(worst - r.maxResQ) <= 1e-12 * (1 + worst),
+  /* dual: the designated corners take the rounding of the corners' mean (rm_normal.c) */
+  const double bound = topo == LIFT_TOPO_DUAL ? 2 * m.step : 0.5 * sqrt(3.0) * m.step * 1.01;
+  CHECKF(tc, worst <= bound && fabs(worst - r.maxResQ) <= 1e-12 * (1 + worst),
          "%s topo %d: residual %g (report %g, step %g)", name, (int)topo, worst, r.maxResQ, m.step);
 
   /* lossless, every level in shear frames, smaller than the smooth remesh */
@@ -121,8 +123,9 @@ static void testPreset(t_Counts *tc, const char *name, lift_Topology topo, int L
   CHECKF(tc, info.levels == L && info.levelShear[L - 1] && (N < L || sheared >= L - 1),
          "%s topo %d: %d of %d levels sheared", name, (int)topo, sheared, info.levels);
   /* the whole hierarchy normal can cost more than the smooth remesh (two-blobs tri at 4 levels: coarse normal
-   * offsets cost more than Loop's coarse wavelets); the finest two levels normal always paid when measured */
-  if (N == 2) CHECKF(tc, n < ns, "%s topo %d: %zu bytes, smooth remesh %zu", name, (int)topo, n, ns);
+   * offsets cost more than Loop's coarse wavelets); the finest two levels normal always paid when measured (dual:
+   * the finest one) */
+  if (N == (topo == LIFT_TOPO_DUAL ? 1 : 2)) CHECKF(tc, n < ns, "%s topo %d: %zu bytes, smooth remesh %zu", name, (int)topo, n, ns);
   free(buf);
   buf = NULL;
   cp.keepOrder = 1; /* the exact arrays back */
@@ -155,9 +158,6 @@ static void testErrors(t_Counts *tc) {
   o.normal = 1;
   CHECK(tc, rm_remesh(&p.field, &p.base, &o, &m, NULL, &err) == MESH_ERR_PARAM); /* no quantization */
   o.step = p.step;
-  o.topo = LIFT_TOPO_DUAL;
-  CHECK(tc, rm_remesh(&p.field, &p.base, &o, &m, NULL, &err) == MESH_ERR_PARAM); /* dual */
-  o.topo = LIFT_TOPO_QUAD;
   o.levels = 0; /* the base alone: the smooth path's quantized base */
   mesh_Mesh s;
   CHECK(tc, rm_remesh(&p.field, &p.base, &o, &m, NULL, &err) == 0);
@@ -180,6 +180,7 @@ int main(void) {
       testPreset(&tc, names[i], LIFT_TOPO_QUAD, 4, N);
       testPreset(&tc, names[i], LIFT_TOPO_TRI, 4, N);
     }
+    testPreset(&tc, names[i], LIFT_TOPO_DUAL, 5, 1); /* the mean constraint needs fine levels (rm_normal.c) */
   }
   testErrors(&tc);
   return t_report("t_normal", &tc);

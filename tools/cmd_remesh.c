@@ -33,10 +33,12 @@ static void usage(FILE *f) {
           "  --labels               the volume is a segmentation: remesh the signed distance to the\n"
           "                         boundary between voxels above and below --iso (smooth, converges)\n"
           "  --smooth S             Gaussian pre-smoothing of volumes, in voxels (default 0; 2 with --labels)\n"
-          "  --normal N|all|auto    normal remeshing of the finest N levels (quad, tri): each new vertex on the\n"
+          "  --normal N|all|auto    normal remeshing of the finest N levels: each new vertex on the\n"
           "                         normal line through its interpolating prediction, so that sublift codes it\n"
           "                         as one number; the levels below are the smooth remesh. auto: try N = 0..L\n"
-          "                         and keep the mesh that sublift encodes smallest (L+1 remeshes and encodes).\n"
+          "                         and keep the mesh that sublift encodes smallest (L+1 remeshes and encodes)\n"
+          "                         among those within two grid steps of the surface (dual: each vertex's\n"
+          "                         designated corner takes the rounding of the corners' mean).\n"
           "                         Default 0 (the smooth remesh; its triangles are more regular)\n"
           "  -o FILE                output: binary PLY, int32 coordinates, quantization in a comment\n"
 #ifdef SL_HAVE_GLTF
@@ -116,7 +118,8 @@ static size_t encodedSize(const mesh_Mesh *m) {
   return n;
 }
 
-/* --normal auto: the remesh with N = 0..L normal levels whose stream is smallest (fewer normal levels on ties). */
+/* --normal auto: the remesh with N = 0..L normal levels whose stream is smallest (fewer normal levels on ties),
+ * among those within two grid steps of the surface. */
 static int remeshSmallest(const rm_Field *f, const mesh_Mesh *b, rm_Options *o, mesh_Mesh *out, rm_Report *rep,
                           int *chosen, Progress *prog, mesh_Err *err) {
   size_t best = 0;
@@ -131,10 +134,15 @@ static int remeshSmallest(const rm_Field *f, const mesh_Mesh *b, rm_Options *o, 
       mesh_free(out);
       return rc;
     }
-    const size_t size = encodedSize(&m);
+    /* a normal dual remesh's designated corners take the rounding of their corners' mean: keep only remeshes
+     * whose vertices all lie within two grid steps of the surface (the smooth remesh's: within 0.87) */
+    const double unit = f->unit > 0 ? f->unit : 1.0;
+    const size_t size = n == 0 || r.maxResQ * unit <= 2 * m.step ? encodedSize(&m) : 0;
     if (prog->shown || nowSec() - prog->t0 > 1.0) {
       prog->shown = 1;
-      fprintf(stderr, "sublift remesh: --normal %d: %zu bytes encoded, %.1f s\n", n, size, nowSec() - prog->t0);
+      if (size) fprintf(stderr, "sublift remesh: --normal %d: %zu bytes encoded, %.1f s\n", n, size, nowSec() - prog->t0);
+      else fprintf(stderr, "sublift remesh: --normal %d: vertices up to %.2f steps off the surface, skipped\n", n,
+                   r.maxResQ * unit / m.step);
     }
     if (size && (!best || size < best)) {
       mesh_free(out);
@@ -220,7 +228,6 @@ int cmd_remesh(int argc, char **argv) {
   if (sources != 1) return usageError("give exactly one of --preset, --gaussians, VOLUME, --raw", NULL);
   if (!out) return usageError("missing -o out.ply", NULL);
   if (bits && step > 0) return usageError("give --bits or --step, not both", NULL);
-  if (normal && topo == LIFT_TOPO_DUAL) return usageError("--normal applies to quad and tri topologies, not dual", NULL);
   if (preset && baseFaces > 0) return usageError("--base-faces applies to automatic base meshes, not presets", NULL);
   if (!raw && (dimsArg || typeArg || spacingArg)) return usageError("--dims/--type/--spacing need --raw", NULL);
   if (raw && (!dimsArg || !typeArg)) return usageError("--raw needs --dims X,Y,Z and --type", NULL);
