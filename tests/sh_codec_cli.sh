@@ -93,6 +93,11 @@ if [ "$rc" -ne 0 ] && grep -q "^sublift: unknown command 'bogus'" err.txt; then 
 # the main job
 run demo --levels 3
 if grep -q "verify: OK" out.txt; then ok; else bad "demo did not verify"; fi
+smooth=$(sed -n 's/^  sublift (everything counted) *\([0-9]*\) B.*/\1/p' out.txt)
+run demo --levels 3 --normal all
+if grep -q "verify: OK" out.txt && grep -q "(normal remesh)" out.txt; then ok; else bad "demo --normal did not verify"; fi
+normal=$(sed -n 's/^  sublift (everything counted) *\([0-9]*\) B.*/\1/p' out.txt)
+if [ -n "$normal" ] && [ -n "$smooth" ] && [ "$normal" -lt "$smooth" ]; then ok; else bad "demo --normal: $normal B, smooth $smooth B"; fi
 
 echo "sh_codec_cli: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -507,17 +507,40 @@ int cmd_infoStream(const char *path) {
 }
 
 /* ---- demo: the main job ------------------------------------------------------------------------------ */
+/* The preset's integer mesh with its finest `normal` levels normal (sublift remesh --preset P --normal N). */
+static int presetNormal(const char *name, lift_Topology topo, int levels, int normal, mesh_Mesh *out, mesh_Err *err) {
+  rm_Preset p;
+  memset(out, 0, sizeof *out);
+  int rc = rm_preset(&p, name, err);
+  if (rc) return rc;
+  rm_Options o;
+  rm_defaultOptions(&o);
+  o.topo = topo;
+  o.levels = levels;
+  o.iso = p.iso;
+  o.step = p.step;
+  o.normal = normal;
+  rc = rm_remesh(&p.field, &p.base, &o, out, NULL, err);
+  rm_freePreset(&p);
+  return rc;
+}
+
 int cmd_demo(int argc, char **argv) {
   const char *preset = "two-blobs", *keep = NULL;
-  int levels = 5, scheme = SL_SCHEME_AUTO;
+  int levels = 5, scheme = SL_SCHEME_AUTO, normal = 0;
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
     if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-      printf("usage: sublift demo [--preset two-blobs|five-blobs] [--levels L] [--scheme S] [-o DIR]\n\n"
+      printf("usage: sublift demo [--preset two-blobs|five-blobs] [--levels L] [--scheme S] [--normal N|all] [-o DIR]\n\n"
              "The main job on a built-in isosurface: remesh the preset (quad topology), encode, decode,\n"
-             "verify every coordinate and face, and print the sizes. -o DIR keeps mesh and stream there.\n");
+             "verify every coordinate and face, and print the sizes. --normal: a normal remesh of the finest\n"
+             "N levels (sublift remesh --normal). -o DIR keeps mesh and stream there.\n");
       return 0;
     } else if (!strcmp(a, "--preset") && i + 1 < argc) preset = argv[++i];
+    else if (!strcmp(a, "--normal") && i + 1 < argc) {
+      if (!strcmp(argv[++i], "all")) normal = 8;
+      else if (cli_parseInt("demo", a, argv[i], 0, 8, &normal)) return 2;
+    }
     else if (!strcmp(a, "--levels") && i + 1 < argc) { if (cli_parseInt("demo", a, argv[++i], 1, 8, &levels)) return 2; }
     else if (!strcmp(a, "--scheme") && i + 1 < argc) { if (parseScheme("demo", argv[++i], &scheme)) return 2; }
     else if (!strcmp(a, "-o") && i + 1 < argc) keep = argv[++i];
@@ -531,10 +554,12 @@ int cmd_demo(int argc, char **argv) {
   mesh_Err err = {{0}};
   memset(&m, 0, sizeof m);
   double t0 = seconds();
-  if (rm_presetMesh(preset, (lift_Topology)topo, levels, &m, NULL, &err) < 0) return cli_fail("demo", "%s", err.msg);
+  if ((normal ? presetNormal(preset, (lift_Topology)topo, levels, normal, &m, &err)
+              : rm_presetMesh(preset, (lift_Topology)topo, levels, &m, NULL, &err)) < 0)
+    return cli_fail("demo", "%s", err.msg);
   double t1 = seconds();
-  printf("sublift demo: %s isosurface, %s topology, %d levels: %u vertices, %u faces (remeshed in %.0f ms)\n",
-         preset, topoName(topo), levels, m.nv, m.nf, 1e3 * (t1 - t0));
+  printf("sublift demo: %s isosurface, %s topology, %d levels%s: %u vertices, %u faces (remeshed in %.0f ms)\n",
+         preset, topoName(topo), levels, normal ? " (normal remesh)" : "", m.nv, m.nf, 1e3 * (t1 - t0));
   sl_Mesh s;
   cli_viewMesh(&s, &m);
   sl_cParams p;
@@ -572,7 +597,7 @@ int cmd_demo(int argc, char **argv) {
   if (ply) printf("  binary PLY with faces         %9zu B\n", plyN);
   printf("  sublift (everything counted)  %9zu B  %.3f bits/vertex  (%.1fx smaller than the PLY)\n", n,
          8.0 * (double)n / m.nv, ply ? (double)plyN / (double)n : 0.0);
-  if (!strcmp(preset, "two-blobs") && levels == 5)
+  if (!strcmp(preset, "two-blobs") && levels == 5 && !normal)
     printf("  for reference: Bertram et al. cubic, coefficients only: 11.8 KB; draco -cl 10: 20983 B\n");
   printf("verify: %s\n", bad ? why : "OK, every coordinate and every face decoded exactly");
   if (keep) {
