@@ -165,6 +165,9 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
  * levels of topology topo. */
 int rm_presetMesh(const char *name, lift_Topology topo, int levels, mesh_Mesh *out, rm_Report *rep,
                   mesh_Err *err);
+/* The same with its finest `normal` levels normal (rm_Options.normal). */
+int rm_presetMeshNormal(const char *name, lift_Topology topo, int levels, int normal, mesh_Mesh *out, rm_Report *rep,
+                        mesh_Err *err);
 
 /* Normal remeshing of steps first..L-1 of h: xyz (3 nVerts[L] int32) holds level `first` quantized (dual: level
  * first+1, whose corners' means start it) and gets every finer slot, level by level; world = origin + step * xyz. *offLine counts vertices

@@ -482,6 +482,11 @@ done:
 }
 
 int rm_presetMesh(const char *name, lift_Topology topo, int levels, mesh_Mesh *out, rm_Report *rep, mesh_Err *err) {
+  return rm_presetMeshNormal(name, topo, levels, 0, out, rep, err);
+}
+
+int rm_presetMeshNormal(const char *name, lift_Topology topo, int levels, int normal, mesh_Mesh *out, rm_Report *rep,
+                        mesh_Err *err) {
   rm_Preset p;
   memset(out, 0, sizeof *out);
   int rc = rm_preset(&p, name, err);
@@ -492,6 +497,7 @@ int rm_presetMesh(const char *name, lift_Topology topo, int levels, mesh_Mesh *o
   o.levels = levels;
   o.iso = p.iso;
   o.step = p.step;
+  o.normal = normal;
   rc = rm_remesh(&p.field, &p.base, &o, out, rep, err);
   rm_freePreset(&p);
   return rc;

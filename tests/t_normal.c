@@ -13,23 +13,6 @@
 #include "t_slview.h"
 #include "test.h"
 
-static int presetRemesh(const char *name, lift_Topology topo, int L, int normal /* levels */, mesh_Mesh *m, rm_Report *r,
-                        mesh_Err *err) {
-  rm_Preset p;
-  int rc = rm_preset(&p, name, err);
-  if (rc) return rc;
-  rm_Options o;
-  rm_defaultOptions(&o);
-  o.topo = topo;
-  o.levels = L;
-  o.iso = p.iso;
-  o.step = p.step;
-  o.normal = normal;
-  rc = rm_remesh(&p.field, &p.base, &o, m, r, err);
-  rm_freePreset(&p);
-  return rc;
-}
-
 static void testPreset(t_Counts *tc, const char *name, lift_Topology topo, int L, int N) {
   const int K = L - N; /* levels 1..K: the smooth remesh */
   mesh_Err err;
@@ -38,9 +21,9 @@ static void testPreset(t_Counts *tc, const char *name, lift_Topology topo, int L
   mesh_Mesh m, s, m2;
   memset(&m, 0, sizeof m), memset(&s, 0, sizeof s), memset(&m2, 0, sizeof m2);
   rm_Report r, rs;
-  int rc = presetRemesh(name, topo, L, N, &m, &r, &err);
+  int rc = rm_presetMeshNormal(name, topo, L, N, &m, &r, &err);
   CHECKF(tc, rc == 0, "%s topo %d: %s", name, (int)topo, err.msg);
-  CHECK(tc, presetRemesh(name, topo, L, 0, &s, &rs, &err) == 0);
+  CHECK(tc, rm_presetMeshNormal(name, topo, L, 0, &s, &rs, &err) == 0);
   if (rc || !s.ipos) goto done;
   CHECK(tc, m.nv == s.nv && m.nf == s.nf && !memcmp(m.faceStart, s.faceStart, 4 * ((size_t)m.nf + 1)) &&
                 !memcmp(m.faceIdx, s.faceIdx, 4 * (size_t)m.faceStart[m.nf]));
@@ -139,7 +122,7 @@ static void testPreset(t_Counts *tc, const char *name, lift_Topology topo, int L
   free(buf), free(bufs);
 
   /* determinism */
-  CHECK(tc, presetRemesh(name, topo, L, N, &m2, NULL, &err) == 0 && m2.ipos &&
+  CHECK(tc, rm_presetMeshNormal(name, topo, L, N, &m2, NULL, &err) == 0 && m2.ipos &&
                 !memcmp(m2.ipos, m.ipos, 12 * (size_t)m.nv));
 done:
   mesh_free(&m), mesh_free(&s), mesh_free(&m2);

@@ -507,24 +507,6 @@ int cmd_infoStream(const char *path) {
 }
 
 /* ---- demo: the main job ------------------------------------------------------------------------------ */
-/* The preset's integer mesh with its finest `normal` levels normal (sublift remesh --preset P --normal N). */
-static int presetNormal(const char *name, lift_Topology topo, int levels, int normal, mesh_Mesh *out, mesh_Err *err) {
-  rm_Preset p;
-  memset(out, 0, sizeof *out);
-  int rc = rm_preset(&p, name, err);
-  if (rc) return rc;
-  rm_Options o;
-  rm_defaultOptions(&o);
-  o.topo = topo;
-  o.levels = levels;
-  o.iso = p.iso;
-  o.step = p.step;
-  o.normal = normal;
-  rc = rm_remesh(&p.field, &p.base, &o, out, NULL, err);
-  rm_freePreset(&p);
-  return rc;
-}
-
 int cmd_demo(int argc, char **argv) {
   const char *preset = "two-blobs", *keep = NULL;
   int levels = 5, scheme = SL_SCHEME_AUTO, normal = 0;
@@ -554,8 +536,7 @@ int cmd_demo(int argc, char **argv) {
   mesh_Err err = {{0}};
   memset(&m, 0, sizeof m);
   double t0 = seconds();
-  if ((normal ? presetNormal(preset, (lift_Topology)topo, levels, normal, &m, &err)
-              : rm_presetMesh(preset, (lift_Topology)topo, levels, &m, NULL, &err)) < 0)
+  if (rm_presetMeshNormal(preset, (lift_Topology)topo, levels, normal, &m, NULL, &err) < 0)
     return cli_fail("demo", "%s", err.msg);
   double t1 = seconds();
   printf("sublift demo: %s isosurface, %s topology, %d levels%s: %u vertices, %u faces (remeshed in %.0f ms)\n",
