@@ -135,7 +135,9 @@ typedef struct {
                            lattice, so that sublift codes its detail as one number (rm_normal.c); the levels
                            below are the smooth remesh, quantized. Quad and tri vertices stay within half a grid
                            diagonal of the surface; dual ones only on fine levels of smooth surfaces (check
-                           rm_Report.maxResQ). 0 (default): the smooth remesh only; >= levels: every level */
+                           rm_Report.maxResQ). With bits, the origin is the box centre, not its corner: normal
+                           vertices may lie just outside the smooth remesh's box. 0 (default): the smooth
+                           remesh only; >= levels: every level */
   void (*progress)(void *ud, int level, int levels, uint32_t verts); /* after each level; may be NULL */
   void *progressUd;
 } rm_Options;
@@ -147,13 +149,16 @@ typedef struct {
   uint32_t nv, nf, ne;     /* output mesh                                                     */
   int components;          /* connected components of the output                               */
   long genus;              /* total genus (sum over closed components), from Euler's formula */
-  uint32_t nonConverged;   /* finest-level vertices whose projection did not converge         */
+  uint32_t nonConverged;   /* finest-level vertices whose projection did not converge (normal
+                              remeshing: those farther than two grid steps from the surface)    */
   double maxRes, rmsRes;   /* |F - iso| / |grad F| at the finest level, in units of field.unit,
-                              float positions (before quantization)                           */
+                              float positions (before quantization; normal remeshing: the
+                              lattice positions, as maxResQ)                                   */
   double maxResQ;          /* the same at the quantized positions (0 if not quantized)        */
   double minAngle;         /* smallest polygon corner angle, degrees                          */
   uint32_t flipped;        /* faces whose normal points along grad F                          */
-  uint32_t offLine;        /* normal remeshing: new vertices not on their normal line (fallback projection) */
+  int normalLevels;        /* normal remeshing: how many of the finest levels are normal (0: none)   */
+  uint32_t offLine;        /* normal remeshing: their new vertices not on their normal line (fallback projection) */
   double seconds;          /* wall time of rm_remesh (not written to any output)              */
 } rm_Report;
 
@@ -170,11 +175,10 @@ int rm_presetMeshNormal(const char *name, lift_Topology topo, int levels, int no
                         mesh_Err *err);
 
 /* Normal remeshing of steps first..L-1 of h: xyz (3 nVerts[L] int32) holds level `first` quantized (dual: level
- * first+1, whose corners' means start it) and gets every finer slot, level by level; world = origin + step * xyz. *offLine counts vertices
- * placed by the fallback projection, *failed those where that failed too (left at their prediction). */
+ * first+1, whose corners' means start it) and gets every finer slot, level by level; world = origin + step * xyz.
+ * *offLine counts new vertices placed by the fallback projection (left at their prediction if that failed too). */
 int rm_normalLevels(const rm_Field *f, double iso, const rm_ProjectOpts *po, const mesh_Hier *h, int first,
-                    const double origin[3], double step, int32_t *xyz, uint32_t *offLine, uint32_t *failed,
-                    mesh_Err *err);
+                    const double origin[3], double step, int32_t *xyz, uint32_t *offLine, mesh_Err *err);
 
 /* Print the report (human readable, several lines) to f. */
 void rm_printReport(const rm_Report *rep, FILE *out);

@@ -7,9 +7,11 @@
  * (lift_shearFrames): the lattice line p + t e_lead + sum_c lift_shearTerm(r_c, t) e_c. Its detail is then
  * (t, shear(t), shear(t)), so a level coded in shear frames (docs/FORMAT.md#normal-shear) has a zero residual on
  * both tangential axes, and t is the signed distance to the surface along the normal (Guskov et al.'s normal
- * meshes, on the integer lattice). The t chosen is the lattice point nearest to where the line crosses F = iso,
- * the crossing nearest to p; a vertex whose line finds no crossing within the local edge length falls back to
- * the gradient projection of p, rounded (a full 3-axis detail).
+ * meshes, on the integer lattice); both tangential residuals are zero as long as the encoder's neighbour
+ * prediction of the level is off, which its trials pick on such levels. Of the lattice points around the crossing
+ * of the line with F = iso (Newton's from p, else the nearest one), the one nearest the surface is taken; a
+ * vertex whose line finds no crossing within the local edge length falls back to the gradient projection of p,
+ * rounded (a full 3-axis detail).
  *
  * Dual (interp-dual): levels are not nested; a coarse vertex's value is the rounded mean chain of its corners,
  * and synthesis rebuilds corner i (= k-1 .. 1) from the running mean g as D + g - R(D / (i+1)), D = its
@@ -23,6 +25,13 @@
 #include <stdlib.h>
 #include <string.h>
 #include "remesh.h"
+
+/* floor(x) as a lattice parameter, clamped to +-2^40 (lift_shearTerm's range; anything that far is refused later
+ * as out of range): no float-to-integer overflow on degenerate fields. */
+static int64_t latticeFloor(double x) {
+  const double lim = 1099511627776.0;
+  return x >= lim ? (int64_t)lim : x <= -lim ? -(int64_t)lim : x == x ? (int64_t)floor(x) : 0;
+}
 
 /* |F - iso| / |grad F| at lattice point x (world = origin + step x); HUGE_VAL outside the field. */
 static double latticeResidual(const rm_Field *f, double iso, const double origin[3], double step, const int64_t x[3]) {
@@ -39,7 +48,7 @@ static void linePoint(const int64_t p[3], int lead, const int16_t r[2], int64_t 
 }
 
 /* Places detail slot s (prediction p, frame lead/r, reach R lattice units) into xyz. Returns 1 if it lies on its
- * normal line, 0 if it fell back, -1 if no position was found at all (still written: the rounded prediction). */
+ * normal line, 0 if it fell back (to the rounded prediction if even the projection failed). */
 static int placeSlot(const rm_Field *f, double iso, const rm_ProjectOpts *po, const double origin[3], double step,
                      const int64_t p[3], int lead, const int16_t r[2], double R, int64_t x[3]) {
   double p0[3], dir[3], t, res;
@@ -49,7 +58,7 @@ static int placeSlot(const rm_Field *f, double iso, const rm_ProjectOpts *po, co
   }
   if (rm_projectLine(f, iso, po, p0, dir, R, &t, &res)) {
     double best = HUGE_VAL;
-    const int64_t t0 = (int64_t)floor(t);
+    const int64_t t0 = latticeFloor(t);
     for (int64_t u = t0 - 1; u <= t0 + 2; u++) { /* the shear's rounding moves lattice points off the line */
       int64_t y[3];
       linePoint(p, lead, r, u, y);
@@ -63,8 +72,8 @@ static int placeSlot(const rm_Field *f, double iso, const rm_ProjectOpts *po, co
   }
   double q[3] = {p0[0], p0[1], p0[2]};
   const int ok = rm_projectNear(f, iso, po, q, dir, R * step, &res);
-  for (int c = 0; c < 3; c++) x[c] = ok ? (int64_t)floor((q[c] - origin[c]) / step + 0.5) : p[c];
-  return ok ? 0 : -1;
+  for (int c = 0; c < 3; c++) x[c] = ok ? latticeFloor((q[c] - origin[c]) / step + 0.5) : p[c];
+  return 0;
 }
 
 /* Corner i of a dual vertex with running mean g: synthesis' position for chain difference D (per axis). */
@@ -75,7 +84,8 @@ static void dualCorner(const int64_t g[3], const int64_t D[3], uint32_t i, int64
   for (int c = 0; c < 3; c++) x[c] = D[c] + g[c] - floorDiv(2 * D[c] + (int64_t)i + 1, 2 * ((int64_t)i + 1));
 }
 
-#define RM_MAX_CORNERS 1024 /* interp-dual's largest valence (docs/SCHEMES.md 9): plans refuse more */
+#define RM_MAX_CORNERS 1024 /* interp-dual's largest valence (docs/SCHEMES.md 9, lift.h: rows over 1024 entries
+                               are LIFT_ERR_TOPOLOGY), so lift_planCreate refuses more before any vertex is placed */
 
 /* One dual vertex under construction: its corners' frames and predictions, and per detail corner i the lattice
  * parameter u[i] of its line (or, off the line, its chain difference D). */
@@ -83,7 +93,7 @@ typedef struct {
   uint32_t k;
   const uint32_t *cs; /* vertCorners row */
   int64_t m[3];       /* coarse value: the corners' rounded mean chain */
-  int64_t u[RM_MAX_CORNERS];
+  int64_t u[RM_MAX_CORNERS], uKeep[RM_MAX_CORNERS];
   uint8_t onLine[RM_MAX_CORNERS];
   int64_t Doff[RM_MAX_CORNERS][3];
 } DualVertex;
@@ -145,7 +155,7 @@ static uint32_t dualSequential(const rm_Field *f, double iso, const rm_ProjectOp
     for (int c = 0; c < 3; c++) dhat[c] = dir[c] / dn; /* the same frame for every corner of v */
     dv->onLine[i] = 0;
     if (rm_projectLine(f, iso, po, p0, dir, R, &t, &res)) {
-      const int64_t t0 = (int64_t)floor(t + a / dn);
+      const int64_t t0 = latticeFloor(t + fmax(-R, fmin(R, a / dn)));
       for (int64_t u = t0 - 1; u <= t0 + 2; u++) {
         dualD(lv, dv, pred, lead, ratio, i, u, D);
         dualCorner(g, D, i, x);
@@ -163,7 +173,7 @@ static uint32_t dualSequential(const rm_Field *f, double iso, const rm_ProjectOp
       double q[3] = {p0[0], p0[1], p0[2]};
       const int ok = rm_projectNear(f, iso, po, q, dir, R * step, &res);
       for (int c = 0; c < 3; c++)
-        D[c] = ok ? (int64_t)floor(((q[c] - origin[c]) / step - (double)g[c]) / w + 0.5) : pd[c];
+        D[c] = ok ? latticeFloor(((q[c] - origin[c]) / step - (double)g[c]) / w + 0.5) : pd[c];
       memcpy(dv->Doff[i], D, sizeof D);
       off++;
     }
@@ -203,8 +213,8 @@ static uint32_t placeDualVertex(const rm_Field *f, double iso, const rm_ProjectO
   double worst = worstResidual(f, iso, origin, step, (const int64_t(*)[3])xs, k, HUGE_VAL);
   if (worst > enough && off == 0 && k >= 2) {
     const double s0 = lineOffset(f, iso, origin, step, xs[0], dhat);
-    if (isfinite(s0)) { /* the balanced placement, kept if it is better */
-      DualVertex keep = *dv;
+    if (isfinite(s0)) { /* the balanced placement, kept if it is better (every corner is on its line here) */
+      memcpy(dv->uKeep, dv->u, sizeof *dv->u * k);
       const uint32_t o = dualSequential(f, iso, po, origin, step, lv, dv, pred, lead, ratio, s0 / k, dhat);
       dualCorners(lv, dv, pred, lead, ratio, NULL, xs + k);
       const double e = o ? HUGE_VAL : worstResidual(f, iso, origin, step, (const int64_t(*)[3])(xs + k), k, worst);
@@ -212,7 +222,8 @@ static uint32_t placeDualVertex(const rm_Field *f, double iso, const rm_ProjectO
         worst = e;
         memcpy(xs, xs + k, sizeof *xs * k);
       } else {
-        *dv = keep;
+        memcpy(dv->u, dv->uKeep, sizeof *dv->u * k);
+        memset(dv->onLine + 1, 1, k - 1);
       }
     }
   }
@@ -255,12 +266,11 @@ static double slotReach(const int32_t *xyz, const uint32_t *src, uint32_t n) {
 }
 
 int rm_normalLevels(const rm_Field *f, double iso, const rm_ProjectOpts *po, const mesh_Hier *h, int first,
-                    const double origin[3], double step, int32_t *xyz, uint32_t *offLine, uint32_t *failed,
-                    mesh_Err *err) {
+                    const double origin[3], double step, int32_t *xyz, uint32_t *offLine, mesh_Err *err) {
   const int L = h->levels;
   const lift_Scheme s = h->topo == LIFT_TOPO_QUAD ? LIFT_INTERP_QUAD
                        : h->topo == LIFT_TOPO_TRI  ? LIFT_INTERP_TRI : LIFT_INTERP_DUAL;
-  *offLine = *failed = 0;
+  *offLine = 0;
   if (L == 0 || first >= L) return 0;
   lift_Scheme schemes[MESH_MAX_LEVELS];
   for (int k = 0; k < L; k++) schemes[k] = s;
@@ -329,7 +339,6 @@ int rm_normalLevels(const rm_Field *f, double iso, const rm_ProjectOpts *po, con
         const int on = placeSlot(f, iso, po, origin, step, pred + 3 * (size_t)(slot - from), lead[i],
                                  ratio + 2 * (size_t)i, slotReach(xyz, src, nsrc), x);
         *offLine += on < 1;
-        *failed += on < 0;
         for (int c = 0; c < 3; c++) {
           if (x[c] < -LIFT_MAX_COORD || x[c] > LIFT_MAX_COORD) {
             rc = mesh_fail(err, MESH_ERR_LIMIT, "quantized coordinate %lld exceeds +-%d: use a larger step",

@@ -384,8 +384,11 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
       ext = fmax(ext, hi[k] - lo[k]);
     }
     step = ext > 0 ? ext / (double)((1u << o->bits) - 1) : 1.0;
+    if (K < L) /* a centred lattice: normal vertices may stray a little outside the smooth remesh's box */
+      for (int k = 0; k < 3; k++) origin[k] += step * (double)(1u << (o->bits - 1));
   }
   if (K < L) {
+    rep.normalLevels = L - K;
     if (!(out->ipos = malloc(sizeof(int32_t) * 3 * ((size_t)nFine + 1)))) {
       rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
       goto done;
@@ -398,14 +401,14 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
       }
       out->ipos[i] = (int32_t)t;
     }
-    uint32_t failed;
-    if ((rc = rm_normalLevels(f, o->iso, &po, &h, K, origin, step, out->ipos, &rep.offLine, &failed, err))) goto done;
-    rep.nonConverged = failed;
+    if ((rc = rm_normalLevels(f, o->iso, &po, &h, K, origin, step, out->ipos, &rep.offLine, err))) goto done;
     for (size_t i = 0; i < 3 * (size_t)nFine; i++) cur[i] = origin[i % 3] + step * out->ipos[i];
+    rep.nonConverged = 0;
     for (uint32_t i = 0; i < nFine; i++) { /* residuals of the lattice positions */
       double v, g[3], gn;
       res[i] = f->eval(f, cur + 3 * (size_t)i, &v, g) == 0 && (gn = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])) > 0
              ? fabs(v - o->iso) / gn : HUGE_VAL;
+      rep.nonConverged += !(res[i] <= 2 * step);
     }
   }
   double sum2 = 0, mx = 0;
@@ -442,7 +445,8 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
     for (uint32_t i = 0; i < nFine; i++) {
       double q[3];
       for (int k = 0; k < 3; k++) {
-        double t = floor((cur[3 * i + k] - origin[k]) / step + 0.5); /* normal remeshing: cur is on the lattice */
+        /* normal remeshing set ipos already (cur = its world positions) */
+        double t = K < L ? out->ipos[3 * i + k] : floor((cur[3 * i + k] - origin[k]) / step + 0.5);
         if (!(fabs(t) <= (double)LIFT_MAX_COORD)) {
           rc = mesh_fail(err, MESH_ERR_LIMIT, "quantized coordinate %.0f exceeds +-%d: use a larger step", t,
                     LIFT_MAX_COORD);
@@ -510,7 +514,9 @@ void rm_printReport(const rm_Report *r, FILE *fp) {
   fprintf(fp, "mesh        %u vertices, %u edges, %u faces, %d component%s, genus %ld%s\n", r->nv, r->ne, r->nf,
           r->components, r->components == 1 ? "" : "s", r->genus, r->genus < 0 ? " (has boundary)" : "");
   fprintf(fp, "projection  %u of %u vertices not converged\n", r->nonConverged, r->nv);
-  if (r->offLine) fprintf(fp, "normal      %u of %u new vertices off their normal line\n", r->offLine, r->nv - r->nVerts[0]);
+  if (r->normalLevels > 0)
+    fprintf(fp, "normal      the finest %d of %d levels; %u of %u new vertices there off their normal line\n",
+            r->normalLevels, r->levels, r->offLine, r->nv - r->nVerts[r->levels - r->normalLevels]);
   fprintf(fp, "residual    max %.3g, rms %.3g (|F-iso|/|grad F|, field units)", r->maxRes, r->rmsRes);
   if (r->maxResQ > 0) fprintf(fp, "; max %.3g after quantization", r->maxResQ);
   fprintf(fp, "\nquality     min angle %.2f deg, %u face%s flipped against the gradient\n", r->minAngle, r->flipped,

@@ -64,7 +64,7 @@ grep -q '2562 vertices, 7680 edges, 5120 faces' normal-all.log && ok || bad "nor
 grep -q '^projection  0 of 2562 vertices not converged' normal-all.log && ok || bad "normal: convergence"
 cmp -s d.ply j.ply && bad "normal: same bytes as the smooth remesh" || ok
 expect_ok normal-auto k.ply --preset five-blobs --topology tri --levels 4 --normal auto -o k.ply
-grep -q '^normal      the finest [0-4] of 4 levels' normal-auto.log && ok || bad "normal auto: choice reported"
+grep -q '^normal      --normal auto chose [0-4] of 4 levels' normal-auto.log && ok || bad "normal auto: choice reported"
 if "$SUBLIFT" encode d.ply -o d.slift >/dev/null 2>&1 && "$SUBLIFT" encode k.ply -o k.slift >/dev/null 2>&1 &&
    "$SUBLIFT" verify k.ply k.slift >/dev/null 2>&1 &&
    [ "$(wc -c <k.slift)" -le "$(wc -c <d.slift)" ]; then ok
@@ -75,7 +75,7 @@ expect_ok normal-0 m.ply --preset five-blobs --topology quad --levels 3 --normal
 cmp -s m.ply n.ply && ok || bad "--normal 0 is the smooth remesh"
 # dual: auto skips the remeshes whose vertices stray more than two grid steps from the surface
 expect_ok normal-dual o.ply --preset two-blobs --topology dual --levels 5 --normal auto -o o.ply
-grep -q '^normal      the finest [0-5] of 5 levels' normal-dual.log && ok || bad "normal dual: choice reported"
+grep -q '^normal      --normal auto chose [0-5] of 5 levels' normal-dual.log && ok || bad "normal dual: choice reported"
 grep -q 'skipped' normal-dual.log && ok || bad "normal dual: no remesh skipped"
 expect_ok smooth-dual p.ply --preset two-blobs --topology dual --levels 5 -o p.ply
 if "$SUBLIFT" encode o.ply -o o.slift >/dev/null 2>&1 && "$SUBLIFT" encode p.ply -o p.slift >/dev/null 2>&1 &&

@@ -130,19 +130,25 @@ static int remeshSmallest(const rm_Field *f, const mesh_Mesh *b, rm_Options *o, 
     rm_Report r;
     o->normal = n;
     int rc = rm_remesh(f, b, o, &m, &r, err);
-    if (rc) {
+    if (rc && n == 0) { /* the smooth remesh itself failed */
       mesh_free(out);
       return rc;
+    }
+    if (rc) { /* e.g. a coordinate out of range: this N is not a candidate */
+      fprintf(stderr, "sublift remesh: --normal %d: %s, skipped\n", n, err->msg);
+      continue;
     }
     /* a normal dual remesh's designated corners take the rounding of their corners' mean: keep only remeshes
      * whose vertices all lie within two grid steps of the surface (the smooth remesh's: within 0.87) */
     const double unit = f->unit > 0 ? f->unit : 1.0;
-    const size_t size = n == 0 || r.maxResQ * unit <= 2 * m.step ? encodedSize(&m) : 0;
-    if (prog->shown || nowSec() - prog->t0 > 1.0) {
+    const int near = n == 0 || r.maxResQ * unit <= 2 * m.step;
+    const size_t size = near ? encodedSize(&m) : 0;
+    if (!near)
+      fprintf(stderr, "sublift remesh: --normal %d: vertices up to %.2f grid steps off the surface, skipped\n", n,
+              r.maxResQ * unit / m.step);
+    else if (prog->shown || nowSec() - prog->t0 > 1.0) {
       prog->shown = 1;
-      if (size) fprintf(stderr, "sublift remesh: --normal %d: %zu bytes encoded, %.1f s\n", n, size, nowSec() - prog->t0);
-      else fprintf(stderr, "sublift remesh: --normal %d: vertices up to %.2f steps off the surface, skipped\n", n,
-                   r.maxResQ * unit / m.step);
+      fprintf(stderr, "sublift remesh: --normal %d: %zu bytes encoded, %.1f s\n", n, size, nowSec() - prog->t0);
     }
     if (size && (!best || size < best)) {
       mesh_free(out);
@@ -328,9 +334,14 @@ int cmd_remesh(int argc, char **argv) {
     if ((rc = rm_remesh(f, b, &o, &result, &rep, &err))) goto done;
   }
   if (rep.nonConverged > rep.nv / 100) {
-    snprintf(err.msg, sizeof err.msg,
-             "projection failed for %u of %u vertices (try other --levels or --base-faces); nothing written",
-             rep.nonConverged, rep.nv);
+    if (rep.normalLevels > 0)
+      snprintf(err.msg, sizeof err.msg,
+               "normal remeshing left %u of %u vertices far from the surface (try fewer --normal levels); nothing written",
+               rep.nonConverged, rep.nv);
+    else
+      snprintf(err.msg, sizeof err.msg,
+               "projection failed for %u of %u vertices (try other --levels or --base-faces); nothing written",
+               rep.nonConverged, rep.nv);
     rc = MESH_ERR_INVALID;
     goto done;
   }
@@ -341,7 +352,7 @@ int cmd_remesh(int argc, char **argv) {
     goto done;
   }
   rm_printReport(&rep, stdout);
-  if (chosen >= 0) printf("normal      the finest %d of %d levels (--normal auto: the smallest stream)\n", chosen, o.levels);
+  if (chosen >= 0) printf("normal      --normal auto chose %d of %d levels: the smallest stream\n", chosen, o.levels);
   printf("quantization step %.17g, origin %.17g %.17g %.17g\n", result.step, result.origin[0], result.origin[1],
          result.origin[2]);
   if (rep.nonConverged)
