@@ -17,10 +17,10 @@
  * and synthesis rebuilds corner i (= k-1 .. 1) from the running mean g as D + g - R(D / (i+1)), D = its
  * predicted chain difference plus its detail. Each corner i >= 1 gets the detail (t, shear(t), shear(t)) in
  * the frame of its vertex, t chosen to put it on the surface as above; the designated corner (slot v) is what
- * the mean leaves, so the corners share its distance from the surface (placeDualVertex). That stays within
- * about two grid steps only where the corners' mean lies near the surface, i.e. on fine levels of smooth
- * surfaces (callers check: remesh --normal auto). The first normal step starts from the codec's own means of
- * the smooth remesh's corners. */
+ * the mean leaves, so the corners share its distance from the surface (placeDualVertex). The first normal step
+ * starts from the codec's own means of the smooth remesh's corners, and a vertex whose corners cannot all come
+ * within one grid step keeps the smooth ones. Later steps have no such fallback: they stay near the surface only
+ * where the corners' mean does, i.e. on fine levels of smooth surfaces (callers check: remesh --normal auto). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -196,12 +196,13 @@ static double worstResidual(const rm_Field *f, double iso, const double origin[3
  * others by a moves it by about -(k-1) a, so a = s0 / k balances them. The chain's rounding makes that rough:
  * where a corner stays farther than half a grid diagonal from the surface, the others' line parameters are
  * searched around the balanced choice (+-3 for up to 3 detail corners, +-1 for up to 6) for the placement whose
- * largest distance to the surface is smallest. Returns how many detail corners fell back off their line.
- * xs: scratch for 2k corners. */
+ * largest distance to the surface is smallest. If a corner is still farther than one grid step and the smooth
+ * remesh's corners are given (the first normal step: the coarse value is their mean), the vertex keeps those.
+ * Returns how many detail corners are off their line. xs: scratch for 2k corners. */
 static uint32_t placeDualVertex(const rm_Field *f, double iso, const rm_ProjectOpts *po, const double origin[3],
                                 double step, const lift_Level *lv, uint32_t v, const int64_t *pred,
                                 const uint8_t *lead, const int16_t *ratio, int32_t *xyz, DualVertex *dv,
-                                int64_t (*xs)[3]) {
+                                int64_t (*xs)[3], const int32_t *smooth) {
   dv->cs = lv->vertCorners.idx + lv->vertCorners.start[v];
   dv->k = lv->vertCorners.start[v + 1] - lv->vertCorners.start[v];
   const uint32_t k = dv->k;
@@ -246,6 +247,11 @@ static uint32_t placeDualVertex(const rm_Field *f, double iso, const rm_ProjectO
     for (uint32_t i = 1; i < k; i++) dv->u[i] += bestDelta[i];
     dualCorners(lv, dv, pred, lead, ratio, NULL, xs);
   }
+  if (worst > step && smooth) { /* the smooth remesh's corners: their mean is the coarse value */
+    for (uint32_t i = 0; i < k; i++)
+      for (int c = 0; c < 3; c++) xs[i][c] = smooth[3 * (size_t)dv->cs[i] + c];
+    off = k - 1;
+  }
   for (uint32_t i = 0; i < k; i++)
     for (int c = 0; c < 3; c++) /* clamped so that the caller's range check sees what left it */
       xyz[3 * (size_t)dv->cs[i] + c] = (int32_t)(xs[i][c] > LIFT_MAX_COORD ? LIFT_MAX_COORD + 1
@@ -285,14 +291,22 @@ int rm_normalLevels(const rm_Field *f, double iso, const rm_ProjectOpts *po, con
   int16_t *ratio = malloc(sizeof *ratio * 2 * ((size_t)nFine + 1));
   int64_t (*xs)[3] = s == LIFT_INTERP_DUAL ? malloc(sizeof *xs * 2 * RM_MAX_CORNERS) : NULL; /* a vertex's corners */
   DualVertex *dv = s == LIFT_INTERP_DUAL ? malloc(sizeof *dv) : NULL;
+  int32_t *smooth = NULL; /* dual: the smooth remesh's corners of level first+1 */
   int rc = 0;
   if (!pos || !pred || !frac || !lead || !ratio || (s == LIFT_INTERP_DUAL && (!xs || !dv))) {
     rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory (%u vertices)", nFine);
     goto done;
   }
-  if (s == LIFT_INTERP_DUAL && lift_analyzeStep(plan, first, xyz) != LIFT_OK) { /* the corners' means */
-    rc = mesh_fail(err, MESH_ERR_LIMIT, "coordinates out of range at level %d", first + 1);
-    goto done;
+  if (s == LIFT_INTERP_DUAL) { /* the corners' means; the smooth corners stay as the first step's fallback */
+    if (!(smooth = malloc(sizeof *smooth * 3 * ((size_t)h->lev[first].nFine + 1)))) {
+      rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
+      goto done;
+    }
+    memcpy(smooth, xyz, sizeof *smooth * 3 * (size_t)h->lev[first].nFine);
+    if (lift_analyzeStep(plan, first, xyz) != LIFT_OK) {
+      rc = mesh_fail(err, MESH_ERR_LIMIT, "coordinates out of range at level %d", first + 1);
+      goto done;
+    }
   }
   for (int k = first; k < L && !rc; k++) {
     const lift_Level *lv = &h->lev[k];
@@ -304,7 +318,8 @@ int rm_normalLevels(const rm_Field *f, double iso, const rm_ProjectOpts *po, con
         break;
       }
       for (uint32_t v = 0; v < lv->nv; v++)
-        *offLine += placeDualVertex(f, iso, po, origin, step, lv, v, pred, lead, ratio, xyz, dv, xs);
+        *offLine += placeDualVertex(f, iso, po, origin, step, lv, v, pred, lead, ratio, xyz, dv, xs,
+                                    k == first ? smooth : NULL);
       if (lift_checkRange(xyz, lv->nFine) != LIFT_OK)
         rc = mesh_fail(err, MESH_ERR_LIMIT, "a quantized coordinate exceeds +-%d: use a larger step", LIFT_MAX_COORD);
       continue;
@@ -353,6 +368,6 @@ int rm_normalLevels(const rm_Field *f, double iso, const rm_ProjectOpts *po, con
   }
 done:
   lift_planFree(plan);
-  free(pos), free(pred), free(frac), free(lead), free(ratio), free(xs), free(dv);
+  free(pos), free(pred), free(frac), free(lead), free(ratio), free(xs), free(dv), free(smooth);
   return rc;
 }

@@ -1,6 +1,6 @@
 /* t_normal.c -- normal remeshing (rm_Options.normal): every new vertex on the lattice line of its slot's normal
  * shear frame through its interpolating prediction (checked with the lift kernels' analysis, not the remesher's
- * own prediction path), every vertex within half a grid diagonal of the surface (dual: two grid steps), the same
+ * own prediction path), every vertex within half a grid diagonal of the surface (dual: one grid step), the same
  * counts as the smooth remesh, lossless round trips with every level in shear frames, smaller streams than the smooth remesh,
  * determinism and the option's errors. */
 #include <math.h>
@@ -28,7 +28,8 @@ static void testPreset(t_Counts *tc, const char *name, lift_Topology topo, int L
   CHECK(tc, m.nv == s.nv && m.nf == s.nf && !memcmp(m.faceStart, s.faceStart, 4 * ((size_t)m.nf + 1)) &&
                 !memcmp(m.faceIdx, s.faceIdx, 4 * (size_t)m.faceStart[m.nf]));
   CHECK(tc, m.hasQuant && m.step == p.step && r.nonConverged == 0);
-  CHECKF(tc, r.offLine <= (m.nv - r.nVerts[K]) / 100, "%s topo %d: %u off their line", name, (int)topo, r.offLine);
+  CHECKF(tc, r.offLine <= (m.nv - r.nVerts[K]) / (topo == LIFT_TOPO_DUAL ? 20 : 100), "%s topo %d: %u off their line",
+         name, (int)topo, r.offLine);
   CHECKF(tc, r.flipped == 0 && r.minAngle > 10.0, "%s topo %d: flipped %u, min angle %g", name, (int)topo, r.flipped,
          r.minAngle);
 
@@ -72,7 +73,8 @@ static void testPreset(t_Counts *tc, const char *name, lift_Topology topo, int L
       }
     }
   }
-  CHECKF(tc, total == m.nv - h.nVerts[K] && off == r.offLine, "%s topo %d: %u of %u slots off their line, report %u",
+  /* dual fallbacks keep smooth corners, whose details may happen to lie on their lines (a zero detail does) */
+  CHECKF(tc, total == m.nv - h.nVerts[K] && (topo == LIFT_TOPO_DUAL ? off <= r.offLine : off == r.offLine), "%s topo %d: %u of %u slots off their line, report %u",
          name, (int)topo, off, total, r.offLine);
   lift_planFree(plan);
   free(det), free(pos), free(lead), free(ratio);
@@ -87,8 +89,8 @@ static void testPreset(t_Counts *tc, const char *name, lift_Topology topo, int L
     p.field.eval(&p.field, q, &v, g);
     worst = fmax(worst, fabs(v - p.iso) / sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]));
   }
-  /* dual: the designated corners take the rounding of the corners' mean (rm_normal.c) */
-  const double bound = topo == LIFT_TOPO_DUAL ? 2 * m.step : 0.5 * sqrt(3.0) * m.step * 1.01;
+  /* dual, one normal level: within one grid step, else the smooth corners (rm_normal.c) */
+  const double bound = topo == LIFT_TOPO_DUAL ? m.step * 1.0001 : 0.5 * sqrt(3.0) * m.step * 1.01;
   CHECKF(tc, worst <= bound && fabs(worst - r.maxResQ) <= 1e-12 * (1 + worst),
          "%s topo %d: residual %g (report %g, step %g)", name, (int)topo, worst, r.maxResQ, m.step);
 
