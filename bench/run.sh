@@ -116,6 +116,7 @@ if [ -f "$liver" ]; then
   mk liver-quad-3-b12-normal "$S" remesh "$liver" --labels --topology quad --levels 3 --bits 12 --normal auto
   mk liver-quad-3-b2000-normal "$S" remesh "$liver" --labels --topology quad --levels 3 --base-faces 2000 --bits 12 --normal auto
   mk liver-tri-3-normal "$S" remesh "$liver" --labels --topology tri --levels 3 --normal auto
+  mk liver-dual-3-normal "$S" remesh "$liver" --labels --topology dual --levels 3 --bits 12 --normal auto
 fi
 M=corpus/data/meshes
 mk_om elephant-loop-2 loop 2 "$M/elephant.off"
