@@ -106,8 +106,9 @@ int rm_project(const rm_Field *f, double iso, const rm_ProjectOpts *o, double p[
 int rm_projectNear(const rm_Field *f, double iso, const rm_ProjectOpts *o, double p[3], const double dir[3],
                    double reach, double *res);
 
-/* The crossing of F = iso on the line p0 + t dir nearest to t = 0 within |t| <= reach (units of dir): Newton on
- * the line, then a bracketed search. 1 if found (*t, *res as above), else 0. */
+/* A crossing of F = iso on the line p0 + t dir within |t| <= reach (units of dir): Newton from t = 0 (the nearest
+ * crossing where the surface is locally flat), else the first sign change among 16 samples each way, refined.
+ * Only o->tol is used (o may be NULL). 1 if found (*t, *res as above), else 0. */
 int rm_projectLine(const rm_Field *f, double iso, const rm_ProjectOpts *o, const double p0[3], const double dir[3],
                    double reach, double *t, double *res);
 
@@ -133,9 +134,10 @@ typedef struct {
   int normal;           /* normal remeshing of the finest `normal` levels (needs bits or a step): each new
                            vertex on the normal line through its interpolating prediction, on the integer
                            lattice, so that sublift codes its detail as one number (rm_normal.c); the levels
-                           below are the smooth remesh, quantized. Quad and tri vertices stay within half a grid
-                           diagonal of the surface; dual ones only on fine levels of smooth surfaces (check
-                           rm_Report.maxResQ). With bits, the origin is the box centre, not its corner: normal
+                           below are the smooth remesh, quantized. Quad and tri vertices stayed within half a
+                           grid diagonal of the surface on every mesh tested; dual ones stay near it only on
+                           fine levels of smooth surfaces (check rm_Report.maxResQ and nonConverged). With bits,
+                           the origin moves from the box corner by half the longest side on every axis: normal
                            vertices may lie just outside the smooth remesh's box. 0 (default): the smooth
                            remesh only; >= levels: every level */
   void (*progress)(void *ud, int level, int levels, uint32_t verts); /* after each level; may be NULL */
@@ -158,7 +160,8 @@ typedef struct {
   double minAngle;         /* smallest polygon corner angle, degrees                          */
   uint32_t flipped;        /* faces whose normal points along grad F                          */
   int normalLevels;        /* normal remeshing: how many of the finest levels are normal (0: none)   */
-  uint32_t offLine;        /* normal remeshing: their new vertices not on their normal line (fallback projection) */
+  uint32_t offLine;        /* normal remeshing: their new vertices not on their normal line (fallback projection;
+                              dual: also the corners kept from the smooth remesh)                   */
   double seconds;          /* wall time of rm_remesh (not written to any output)              */
 } rm_Report;
 
@@ -176,7 +179,8 @@ int rm_presetMeshNormal(const char *name, lift_Topology topo, int levels, int no
 
 /* Normal remeshing of steps first..L-1 of h: xyz (3 nVerts[L] int32) holds level `first` quantized (dual: level
  * first+1, whose corners' means start it) and gets every finer slot, level by level; world = origin + step * xyz.
- * *offLine counts new vertices placed by the fallback projection (left at their prediction if that failed too). */
+ * *offLine counts new vertices placed by the fallback projection (left at their prediction if that failed too) and,
+ * dual, the detail corners kept from the smooth remesh. */
 int rm_normalLevels(const rm_Field *f, double iso, const rm_ProjectOpts *po, const mesh_Hier *h, int first,
                     const double origin[3], double step, int32_t *xyz, uint32_t *offLine, mesh_Err *err);
 

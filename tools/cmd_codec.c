@@ -514,9 +514,10 @@ int cmd_demo(int argc, char **argv) {
     const char *a = argv[i];
     if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
       printf("usage: sublift demo [--preset two-blobs|five-blobs] [--levels L] [--scheme S] [--normal N|all] [-o DIR]\n\n"
-             "The main job on a built-in isosurface: remesh the preset (quad topology), encode, decode,\n"
-             "verify every coordinate and face, and print the sizes. --normal: a normal remesh of the finest\n"
-             "N levels (sublift remesh --normal). -o DIR keeps mesh and stream there.\n");
+             "The main job on a built-in isosurface: remesh the preset (quad topology, or the topology of\n"
+             "--scheme), encode, decode, verify every coordinate and face, and print the sizes. --normal: a\n"
+             "normal remesh of the finest N levels (sublift remesh --normal, without its distance check).\n"
+             "-o DIR keeps mesh and stream there.\n");
       return 0;
     } else if (!strcmp(a, "--preset") && i + 1 < argc) preset = argv[++i];
     else if (!strcmp(a, "--normal") && i + 1 < argc) {

@@ -36,16 +36,17 @@ static void usage(FILE *f) {
           "  --normal N|all|auto    normal remeshing of the finest N levels: each new vertex on the\n"
           "                         normal line through its interpolating prediction, so that sublift codes it\n"
           "                         as one number; the levels below are the smooth remesh. auto: try N = 0..L\n"
-          "                         and keep the mesh that sublift encodes smallest (L+1 remeshes and encodes)\n"
-          "                         among those within two grid steps of the surface (dual: each vertex's\n"
-          "                         designated corner takes the rounding of the corners' mean).\n"
-          "                         Default 0 (the smooth remesh; its triangles are more regular)\n"
+          "                         and keep the mesh that sublift encodes smallest (L+1 remeshes, up to L+1\n"
+          "                         encodes) among those within two grid steps of the surface (dual: each\n"
+          "                         vertex's designated corner is what the corner mean leaves, near the surface\n"
+          "                         only on fine levels). Default 0 (the smooth remesh; its faces are more regular)\n"
           "  -o FILE                output: binary PLY, int32 coordinates, quantization in a comment\n"
 #ifdef SL_HAVE_GLTF
           "                         (.glb/.gltf: glTF triangles, true scale through the node transform)\n"
 #endif
           "The quality report goes to stdout, progress (runs over a second) to stderr. Outputs over %u vertices\n"
-          "are refused. Nothing is written when more than 1%% of the vertices fail to project.\n",
+          "are refused. Nothing is written when more than 1%% of the vertices fail to project (with --normal: lie\n"
+          "farther than two grid steps from the surface).\n",
           rm_presetNames(), MESH_MAX_LEVELS, RM_CLI_MAX_VERTICES);
 }
 
@@ -138,8 +139,8 @@ static int remeshSmallest(const rm_Field *f, const mesh_Mesh *b, rm_Options *o, 
       fprintf(stderr, "sublift remesh: --normal %d: %s, skipped\n", n, err->msg);
       continue;
     }
-    /* a normal dual remesh's designated corners take the rounding of their corners' mean: keep only remeshes
-     * whose vertices all lie within two grid steps of the surface (the smooth remesh's: within 0.87) */
+    /* a normal dual remesh's designated corners are what their corner means leave: keep only remeshes whose
+     * vertices all lie within two grid steps of the surface (the smooth remesh's: within 0.87) */
     const double unit = f->unit > 0 ? f->unit : 1.0;
     const int near = n == 0 || r.maxResQ * unit <= 2 * m.step;
     const size_t size = near ? encodedSize(&m) : 0;
