@@ -33,13 +33,22 @@ static int64_t latticeFloor(double x) {
   return x >= lim ? (int64_t)lim : x <= -lim ? -(int64_t)lim : x == x ? (int64_t)floor(x) : 0;
 }
 
-/* |F - iso| / |grad F| at lattice point x (world = origin + step x); HUGE_VAL outside the field. */
-static double latticeResidual(const rm_Field *f, double iso, const double origin[3], double step, const int64_t x[3]) {
-  double q[3], v, g[3];
+/* F - iso and grad F at lattice point x (world = origin + step x); nonzero outside the field. */
+static int latticeEval(const rm_Field *f, double iso, const double origin[3], double step, const int64_t x[3],
+                       double *fv, double g[3]) {
+  double q[3];
   for (int c = 0; c < 3; c++) q[c] = origin[c] + step * (double)x[c];
-  if (f->eval(f, q, &v, g) || !isfinite(v)) return HUGE_VAL;
+  if (f->eval(f, q, fv, g) || !isfinite(*fv)) return 1;
+  *fv -= iso;
+  return 0;
+}
+
+/* |F - iso| / |grad F| at lattice point x; HUGE_VAL outside the field. */
+static double latticeResidual(const rm_Field *f, double iso, const double origin[3], double step, const int64_t x[3]) {
+  double v, g[3];
+  if (latticeEval(f, iso, origin, step, x, &v, g)) return HUGE_VAL;
   double gn = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-  return gn > 0 ? fabs(v - iso) / gn : HUGE_VAL;
+  return gn > 0 ? fabs(v) / gn : HUGE_VAL;
 }
 
 /* Lattice point of parameter t on the line of slot frame (lead, r) through p. */
@@ -102,8 +111,7 @@ typedef struct {
 static void dualD(const lift_Level *lv, const DualVertex *dv, const int64_t *pred, const uint8_t *lead,
                   const int16_t *ratio, uint32_t i, int64_t u, int64_t D[3]) {
   const uint32_t d = dv->cs[i] - lv->nv;
-  const int16_t *r = ratio + 2 * (size_t)d;
-  for (int c = 0, j = 0; c < 3; c++) D[c] = pred[3 * (size_t)d + c] + (c == lead[d] ? u : lift_shearTerm(r[j++], u));
+  linePoint(pred + 3 * (size_t)d, lead[d], ratio + 2 * (size_t)d, u, D);
 }
 
 /* Synthesis of dv's corners from its parameters, as the decoder computes them: xs[i] for i = k-1 .. 0. */
@@ -123,11 +131,10 @@ static void dualCorners(const lift_Level *lv, const DualVertex *dv, const int64_
  * lattice point x; NaN outside the field or where dhat runs along the surface. */
 static double lineOffset(const rm_Field *f, double iso, const double origin[3], double step, const int64_t x[3],
                          const double dhat[3]) {
-  double q[3], v, g[3];
-  for (int c = 0; c < 3; c++) q[c] = origin[c] + step * (double)x[c];
-  if (f->eval(f, q, &v, g) || !isfinite(v)) return NAN;
+  double v, g[3];
+  if (latticeEval(f, iso, origin, step, x, &v, g)) return NAN;
   const double gd = g[0] * dhat[0] + g[1] * dhat[1] + g[2] * dhat[2];
-  return fabs(gd) > 0 ? (v - iso) / gd : NAN;
+  return fabs(gd) > 0 ? v / gd : NAN;
 }
 
 /* Detail corners i = k-1 .. 1 of dv in turn, each at the lattice point of its line whose offset from the surface
@@ -310,10 +317,13 @@ int rm_normalLevels(const rm_Field *f, double iso, const rm_ProjectOpts *po, con
   }
   for (int k = first; k < L && !rc; k++) {
     const lift_Level *lv = &h->lev[k];
+    for (size_t i = 0; i < 3 * (size_t)lv->nv; i++) pos[i] = xyz[i]; /* interpolating levels: scale 1 */
+    if (lift_shearFrames(lv, mesh_hierFaces(h, k), pos, lead, ratio) != LIFT_OK) {
+      rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
+      break;
+    }
     if (s == LIFT_INTERP_DUAL) {
-      for (size_t i = 0; i < 3 * (size_t)lv->nv; i++) pos[i] = xyz[i];
-      if (lift_shearFrames(lv, mesh_hierFaces(h, k), pos, lead, ratio) != LIFT_OK ||
-          lift_predictRange(plan, k, xyz, lv->nv, lv->nFine, pred, frac) != LIFT_OK) {
+      if (lift_predictRange(plan, k, xyz, lv->nv, lv->nFine, pred, frac) != LIFT_OK) {
         rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
         break;
       }
@@ -323,11 +333,6 @@ int rm_normalLevels(const rm_Field *f, double iso, const rm_ProjectOpts *po, con
       if (lift_checkRange(xyz, lv->nFine) != LIFT_OK)
         rc = mesh_fail(err, MESH_ERR_LIMIT, "a quantized coordinate exceeds +-%d: use a larger step", LIFT_MAX_COORD);
       continue;
-    }
-    for (size_t i = 0; i < 3 * (size_t)lv->nv; i++) pos[i] = xyz[i]; /* interpolating levels: scale 1 */
-    if (lift_shearFrames(lv, mesh_hierFaces(h, k), pos, lead, ratio) != LIFT_OK) {
-      rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
-      break;
     }
     /* edge points from the coarse values, then (quad) face points from the final edge points */
     const uint32_t groups[3] = {lv->nv, lv->nv + lv->ne, lv->nFine};

@@ -371,7 +371,7 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
   }
   rep.nonConverged = bad;
   const double unit = f->unit > 0 ? f->unit : 1.0;
-  double origin[3] = {0, 0, 0}, step = o->step;
+  double origin[3] = {0, 0, 0}, step = o->step, maxResNormal = 0;
   if (o->bits > 0) { /* the quantum: bits over the largest extent of the smooth remesh */
     double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL}, ext = 0;
     for (uint32_t i = 0; i < nFine; i++)
@@ -404,11 +404,13 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
     if ((rc = rm_normalLevels(f, o->iso, &po, &h, K, origin, step, out->ipos, &rep.offLine, err))) goto done;
     for (size_t i = 0; i < 3 * (size_t)nFine; i++) cur[i] = origin[i % 3] + step * out->ipos[i];
     rep.nonConverged = 0;
-    for (uint32_t i = 0; i < nFine; i++) { /* residuals of the lattice positions */
-      double v, g[3], gn;
-      res[i] = f->eval(f, cur + 3 * (size_t)i, &v, g) == 0 && (gn = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])) > 0
-             ? fabs(v - o->iso) / gn : HUGE_VAL;
+    for (uint32_t i = 0; i < nFine; i++) { /* residuals of the lattice positions (maxResQ below: the same ones) */
+      double v, g[3];
+      const int outside = f->eval(f, cur + 3 * (size_t)i, &v, g) != 0;
+      const double gn = outside ? 0 : sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+      res[i] = gn > 0 ? fabs(v - o->iso) / gn : HUGE_VAL;
       rep.nonConverged += !(res[i] <= 2 * step);
+      if (!outside && !(res[i] / unit <= maxResNormal)) maxResNormal = res[i] / unit;
     }
   }
   double sum2 = 0, mx = 0;
@@ -441,12 +443,11 @@ int rm_remesh(const rm_Field *f, const mesh_Mesh *base, const rm_Options *o, mes
       rc = mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
       goto done;
     }
-    double mq = 0;
-    for (uint32_t i = 0; i < nFine; i++) {
+    double mq = maxResNormal; /* normal remeshing set ipos and its residuals already */
+    for (uint32_t i = 0; K == L && i < nFine; i++) {
       double q[3];
       for (int k = 0; k < 3; k++) {
-        /* normal remeshing set ipos already (cur = its world positions) */
-        double t = K < L ? out->ipos[3 * i + k] : floor((cur[3 * i + k] - origin[k]) / step + 0.5);
+        double t = floor((cur[3 * i + k] - origin[k]) / step + 0.5);
         if (!(fabs(t) <= (double)LIFT_MAX_COORD)) {
           rc = mesh_fail(err, MESH_ERR_LIMIT, "quantized coordinate %.0f exceeds +-%d: use a larger step", t,
                     LIFT_MAX_COORD);

@@ -120,7 +120,7 @@ static size_t encodedSize(const mesh_Mesh *m) {
 }
 
 /* --normal auto: the remesh with N = 0..L normal levels whose stream is smallest (fewer normal levels on ties),
- * among those within two grid steps of the surface. */
+ * among those within two grid steps of the surface; the smooth remesh (N = 0) if none encodes. */
 static int remeshSmallest(const rm_Field *f, const mesh_Mesh *b, rm_Options *o, mesh_Mesh *out, rm_Report *rep,
                           int *chosen, Progress *prog, mesh_Err *err) {
   size_t best = 0;
@@ -151,7 +151,7 @@ static int remeshSmallest(const rm_Field *f, const mesh_Mesh *b, rm_Options *o, 
       prog->shown = 1;
       fprintf(stderr, "sublift remesh: --normal %d: %zu bytes encoded, %.1f s\n", n, size, nowSec() - prog->t0);
     }
-    if (size && (!best || size < best)) {
+    if (n == 0 || (size && (!best || size < best))) { /* N = 0 stays the answer if nothing encodes */
       mesh_free(out);
       *out = m;
       *rep = r;
@@ -161,10 +161,7 @@ static int remeshSmallest(const rm_Field *f, const mesh_Mesh *b, rm_Options *o, 
       mesh_free(&m);
     }
   }
-  if (best) return 0;
-  o->normal = 0; /* nothing encodes (no hierarchy the codec takes): the smooth remesh */
-  *chosen = 0;
-  return rm_remesh(f, b, o, out, rep, err);
+  return 0;
 }
 
 int cmd_remesh(int argc, char **argv) {
@@ -187,7 +184,6 @@ int cmd_remesh(int argc, char **argv) {
     } else if (!strcmp(a, "--labels")) {
       labels = 1;
       continue;
-
     } else if (a[0] != '-') {
       if (volume) return usageError("more than one volume given:", a);
       volume = a;
