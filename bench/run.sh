@@ -90,20 +90,21 @@ mk_om() { # NAME loop|cc LEVELS BASE.off (om_gen takes the output path last, not
   echo "$name $gen/$name.ply" >> "$tmp/corpus.txt"
 }
 
+# the smooth remeshes (--normal 0): what a lossless coder must spend on a given remesh
 S=$SUBLIFT
 liver=corpus/data/images/liver.inr.gz
 for preset in two-blobs five-blobs; do
-  for topo in quad tri dual; do mk "$preset-$topo-5" "$S" remesh --preset "$preset" --topology "$topo" --levels 5; done
+  for topo in quad tri dual; do mk "$preset-$topo-5" "$S" remesh --preset "$preset" --topology "$topo" --levels 5 --normal 0; done
 done
-mk two-blobs-quad-6 "$S" remesh --preset two-blobs --levels 6
-mk two-blobs-quad-7 "$S" remesh --preset two-blobs --levels 7
+mk two-blobs-quad-6 "$S" remesh --preset two-blobs --levels 6 --normal 0
+mk two-blobs-quad-7 "$S" remesh --preset two-blobs --levels 7 --normal 0
 if [ -f "$liver" ]; then
   # a segmentation: remesh the label field (signed distance, smoothed 2 voxels); 16 and 12 bits
-  mk liver-quad-3 "$S" remesh "$liver" --labels --topology quad --levels 3
-  mk liver-quad-3-b12 "$S" remesh "$liver" --labels --topology quad --levels 3 --bits 12
-  mk liver-quad-3-b2000 "$S" remesh "$liver" --labels --topology quad --levels 3 --base-faces 2000 --bits 12
-  mk liver-tri-3 "$S" remesh "$liver" --labels --topology tri --levels 3
-  mk liver-dual-3 "$S" remesh "$liver" --labels --topology dual --levels 3 --bits 12
+  mk liver-quad-3 "$S" remesh "$liver" --labels --topology quad --levels 3 --normal 0
+  mk liver-quad-3-b12 "$S" remesh "$liver" --labels --topology quad --levels 3 --bits 12 --normal 0
+  mk liver-quad-3-b2000 "$S" remesh "$liver" --labels --topology quad --levels 3 --base-faces 2000 --bits 12 --normal 0
+  mk liver-tri-3 "$S" remesh "$liver" --labels --topology tri --levels 3 --normal 0
+  mk liver-dual-3 "$S" remesh "$liver" --labels --topology dual --levels 3 --bits 12 --normal 0
 fi
 # normal remeshes (remesh --normal auto): the finest levels' new vertices on their normal lines, so that each
 # codes as one number; the same surfaces, quanta and connectivity as the smooth remeshes above
@@ -123,13 +124,13 @@ mk_om elephant-loop-2 loop 2 "$M/elephant.off"
 mk_om cow-cc-2 cc 2 "$M/cow.off"
 mk_om dtorus-cc-3 cc 3 "$M/double-torus-example.off"
 if [ "$LARGE" = 1 ]; then
-  mk two-blobs-quad-8 "$S" remesh --preset two-blobs --levels 8
-  mk two-blobs-quad-9 "$S" remesh --preset two-blobs --levels 9
-  mk five-blobs-quad-8 "$S" remesh --preset five-blobs --levels 8
-  mk two-blobs-tri-8 "$S" remesh --preset two-blobs --topology tri --levels 8
+  mk two-blobs-quad-8 "$S" remesh --preset two-blobs --levels 8 --normal 0
+  mk two-blobs-quad-9 "$S" remesh --preset two-blobs --levels 9 --normal 0
+  mk five-blobs-quad-8 "$S" remesh --preset five-blobs --levels 8 --normal 0
+  mk two-blobs-tri-8 "$S" remesh --preset two-blobs --topology tri --levels 8 --normal 0
   if [ -f "$liver" ]; then
-    mk liver-quad-5 "$S" remesh "$liver" --labels --topology quad --levels 5 --bits 12
-    mk liver-tri-5 "$S" remesh "$liver" --labels --topology tri --levels 5 --bits 12
+    mk liver-quad-5 "$S" remesh "$liver" --labels --topology quad --levels 5 --bits 12 --normal 0
+    mk liver-tri-5 "$S" remesh "$liver" --labels --topology tri --levels 5 --bits 12 --normal 0
   fi
   mk_om elephant-loop-4 loop 4 "$M/elephant.off"
   mk_om cow-cc-4 cc 4 "$M/cow.off"

@@ -24,6 +24,11 @@ void rm_defaultOptions(rm_Options *o) {
   o->iso = 0.5;
 }
 
+int rm_defaultNormal(lift_Topology topo, int levels) {
+  const int n = topo == LIFT_TOPO_DUAL ? 1 : 2;
+  return levels < n ? levels : n;
+}
+
 /* Per-vertex hints for the projection: area-weighted normal (sum of Newell normals) and reach = twice the
  * longest incident edge (subdivision moves a vertex by a fraction of its edges). */
 static void projectHints(const lift_Csr *F, const double *pos, uint32_t nv, float *nrm, float *reach) {

@@ -91,11 +91,15 @@ fails decode q_auto.slift
 if [ "$rc" -ne 0 ] && grep -q "^sublift: unknown command 'bogus'" err.txt; then ok; else bad "unknown command: exit $rc"; fi
 
 # the main job
-run demo --levels 3
-if grep -q "verify: OK" out.txt; then ok; else bad "demo did not verify"; fi
+run demo --levels 3 --normal 0
+if grep -q "verify: OK" out.txt && grep -q "(the smooth remesh)" out.txt; then ok; else bad "demo --normal 0 did not verify"; fi
 smooth=$(sed -n 's/^  sublift (everything counted) *\([0-9]*\) B.*/\1/p' out.txt)
+run demo --levels 3
+if grep -q "verify: OK" out.txt && grep -q "(the finest 2 normal)" out.txt; then ok; else bad "demo (default) did not verify"; fi
+default=$(sed -n 's/^  sublift (everything counted) *\([0-9]*\) B.*/\1/p' out.txt)
+if [ -n "$default" ] && [ -n "$smooth" ] && [ "$default" -lt "$smooth" ]; then ok; else bad "demo default: $default B, smooth $smooth B"; fi
 run demo --levels 3 --normal all
-if grep -q "verify: OK" out.txt && grep -q "(normal remesh)" out.txt; then ok; else bad "demo --normal did not verify"; fi
+if grep -q "verify: OK" out.txt && grep -q "(the finest 3 normal)" out.txt; then ok; else bad "demo --normal did not verify"; fi
 normal=$(sed -n 's/^  sublift (everything counted) *\([0-9]*\) B.*/\1/p' out.txt)
 if [ -n "$normal" ] && [ -n "$smooth" ] && [ "$normal" -lt "$smooth" ]; then ok; else bad "demo --normal: $normal B, smooth $smooth B"; fi
 

@@ -39,11 +39,11 @@ grep -a -q '^comment sublift quant origin 0 0 0 step 0.00016651092223153954$' a.
 grep -a -q '^property int x$' a.ply && ok || bad "int32 coordinates"
 expect_ok five-quad c.ply --preset five-blobs --levels 5 -o c.ply
 grep -q '14338 vertices' five-quad.log && ok || bad "five-blobs count"
-expect_ok five-tri d.ply --preset five-blobs --topology tri --levels 4 -o d.ply
+expect_ok five-tri d.ply --preset five-blobs --topology tri --levels 4 --normal 0 -o d.ply
 grep -q '2562 vertices, 7680 edges, 5120 faces' five-tri.log && ok || bad "five-blobs tri counts"
 expect_ok two-dual e.ply --preset two-blobs --topology dual --levels 3 -o e.ply
 grep -q '896 vertices, 1792 edges, 898 faces' two-dual.log && ok || bad "two-blobs dual counts"
-expect_ok bits f.ply --preset two-blobs --levels 2 --bits 10 -o f.ply
+expect_ok bits f.ply --preset two-blobs --levels 2 --bits 10 --normal 0 -o f.ply
 grep -a -q '^comment sublift quant origin -1.8' f.ply && ok || bad "bits origin = bbox min"
 expect_ok step g.ply --preset two-blobs --levels 2 --step 0.001 -o g.ply
 grep -q 'quantization step 0.001, origin 0 0 0' step.log && ok || bad "fixed step"
@@ -71,13 +71,21 @@ if "$SUBLIFT" encode d.ply -o d.slift >/dev/null 2>&1 && "$SUBLIFT" encode k.ply
 else bad "normal auto: $(wc -c <k.slift 2>/dev/null) bytes, smooth remesh $(wc -c <d.slift 2>/dev/null)"; fi
 expect_ok normal-2 l.ply --preset five-blobs --topology quad --levels 3 --normal 2 -o l.ply
 expect_ok normal-0 m.ply --preset five-blobs --topology quad --levels 3 --normal 0 -o m.ply
-"$SUBLIFT" remesh --preset five-blobs --topology quad --levels 3 -o n.ply >/dev/null 2>&1
-cmp -s m.ply n.ply && ok || bad "--normal 0 is the smooth remesh"
+# the default: the finest two levels normal (dual: one), reported as such
+expect_ok normal-default n.ply --preset five-blobs --topology quad --levels 3 -o n.ply
+cmp -s l.ply n.ply && ok || bad "the default is --normal 2"
+cmp -s m.ply n.ply && bad "the default is the smooth remesh" || ok
+grep -q '^normal      the finest 2 of 3 levels' normal-default.log && ok || bad "default: normal levels not reported"
+expect_ok normal-default-dual q.ply --preset two-blobs --topology dual --levels 3 -o q.ply
+expect_ok normal-1-dual r.ply --preset two-blobs --topology dual --levels 3 --normal 1 -o r.ply
+cmp -s q.ply r.ply && ok || bad "the dual default is --normal 1"
+expect_ok normal-default-l1 s.ply --preset two-blobs --levels 1 -o s.ply
+grep -q '^normal      the finest 1 of 1 levels' normal-default-l1.log && ok || bad "default at 1 level: not 1 normal level"
 # dual: auto skips the remeshes whose vertices stray more than two grid steps from the surface
 expect_ok normal-dual o.ply --preset two-blobs --topology dual --levels 5 --normal auto -o o.ply
 grep -q '^normal      --normal auto chose [0-5] of 5 levels' normal-dual.log && ok || bad "normal dual: choice reported"
 grep -q 'skipped' normal-dual.log && ok || bad "normal dual: no remesh skipped"
-expect_ok smooth-dual p.ply --preset two-blobs --topology dual --levels 5 -o p.ply
+expect_ok smooth-dual p.ply --preset two-blobs --topology dual --levels 5 --normal 0 -o p.ply
 if "$SUBLIFT" encode o.ply -o o.slift >/dev/null 2>&1 && "$SUBLIFT" encode p.ply -o p.slift >/dev/null 2>&1 &&
    "$SUBLIFT" verify o.ply o.slift >/dev/null 2>&1 && [ "$(wc -c <o.slift)" -lt "$(wc -c <p.slift)" ]; then ok
 else bad "normal dual: $(wc -c <o.slift 2>/dev/null) bytes, smooth remesh $(wc -c <p.slift 2>/dev/null)"; fi

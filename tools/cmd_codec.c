@@ -509,14 +509,15 @@ int cmd_infoStream(const char *path) {
 /* ---- demo: the main job ------------------------------------------------------------------------------ */
 int cmd_demo(int argc, char **argv) {
   const char *preset = "two-blobs", *keep = NULL;
-  int levels = 5, scheme = SL_SCHEME_AUTO, normal = 0;
+  int levels = 5, scheme = SL_SCHEME_AUTO, normal = -1; /* -1: sublift remesh's default */
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
     if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
       printf("usage: sublift demo [--preset two-blobs|five-blobs] [--levels L] [--scheme S] [--normal N|all] [-o DIR]\n\n"
              "The main job on a built-in isosurface: remesh the preset (quad topology, or the topology of\n"
              "--scheme), encode, decode, verify every coordinate and face, and print the sizes. --normal: a\n"
-             "normal remesh of the finest N levels (sublift remesh --normal, without its distance check).\n"
+             "normal remesh of the finest N levels (sublift remesh --normal, without its distance check);\n"
+             "default: sublift remesh's (the finest two levels, dual one); 0: the smooth remesh.\n"
              "-o DIR keeps mesh and stream there.\n");
       return 0;
     } else if (!strcmp(a, "--preset") && i + 1 < argc) preset = argv[++i];
@@ -533,6 +534,7 @@ int cmd_demo(int argc, char **argv) {
   if (!topo) {
     topo = sl_topologyOfScheme(scheme);
   }
+  if (normal < 0) normal = rm_defaultNormal((lift_Topology)topo, levels);
   mesh_Mesh m;
   mesh_Err err = {{0}};
   memset(&m, 0, sizeof m);
@@ -540,8 +542,10 @@ int cmd_demo(int argc, char **argv) {
   if (rm_presetMeshNormal(preset, (lift_Topology)topo, levels, normal, &m, NULL, &err) < 0)
     return cli_fail("demo", "%s", err.msg);
   double t1 = seconds();
+  char how[64] = " (the smooth remesh)";
+  if (normal) snprintf(how, sizeof how, " (the finest %d normal)", normal < levels ? normal : levels);
   printf("sublift demo: %s isosurface, %s topology, %d levels%s: %u vertices, %u faces (remeshed in %.0f ms)\n",
-         preset, topoName(topo), levels, normal ? " (normal remesh)" : "", m.nv, m.nf, 1e3 * (t1 - t0));
+         preset, topoName(topo), levels, how, m.nv, m.nf, 1e3 * (t1 - t0));
   sl_Mesh s;
   cli_viewMesh(&s, &m);
   sl_cParams p;
@@ -579,8 +583,9 @@ int cmd_demo(int argc, char **argv) {
   if (ply) printf("  binary PLY with faces         %9zu B\n", plyN);
   printf("  sublift (everything counted)  %9zu B  %.3f bits/vertex  (%.1fx smaller than the PLY)\n", n,
          8.0 * (double)n / m.nv, ply ? (double)plyN / (double)n : 0.0);
-  if (!strcmp(preset, "two-blobs") && levels == 5 && !normal)
-    printf("  for reference: Bertram et al. cubic, coefficients only: 11.8 KB; draco -cl 10: 20983 B\n");
+  if (!strcmp(preset, "two-blobs") && levels == 5 && topo == SL_TOPO_QUAD)
+    printf("  for reference, the smooth remesh (--normal 0): Bertram et al. cubic, coefficients only: 11.8 KB;\n"
+           "  draco -cl 10: 20983 B\n");
   printf("verify: %s\n", bad ? why : "OK, every coordinate and every face decoded exactly");
   if (keep) {
     char path[4096], werr[512];

@@ -11,7 +11,7 @@
 #include "sublift.h"
 
 static const char *k_name = "remesh";
-enum { NORMAL_AUTO = -1 }; /* --normal auto */
+enum { NORMAL_AUTO = -1, NORMAL_DEFAULT = -2 }; /* --normal auto; no --normal given */
 #define RM_CLI_MAX_VERTICES (1u << 25) /* ~5 GB of working memory; refused before allocating */
 
 static void usage(FILE *f) {
@@ -39,7 +39,9 @@ static void usage(FILE *f) {
           "                         and keep the mesh that sublift encodes smallest (L+1 remeshes, up to L+1\n"
           "                         encodes) among those within two grid steps of the surface (dual: each\n"
           "                         vertex's designated corner is what the corner mean leaves, near the surface\n"
-          "                         only on fine levels). Default 0 (the smooth remesh; its faces are more regular)\n"
+          "                         only on fine levels). 0: the smooth remesh. Default 2 (dual: 1): most of\n"
+          "                         the size gain, faces as regular as the smooth remesh's; if that leaves\n"
+          "                         vertices far from the surface, the smooth remesh is written instead\n"
           "  -o FILE                output: binary PLY, int32 coordinates, quantization in a comment\n"
 #ifdef SL_HAVE_GLTF
           "                         (.glb/.gltf: glTF triangles, true scale through the node transform)\n"
@@ -168,7 +170,8 @@ int cmd_remesh(int argc, char **argv) {
   const char *preset = NULL, *gauss = NULL, *volume = NULL, *raw = NULL, *out = NULL, *dimsArg = NULL,
              *typeArg = NULL, *spacingArg = NULL;
   double iso = 0, step = 0, smooth = 0;
-  int haveIso = 0, haveSmooth = 0, trilinear = 0, labels = 0, normal = 0, bits = 0, levels = -1, baseFaces = -1;
+  int haveIso = 0, haveSmooth = 0, trilinear = 0, labels = 0, normal = NORMAL_DEFAULT, bits = 0, levels = -1,
+      baseFaces = -1;
   lift_Topology topo = LIFT_TOPO_QUAD;
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
@@ -327,8 +330,21 @@ int cmd_remesh(int argc, char **argv) {
   if (normal == NORMAL_AUTO) {
     if ((rc = remeshSmallest(f, b, &o, &result, &rep, &chosen, &prog, &err))) goto done;
   } else {
-    o.normal = normal;
-    if ((rc = rm_remesh(f, b, &o, &result, &rep, &err))) goto done;
+    o.normal = normal == NORMAL_DEFAULT ? rm_defaultNormal(topo, o.levels) : normal;
+    rc = rm_remesh(f, b, &o, &result, &rep, &err);
+    if (normal == NORMAL_DEFAULT && o.normal > 0 && (rc || rep.nonConverged > rep.nv / 100)) {
+      /* the smooth remesh instead; if that fails too, its error is the one to report */
+      char why[sizeof err.msg + 64];
+      if (rc) snprintf(why, sizeof why, "failed (%s)", err.msg);
+      else snprintf(why, sizeof why, "left %u of %u vertices far from the surface", rep.nonConverged, rep.nv);
+      const int tried = o.normal;
+      mesh_free(&result);
+      o.normal = 0;
+      if ((rc = rm_remesh(f, b, &o, &result, &rep, &err))) goto done;
+      fprintf(stderr, "sublift remesh: the default normal remesh (--normal %d) %s: writing the smooth remesh "
+                      "(--normal 0)\n", tried, why);
+    }
+    if (rc) goto done;
   }
   if (rep.nonConverged > rep.nv / 100) {
     if (rep.normalLevels > 0)
