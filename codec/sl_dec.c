@@ -6,6 +6,8 @@
 #include <pthread.h>
 #include <sched.h>
 #include <signal.h>
+#include <stdatomic.h>
+#include <time.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -29,12 +31,15 @@ struct sl_DCtx_s {
   int32_t *coef, *xyz;   /* decoded coefficients (contexts read these) and the synthesis state   */
   double *preview;       /* allocated on first use; one-shot decoding needs none                */
   int noPreview;
-  sl_CoefModels *cm;
+  sl_CoefModels *cm;     /* zeroed (fresh) a level class of a set at a time, on first use: zero_models */
+  uint8_t cmZeroed[SL_CTX_SETS][SL_CTX_LEVELS];
   int ready;             /* level whose mesh sl_nextLevel returns next, -1 if none              */
   int decoded;           /* levels fully decoded so far (0 = none, 1 = base, ...)               */
   uint32_t *vertSlot, *faceSlot;
   uint8_t *faceRot;
   struct dec_Finisher *fin; /* the thread finishing the plan's deferred steps, or NULL              */
+  struct dec_Helper *help;  /* the thread computing shear frames and final values beside, or NULL   */
+  int noHelper;             /* it could not start: do not try again                                */
 };
 
 /* ---- the plan's deferred steps ---------------------------------------------------------------------
@@ -114,6 +119,205 @@ static void stop_finisher(sl_DCtx *d) {
   pthread_mutex_destroy(&f->mu);
   free(f);
   d->fin = NULL;
+}
+
+/* ---- the level helper --------------------------------------------------------------------------------
+ * A level coded in shear frames (FORMAT.md#normal-shear) needs its slots' frames, computed from level j-1's
+ * values, before their residuals can be decoded; on a predict-only level each slot's final value is its detail
+ * plus a prediction from level j-1 (edge points) or from the level's edge points (face points). With a second
+ * thread, the helper computes the frames ahead of the decoding thread, chunk by chunk, then the final values
+ * behind it, while this thread range-decodes. Both run the same functions on the same values as the one-thread
+ * path (lift_shearRange, lift_predictRange), so the output is the same.
+ * Sharing: the decoding thread writes coef (detail slots, in order) and publishes how many are final in
+ * `decoded` (release); the helper writes lead/ratio and publishes `frames` (release), and writes xyz's detail
+ * slots of the level, which the decoding thread does not touch until the level is done (`done`, under mu). */
+enum { DEC_HELP_CHUNK = 256, DEC_HELP_MIN = 4096 /* detail slots: below, a level is not worth a hand-off */ };
+
+typedef struct dec_Helper {
+  pthread_t thread;
+  pthread_mutex_t mu;
+  pthread_cond_t cv;
+  int job, done, status;   /* under mu: 1 = a level posted, -1 = quit; the posted level is finished; its rc */
+  /* the posted level: written by the decoding thread before posting */
+  const lift_Plan *plan;
+  const mesh_Hier *h;
+  int k;                   /* the step: level k+1 from level k                                     */
+  int synth;               /* predict-only: the helper also stores the final values                */
+  int32_t *xyz;
+  const int32_t *coef;
+  uint8_t *lead;
+  int16_t *ratio;
+  const lift_ShearState *st; /* the level's vertex normals (lift_shearBegin, on the decoding thread)        */
+  int64_t *pred;             /* scratch for DEC_HELP_CHUNK predictions: the helper allocates nothing, so that */
+  int32_t *frac;             /* no free() of its makes the kernel interrupt the decoding thread's CPU      */
+  _Atomic uint32_t frames;  /* detail slots whose frames are written                                */
+  _Atomic uint32_t decoded; /* detail slots whose coefficients are final                            */
+  _Atomic int stop;         /* the decoding thread gives up on the level (corrupt input)            */
+} dec_Helper;
+
+/* Wait until the decoding thread has published `need` decoded slots; 0, or 1 if it gave up on the level. The
+ * helper is rarely on the critical path here (it trails): it sleeps 20 us between looks. */
+static int help_waitDecoded(dec_Helper *hp, uint32_t need) {
+  for (unsigned spins = 0; atomic_load_explicit(&hp->decoded, memory_order_acquire) < need; spins++) {
+    if (atomic_load_explicit(&hp->stop, memory_order_relaxed)) return 1;
+    if (spins > 64) {
+      const struct timespec ts = {0, 20000};
+      nanosleep(&ts, NULL);
+    }
+  }
+  return 0;
+}
+
+static int help_level(dec_Helper *hp) {
+  const lift_Level *lv = &hp->h->lev[hp->k];
+  const uint32_t nv = lv->nv, n = lv->nFine - nv;
+  for (uint32_t i = 0; i < n && !atomic_load_explicit(&hp->stop, memory_order_relaxed);) {
+    const uint32_t to = n - i > DEC_HELP_CHUNK ? i + DEC_HELP_CHUNK : n;
+    lift_shearRange(hp->st, lv, i, to, hp->lead, hp->ratio);
+    atomic_store_explicit(&hp->frames, to, memory_order_release);
+    i = to;
+  }
+  if (!hp->synth) return SL_OK;
+  /* final values, group by group (face points predict from the final edge points), behind the decoding */
+  int rc = SL_OK;
+  const uint32_t groups[3] = {nv, nv + lv->ne, lv->nFine};
+  for (int g = 0; g < (lv->topo == LIFT_TOPO_QUAD ? 2 : 1) && rc == SL_OK; g++)
+    for (uint32_t from = groups[g]; from < groups[g + 1] && rc == SL_OK;) {
+      const uint32_t to = groups[g + 1] - from > DEC_HELP_CHUNK ? from + DEC_HELP_CHUNK : groups[g + 1];
+      if (help_waitDecoded(hp, to - nv)) break;
+      if (lift_predictRange(hp->plan, hp->k, hp->xyz, from, to, hp->pred, hp->frac) != LIFT_OK) rc = SL_ERR_CORRUPT;
+      for (size_t i = 3 * (size_t)from; rc == SL_OK && i < 3 * (size_t)to; i++) /* wrapping like lift_store */
+        hp->xyz[i] = (int32_t)(uint32_t)(uint64_t)(hp->coef[i] + hp->pred[i - 3 * (size_t)from]);
+      from = to;
+    }
+  return rc;
+}
+
+static void *helper_main(void *arg) {
+  dec_Helper *hp = arg;
+  pthread_mutex_lock(&hp->mu);
+  for (;;) {
+    while (hp->job == 0) pthread_cond_wait(&hp->cv, &hp->mu);
+    if (hp->job < 0) break;
+    pthread_mutex_unlock(&hp->mu);
+    const int rc = help_level(hp);
+    pthread_mutex_lock(&hp->mu);
+    hp->status = rc;
+    hp->job = 0;
+    hp->done = 1;
+    pthread_cond_broadcast(&hp->cv);
+  }
+  pthread_mutex_unlock(&hp->mu);
+  return NULL;
+}
+
+/* The helper, started on first use: NULL when one thread is asked for, when only one CPU is usable, or while the
+ * finisher still builds weights (one thread beside the caller at most; once it is done it is joined). */
+static void stop_finisher(sl_DCtx *d);
+static dec_Helper *get_helper(sl_DCtx *d) {
+  if (d->help || d->noHelper) return d->help;
+  if (d->dp.threads == 1 || (d->dp.threads <= 0 && usable_cpus() < 2)) {
+    d->noHelper = 1;
+    return NULL;
+  }
+  if (d->fin) {
+    for (int k = 0; k < d->h.levels; k++)
+      if (lift_planStatus(d->plan, k) == LIFT_BUSY) return NULL;
+    stop_finisher(d); /* every step is finished: it is about to return */
+  }
+  dec_Helper *hp = calloc(1, sizeof *hp);
+  d->noHelper = 1; /* unless it starts: then one try is enough */
+  if (!hp) return NULL;
+  hp->pred = malloc(3 * DEC_HELP_CHUNK * sizeof *hp->pred);
+  hp->frac = malloc(3 * DEC_HELP_CHUNK * sizeof *hp->frac);
+  int ok = hp->pred && hp->frac && pthread_mutex_init(&hp->mu, NULL) == 0;
+  if (ok && pthread_cond_init(&hp->cv, NULL) != 0) {
+    pthread_mutex_destroy(&hp->mu);
+    ok = 0;
+  }
+  if (ok) {
+    sigset_t all, old;
+    sigfillset(&all);
+    const int masked = pthread_sigmask(SIG_SETMASK, &all, &old) == 0; /* the new thread inherits the mask */
+    ok = pthread_create(&hp->thread, NULL, helper_main, hp) == 0;
+    if (masked) pthread_sigmask(SIG_SETMASK, &old, NULL);
+    if (!ok) {
+      pthread_cond_destroy(&hp->cv);
+      pthread_mutex_destroy(&hp->mu);
+    }
+  }
+  if (!ok) {
+    free(hp->pred);
+    free(hp->frac);
+    free(hp);
+    return NULL;
+  }
+  d->noHelper = 0;
+  return d->help = hp;
+}
+
+static void stop_helper(sl_DCtx *d) {
+  dec_Helper *hp = d->help;
+  if (!hp) return;
+  pthread_mutex_lock(&hp->mu);
+  hp->job = -1;
+  pthread_cond_broadcast(&hp->cv);
+  pthread_mutex_unlock(&hp->mu);
+  pthread_join(hp->thread, NULL);
+  pthread_cond_destroy(&hp->cv);
+  pthread_mutex_destroy(&hp->mu);
+  free(hp->pred);
+  free(hp->frac);
+  free(hp);
+  d->help = NULL;
+}
+
+/* Post step k of d's plan (level k+1): frames from st into lead/ratio; synth: store its final values too. */
+static void help_post(dec_Helper *hp, sl_DCtx *d, int k, const lift_ShearState *st, uint8_t *lead, int16_t *ratio,
+                      int synth) {
+  hp->st = st;
+  hp->plan = d->plan; /* the helper is idle (no level posted): these are this thread's to write */
+  hp->h = &d->h;
+  hp->k = k;
+  hp->synth = synth;
+  hp->xyz = d->xyz;
+  hp->coef = d->coef;
+  hp->lead = lead;
+  hp->ratio = ratio;
+  atomic_store_explicit(&hp->frames, 0, memory_order_relaxed);
+  atomic_store_explicit(&hp->decoded, 0, memory_order_relaxed);
+  atomic_store_explicit(&hp->stop, 0, memory_order_relaxed);
+  pthread_mutex_lock(&hp->mu); /* publishes the level's fields and the resets above */
+  hp->done = 0;
+  hp->job = 1;
+  pthread_cond_broadcast(&hp->cv);
+  pthread_mutex_unlock(&hp->mu);
+}
+
+/* Wait for the posted level; its status. */
+static int help_finish(dec_Helper *hp) {
+  pthread_mutex_lock(&hp->mu);
+  while (!hp->done) pthread_cond_wait(&hp->cv, &hp->mu);
+  const int rc = hp->status;
+  pthread_mutex_unlock(&hp->mu);
+  return rc;
+}
+
+/* The decoding thread's view of the frames: waits until detail slot i's frame is written (the helper computes
+ * them much faster than this thread decodes, so this waits only at the start of a level: it spins, then
+ * yields). */
+typedef struct {
+  dec_Helper *hp;
+  uint32_t frames; /* known written */
+} dec_Frames;
+static inline void frames_wait(dec_Frames *f, uint32_t i) {
+  for (unsigned spins = 0; f->hp && i >= f->frames; spins++) {
+    f->frames = atomic_load_explicit(&f->hp->frames, memory_order_acquire);
+    if (spins > 64 && i >= f->frames) sched_yield();
+  }
+}
+static inline void frames_decoded(dec_Frames *f, uint32_t n) {
+  if (f->hp && (n & 63) == 0) atomic_store_explicit(&f->hp->decoded, n, memory_order_release);
 }
 
 /* Step k's tables, before its synthesis: SL_OK, SL_ERR_MEMORY, or SL_ERR_CORRUPT (a hierarchy whose weights
@@ -215,6 +419,7 @@ sl_DCtx *sl_createDCtx(const sl_dParams *dp) {
 
 void sl_freeDCtx(sl_DCtx *d) {
   if (!d) return;
+  stop_helper(d);
   stop_finisher(d); /* before the plan and hierarchy it reads go */
   free(d->buf);
   mesh_freeHier(&d->h);
@@ -420,7 +625,7 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
   size_t n3 = 3 * (size_t)fi->vertexCount[L];
   d->coef = malloc(n3 * sizeof *d->coef);
   d->xyz = malloc(n3 * sizeof *d->xyz);
-  d->cm = calloc(1, sizeof *d->cm); /* fresh models (sl_initCoefModels); pages of unused sets stay untouched */
+  d->cm = malloc(sizeof *d->cm); /* zeroed where a level uses it (zero_models): unused sets stay untouched */
   if (!d->coef || !d->xyz || !d->cm) { rc = SL_ERR_MEMORY; goto done; }
   memcpy(d->coef, coef, 3 * (size_t)nv * sizeof *coef);
   memcpy(d->xyz, coef, 3 * (size_t)nv * sizeof *coef);
@@ -441,6 +646,15 @@ typedef struct {
   uint64_t mag[3];
   uint32_t n;
 } dec_Acc;
+
+/* n zeroed accumulators, written rather than calloc'd: a calloc'd page that is read first maps the shared zero
+ * page, and its first write then faults again and (with a second thread in the process) makes the kernel flush
+ * the other CPU's TLB, an interrupt per page. */
+static dec_Acc *acc_new(size_t n) {
+  dec_Acc *a = malloc(n * sizeof *a + 1);
+  if (a) memset(a, 0, n * sizeof *a);
+  return a;
+}
 
 static inline void acc_add(dec_Acc *A, const int32_t *x) {
   for (int a = 0; a < 3; a++) {
@@ -524,9 +738,23 @@ static inline void pred_store(const dec_Pred *p, uint32_t s, const int32_t *coef
     p->xyz[3 * (size_t)s + a] = (int32_t)(uint32_t)(uint64_t)(coef[3 * (size_t)s + a] + p->pred[3 * (size_t)(s - p->from) + a]);
 }
 
+/* Fresh models (all zero: sl_initCoefModels) for level class c of the sets a level codes with: the lead / plain
+ * set and the sheared one, and with rounding offsets their sets. Written, not calloc'd: a model is read before
+ * its first update, and a calloc'd page read first maps the shared zero page, so its first write faults again
+ * (and, with a second thread in the process, interrupts the other CPU to flush its TLB). */
+static void zero_models(sl_DCtx *d, int c, int frac) {
+  for (int set = 0; set < (frac ? SL_CTX_SETS : 2); set++) {
+    if (d->cmZeroed[set][c]) continue;
+    const size_t n = SL_CTX_COUNT / SL_CTX_LEVELS, at = (size_t)set * SL_CTX_COUNT + (size_t)c * n;
+    memset(&d->cm->m[at], 0, n * sizeof d->cm->m[0]);
+    memset(&d->cm->sign[at], 0, n * sizeof d->cm->sign[0]);
+    d->cmZeroed[set][c] = 1;
+  }
+}
+
 /* The coded details of one level, in slot order (FORMAT.md#level_blockj). */
 static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const sl_Shear *sh, const sl_Frac *fr,
-                        dec_Pred *dp, ent_Dec *e) {
+                        dec_Pred *dp, dec_Frames *fw, ent_Dec *e) {
   const lift_Level *lv = &d->h.lev[level - 1];
   const int32_t *frac = fr ? fr->frac : NULL;
   uint32_t nv = lv->nv, ne = lv->ne, baseVerts = d->h.nVerts[0];
@@ -534,10 +762,11 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
   int base0 = levelClass * SL_CTX_TYPES * SL_CTX_SAME, base1 = base0 + SL_CTX_SAME;
   int q0 = pred & 15, q1 = pred >> 4;
   int rc = SL_OK;
+  zero_models(d, levelClass, frac || dp);
   if (lv->topo == LIFT_TOPO_DUAL) {
     uint32_t first = nv, n = lv->nFine - first, nf = lv->nf;
     uint32_t *slotFace = malloc((size_t)n * sizeof *slotFace + 1), *slotVert = malloc((size_t)n * sizeof *slotVert + 1);
-    dec_Acc *acc = calloc((size_t)nf + nv, sizeof *acc); /* F-faces, then V-faces */
+    dec_Acc *acc = acc_new((size_t)nf + nv); /* F-faces, then V-faces */
     if (!slotFace || !slotVert || !acc) rc = SL_ERR_MEMORY;
     for (uint32_t f = 0; rc == SL_OK && f < nf; f++)
       for (uint32_t k = lv->faceCorners.start[f]; k < lv->faceCorners.start[f + 1]; k++)
@@ -554,8 +783,10 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
       uint32_t nc = 0;
       for (int a = 0; a < 3; a++) sum[a] = F->sum[a] + V->sum[a], mag[a] = F->mag[a] + V->mag[a];
       coarse_add(csum, cmag, &nc, coef, v, baseVerts);
+      frames_wait(fw, i);
       rc = dec_slot(e, d->cm, coef, first + i, base0, sum, mag, F->n + V->n, csum, cmag, nc, q0, sh,
                     frac ? frac + 3 * (size_t)i : NULL, i);
+      frames_decoded(fw, i + 1);
       acc_add(F, coef + 3 * (size_t)(first + i));
       acc_add(V, coef + 3 * (size_t)(first + i));
     }
@@ -565,7 +796,7 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
     return rc;
   }
   /* edge points (quad and triangle) */
-  dec_Acc *acc = calloc(nv, sizeof *acc);
+  dec_Acc *acc = acc_new(nv);
   if (!acc) return SL_ERR_MEMORY;
   const uint32_t *ev = lv->edgeVerts, *wings = lv->topo == LIFT_TOPO_TRI ? lv->edgeWings : NULL;
   for (uint32_t ed = 0; rc == SL_OK && ed < ne && !e->over; ed++) {
@@ -582,7 +813,9 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
       coarse_add(csum, cmag, &nc, coef, wings[2 * ed + 1], baseVerts);
     }
     const int32_t *f = dp ? pred_frac(dp, nv + ed, nv + ne) : NULL;
+    frames_wait(fw, ed);
     rc = dec_slot(e, d->cm, coef, nv + ed, base0, sum, mag, A->n + B->n, csum, cmag, nc, q0, sh, f, ed);
+    frames_decoded(fw, ed + 1);
     if (dp && rc == SL_OK) pred_store(dp, nv + ed, coef);
     acc_add(A, coef + 3 * ((size_t)nv + ed));
     acc_add(B, coef + 3 * ((size_t)nv + ed));
@@ -607,7 +840,9 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
     for (uint32_t k = lv->faceVerts.start[f]; k < lv->faceVerts.start[f + 1]; k++)
       coarse_add(csum, cmag, &nc, coef, lv->faceVerts.idx[k], baseVerts);
     const int32_t *fq = dp ? pred_frac(dp, s, lv->nFine) : NULL;
+    frames_wait(fw, ne + f);
     rc = dec_slot(e, d->cm, coef, s, base1, sum, mag, ns, csum, cmag, nc, q1, sh, fq, ne + f);
+    frames_decoded(fw, ne + f + 1);
     if (dp && rc == SL_OK) pred_store(dp, s, coef);
   }
   return rc;
@@ -631,9 +866,28 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
     sl_Shear shear = {NULL, NULL};
     sl_Frac fr = {NULL, NULL};
     dec_Pred *dp = NULL;
+    dec_Frames fw = {NULL, 0};
+    lift_ShearState st = {NULL, NULL};
     int rc = SL_OK;
+    const uint32_t nd = end - first;
     if (ent_decBypass(&e, 1)) {
-      rc = sl_buildShear(&shear, d->plan, &d->h, j, d->xyz);
+      dec_Helper *hp = nd >= DEC_HELP_MIN ? get_helper(d) : NULL;
+      if (!hp) {
+        rc = sl_buildShear(&shear, d->plan, &d->h, j, d->xyz);
+      } else { /* the helper computes the frames ahead of the decoding, and predict-only final values behind it */
+        double *pos = malloc(3 * (size_t)lv->nv * sizeof *pos + 1);
+        shear.lead = malloc((size_t)nd + 1);
+        shear.ratio = malloc(2 * (size_t)nd * sizeof *shear.ratio + 1);
+        if (!pos || !shear.lead || !shear.ratio) rc = SL_ERR_MEMORY;
+        if (rc == SL_OK) lift_preview(d->plan, j - 1, d->xyz, pos);
+        if (rc == SL_OK && lift_shearBegin(&st, lv, mesh_hierFaces(&d->h, j - 1), pos) != LIFT_OK) rc = SL_ERR_MEMORY;
+        free(pos);
+        if (rc == SL_OK) {
+          help_post(hp, d, j - 1, &st, shear.lead, shear.ratio,
+                    lv->topo != LIFT_TOPO_DUAL && lift_predictRange(d->plan, j - 1, d->xyz, first, first, NULL, NULL) == LIFT_OK);
+          fw.hp = hp;
+        }
+      }
     } else if (lv->topo != LIFT_TOPO_DUAL && lift_predictRange(d->plan, j - 1, d->xyz, first, first, NULL, NULL) == LIFT_OK) {
       dp = malloc(sizeof *dp);
       if (!dp) rc = SL_ERR_MEMORY;
@@ -641,8 +895,16 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
     } else {
       rc = sl_fracEdges(&fr, d->plan, &d->h, j, d->xyz); /* interp-dual: one chain over the level */
     }
-    if (rc == SL_OK) rc = decode_coded(d, j, sl_levelClass(j, d->h.levels), p[0], shear.lead ? &shear : NULL, &fr, dp, &e);
-    const int predicted = dp != NULL;
+    if (rc == SL_OK) rc = decode_coded(d, j, sl_levelClass(j, d->h.levels), p[0], shear.lead ? &shear : NULL, &fr, dp, &fw, &e);
+    int predicted = dp != NULL;
+    if (fw.hp) { /* the helper's part of the level: done, or stopped where this thread stopped */
+      if (rc == SL_OK && !e.over) atomic_store_explicit(&fw.hp->decoded, nd, memory_order_release);
+      else atomic_store_explicit(&fw.hp->stop, 1, memory_order_relaxed);
+      const int hr = help_finish(fw.hp);
+      lift_shearEnd(&st);
+      if (rc == SL_OK && hr != SL_OK) rc = hr;
+      predicted = fw.hp->synth;
+    }
     sl_freeShear(&shear);
     free(dp);
     if (rc == SL_OK && e.over) rc = SL_ERR_CORRUPT;

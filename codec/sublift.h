@@ -127,13 +127,15 @@ typedef struct {
                                bounds what a hostile stream can make the decoder allocate: lower it
                                for untrusted input when the meshes you expect are smaller.         */
   int threads;              /* at most this many threads: 1 = only the calling thread; 2 or more = a
-                               second thread builds the Loop levels' update weights while the caller
-                               decodes (the only work this version runs beside the decoding); <= 0
-                               (default 0) = that second thread when this thread may run on more than
-                               one CPU and the Loop levels have 4096 edges or more. The output is the
-                               same whatever the setting. Do not fork() while a decoding
-                               context of the parent may still run its thread (create contexts after
-                               the fork, or free them before).                                      */
+                               second thread works beside the caller: it builds the Loop levels'
+                               update weights, and once those are done, on each level coded in shear
+                               frames with 4096 or more detail slots, computes the frames ahead of
+                               the range decoding and (predict-only levels) the final positions
+                               behind it; <= 0 (default 0) = the same when this thread may run on
+                               more than one CPU (the weights: when the Loop levels have 4096 edges
+                               or more). The output is the same whatever the setting. Do not fork()
+                               while a decoding context of the parent may still run its thread
+                               (create contexts after the fork, or free them before).               */
 } sl_dParams;
 void sl_defaultDParams(sl_dParams *p);
 

@@ -172,6 +172,18 @@ void lift_refineZero(const lift_Plan *plan, int k, double *pos);
  * for the two other axes c in increasing order. A detail d is coded in the frame as d_lead and, per other axis,
  * d_c - lift_shearTerm(r_c, d_lead). LIFT_OK or LIFT_ERR_MEMORY. */
 int lift_shearFrames(const lift_Level *lv, const lift_Csr *faces, const double *pos, uint8_t *lead, int16_t *ratio);
+/* The same in parts, for callers that consume the frames while they are computed: lift_shearBegin (the vertex
+ * normals; LIFT_OK, or LIFT_ERR_MEMORY with nothing to free), then lift_shearRange for any ranges of detail
+ * indices i = slot - nv (each writes lead[i] and ratio[2i..2i+1] of its range only, reading st and lv: ranges
+ * may run on different threads), then lift_shearEnd. Bit-identical to lift_shearFrames. */
+typedef struct {
+  double *vn;      /* 3 nv: per coarse vertex, the sum of its faces' Newell vectors */
+  uint32_t *owner; /* dual: per detail corner, its coarse vertex; NULL otherwise     */
+} lift_ShearState;
+int  lift_shearBegin(lift_ShearState *st, const lift_Level *lv, const lift_Csr *faces, const double *pos);
+void lift_shearRange(const lift_ShearState *st, const lift_Level *lv, uint32_t from, uint32_t to, uint8_t *lead,
+                     int16_t *ratio);
+void lift_shearEnd(lift_ShearState *st); /* accepts a state lift_shearBegin failed on */
 /* floor((r x + 128) / 256), |r| <= 256, |x| < 2^40: the share of a lead-axis value that a ratio r predicts */
 static inline int64_t lift_shearTerm(int r, int64_t x) {
   int64_t t = (int64_t)r * x + 128;

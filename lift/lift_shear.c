@@ -3,19 +3,23 @@
  * both compute the same bits. */
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 #include "lift_impl.h"
 
 /* Every step below is a binary64 operation in the order written (no fused multiply-add, lift_impl.h), so every
- * caller gets the same bits. */
-int lift_shearFrames(const lift_Level *lv, const lift_Csr *faces, const double *pos, uint8_t *lead, int16_t *ratio) {
+ * caller gets the same bits, whichever thread and however many ranges compute them. */
+int lift_shearBegin(lift_ShearState *st, const lift_Level *lv, const lift_Csr *faces, const double *pos) {
   const uint32_t nv = lv->nv, n = lv->nFine - nv;
-  double *vn = calloc(3 * (size_t)nv + 1, sizeof *vn);
-  uint32_t *owner = lv->topo == LIFT_TOPO_DUAL ? malloc((size_t)n * sizeof *owner + 1) : NULL;
-  if (!vn || (lv->topo == LIFT_TOPO_DUAL && !owner)) {
-    free(vn), free(owner);
+  st->vn = malloc((3 * (size_t)nv + 1) * sizeof *st->vn); /* zeroed by writing: sums are read before written, and
+                                                             a calloc'd page read first faults twice */
+  st->owner = lv->topo == LIFT_TOPO_DUAL ? malloc((size_t)n * sizeof *st->owner + 1) : NULL;
+  if (!st->vn || (lv->topo == LIFT_TOPO_DUAL && !st->owner)) {
+    lift_shearEnd(st);
     return LIFT_ERR_MEMORY;
   }
   /* vertex normals: the Newell vectors of the level's faces, added to each corner in face order */
+  double *vn = st->vn;
+  memset(vn, 0, 3 * (size_t)nv * sizeof *vn);
   for (uint32_t f = 0; f < faces->rows; f++) {
     const uint32_t a = faces->start[f], b = faces->start[f + 1];
     double nn[3] = {0, 0, 0};
@@ -28,15 +32,22 @@ int lift_shearFrames(const lift_Level *lv, const lift_Csr *faces, const double *
     for (uint32_t i = a; i < b; i++)
       for (int c = 0; c < 3; c++) vn[3 * (size_t)faces->idx[i] + c] += nn[c];
   }
-  if (owner)
+  if (st->owner)
     for (uint32_t v = 0; v < nv; v++)
       for (uint32_t i = lv->vertCorners.start[v]; i < lv->vertCorners.start[v + 1]; i++)
-        if (lv->vertCorners.idx[i] >= nv) owner[lv->vertCorners.idx[i] - nv] = v;
-  for (uint32_t i = 0; i < n; i++) {
+        if (lv->vertCorners.idx[i] >= nv) st->owner[lv->vertCorners.idx[i] - nv] = v;
+  return LIFT_OK;
+}
+
+void lift_shearRange(const lift_ShearState *st, const lift_Level *lv, uint32_t from, uint32_t to, uint8_t *lead,
+                     int16_t *ratio) {
+  const uint32_t nv = lv->nv;
+  const double *vn = st->vn;
+  for (uint32_t i = from; i < to; i++) {
     const uint32_t s = nv + i;
     double nn[3] = {0, 0, 0};
-    if (owner) { /* Doo-Sabin corner: its vertex */
-      for (int c = 0; c < 3; c++) nn[c] = vn[3 * (size_t)owner[i] + c];
+    if (st->owner) { /* Doo-Sabin corner: its vertex */
+      for (int c = 0; c < 3; c++) nn[c] = vn[3 * (size_t)st->owner[i] + c];
     } else if (s < nv + lv->ne) { /* edge point: its endpoints */
       const uint32_t *ev = &lv->edgeVerts[2 * (size_t)(s - nv)];
       for (int c = 0; c < 3; c++) nn[c] = vn[3 * (size_t)ev[0] + c] + vn[3 * (size_t)ev[1] + c];
@@ -54,6 +65,19 @@ int lift_shearFrames(const lift_Level *lv, const lift_Csr *faces, const double *
       ratio[2 * (size_t)i + t++] = (int16_t)(q >= -256.0 && q <= 256.0 ? floor(q + 0.5) : 0.0);
     }
   }
-  free(vn), free(owner);
+}
+
+void lift_shearEnd(lift_ShearState *st) {
+  free(st->vn);
+  free(st->owner);
+  st->vn = NULL;
+  st->owner = NULL;
+}
+
+int lift_shearFrames(const lift_Level *lv, const lift_Csr *faces, const double *pos, uint8_t *lead, int16_t *ratio) {
+  lift_ShearState st;
+  if (lift_shearBegin(&st, lv, faces, pos) != LIFT_OK) return LIFT_ERR_MEMORY;
+  lift_shearRange(&st, lv, 0, lv->nFine - lv->nv, lead, ratio);
+  lift_shearEnd(&st);
   return LIFT_OK;
 }

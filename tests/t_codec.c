@@ -5,6 +5,7 @@
 #include <string.h>
 #include "mesh_hier.h"
 #include "remesh.h"
+#include "sl_internal.h" /* sl_crc32, sl_readVarint: re-sealing damaged blocks */
 #include "sublift.h"
 #include "test.h"
 #include "t_slview.h"
@@ -490,6 +491,104 @@ static void testThreads(t_Counts *tc) {
   mesh_free(&tri);
 }
 
+/* The level helper (a second thread computing a sheared level's frames ahead of the decoding and, on
+ * predict-only levels, the final values behind it): normal remeshes whose finest levels are sheared and large
+ * enough for it (quad, tri: predict-only; dual: frames only; a cubic stream sheared on every level: frames only)
+ * decode to the same arrays with one thread and with two, one-shot and progressively (contexts freed
+ * mid-stream), and a finest level whose payload is damaged behind a valid CRC gives the same result (error or
+ * mesh) with one thread and two, for every damaged byte tried. */
+static int decodeWith(const uint8_t *buf, size_t n, int threads, sl_Mesh *out) {
+  sl_dParams dp;
+  sl_defaultDParams(&dp);
+  dp.threads = threads;
+  return sl_decompress(out, buf, n, &dp);
+}
+static void testHelper(t_Counts *tc) {
+  static const struct { int topo, normal, scheme, shear; } cases[] = {
+    {LIFT_TOPO_QUAD, 2, SL_SCHEME_AUTO, SL_SHEAR_AUTO},
+    {LIFT_TOPO_TRI, 2, SL_SCHEME_AUTO, SL_SHEAR_AUTO},
+    {LIFT_TOPO_DUAL, 1, SL_SCHEME_AUTO, SL_SHEAR_AUTO},
+    {LIFT_TOPO_QUAD, 0, SL_SCHEME_CUBIC, SL_SHEAR_ON},
+  };
+  for (size_t ci = 0; ci < sizeof cases / sizeof cases[0]; ci++) {
+    mesh_Mesh m;
+    mesh_Err err;
+    memset(&m, 0, sizeof m);
+    if (rm_presetMeshNormal("two-blobs", (lift_Topology)cases[ci].topo, 5, cases[ci].normal, &m, NULL, &err) != 0) {
+      CHECKF(tc, 0, "case %zu: remesh: %s", ci, err.msg);
+      continue;
+    }
+    size_t n;
+    sl_encodeInfo info;
+    int rc;
+    uint8_t *buf = encodeShear(&m, cases[ci].scheme, 1, cases[ci].shear, &n, &info, &rc);
+    CHECKF(tc, rc == SL_OK, "case %zu: %s", ci, sl_errorName(rc));
+    const int L = info.levels;
+    /* the finest level is sheared and has at least 4096 detail slots, so the helper takes it */
+    CHECKF(tc, rc == SL_OK && info.levelShear[L - 1] && info.vertexCount[L] - info.vertexCount[L - 1] >= 4096,
+           "case %zu: finest level not sheared or too small for the helper", ci);
+    if (rc != SL_OK) {
+      mesh_free(&m);
+      continue;
+    }
+    sl_Mesh s = t_slView(&m), d1, d2;
+    int r1 = decodeWith(buf, n, 1, &d1), r2 = decodeWith(buf, n, 2, &d2);
+    CHECKF(tc, r1 == SL_OK && r2 == SL_OK && sameArrays(&s, &d1) && sameArrays(&s, &d2),
+           "case %zu: one thread %s, two %s, or the meshes differ", ci, sl_errorName(r1), sl_errorName(r2));
+    sl_freeMesh(&d1);
+    sl_freeMesh(&d2);
+    /* progressively with two threads: every level's preview as with one; freed after each level */
+    for (int stopAt = 0; stopAt <= L; stopAt++) {
+      sl_DCtx *dc[2];
+      int same = 1;
+      for (int t = 0; t < 2; t++) {
+        sl_dParams dp;
+        sl_defaultDParams(&dp);
+        dp.threads = t + 1;
+        dc[t] = sl_createDCtx(&dp);
+        same &= dc[t] && sl_feed(dc[t], buf, n) == SL_OK;
+      }
+      for (int k = 0; same && k <= stopAt; k++) {
+        sl_Level a, b;
+        same &= sl_nextLevel(dc[0], &a) == SL_OK && sl_nextLevel(dc[1], &b) == SL_OK && a.level == k && b.level == k &&
+                !memcmp(a.preview, b.preview, 3 * (size_t)a.vertexCount * sizeof *a.preview);
+      }
+      CHECKF(tc, same, "case %zu: progressive, two threads, to level %d", ci, stopAt);
+      sl_freeDCtx(dc[0]);
+      sl_freeDCtx(dc[1]);
+    }
+    /* damaged finest-level payloads, re-sealed with a valid CRC: one thread and two agree */
+    size_t at = info.headerBytes + info.baseBytes;
+    for (int k = 0; k + 1 < L; k++) at += info.levelBytes[k];
+    uint32_t len = 0;
+    const int r = sl_readVarint(buf + at, n - at, &len);
+    int agree = r > 0, tried = 0, failed = 0;
+    uint8_t *bad = malloc(n);
+    for (int t = 0; agree && bad && t <= 40; t++) {
+      memcpy(bad, buf, n);
+      const size_t body = at + (size_t)r + 2; /* past the mode byte and the predictor byte */
+      const size_t pos = body + (size_t)(t - 1) * (len - 2) / 40;
+      if (t > 0) bad[pos] ^= (uint8_t)(0x5b + t); /* t = 0: re-sealed as it was, which must decode */
+      const uint8_t *b = bad + at + r;
+      const uint32_t crc = sl_crc32(b, (size_t)len + 1);
+      for (int i = 0; i < 4; i++) bad[at + r + 1 + len + i] = (uint8_t)(crc >> (8 * i)); /* little-endian */
+      int q1 = decodeWith(bad, n, 1, &d1), q2 = decodeWith(bad, n, 2, &d2);
+      agree &= q1 == q2 && (q1 != SL_OK || sameArrays(&d1, &d2)) && (t > 0 || q1 == SL_OK);
+      failed += q1 != SL_OK;
+      tried += t > 0;
+      if (q1 == SL_OK) sl_freeMesh(&d1);
+      if (q2 == SL_OK) sl_freeMesh(&d2);
+    }
+    CHECKF(tc, agree && tried == 40 && failed > 0, "case %zu: damaged level: threads disagree (%d tried, %d failed)", ci,
+           tried, failed);
+    printf("t_codec: helper case %zu (%u vertices, finest level %s): one and two threads agree, %d damaged payloads "
+           "(%d rejected)\n", ci, m.nv, info.levelShear[L - 1] ? "sheared" : "plain", tried, failed);
+    free(bad);
+    free(buf);
+    mesh_free(&m);
+  }
+}
+
 /* Previews at true scale: the base preview's extent is within 30% of the finest level's. */
 static void testPreviewScale(t_Counts *tc) {
   mesh_Mesh m;
@@ -679,6 +778,7 @@ int main(void) {
   testRoundingOffsets(&tc);
   testPrefixes(&tc);
   testThreads(&tc);
+  testHelper(&tc);
   testPreviewScale(&tc);
   testBitFlips(&tc);
   testHostile(&tc);
