@@ -131,7 +131,13 @@ static void stop_finisher(sl_DCtx *d) {
  * Sharing: the decoding thread writes coef (detail slots, in order) and publishes how many are final in
  * `decoded` (release); the helper writes lead/ratio and publishes `frames` (release), and writes xyz's detail
  * slots of the level, which the decoding thread does not touch until the level is done (`done`, under mu). */
-enum { DEC_HELP_CHUNK = 256, DEC_HELP_MIN = 4096 /* detail slots: below, a level is not worth a hand-off */ };
+enum { DEC_HELP_CHUNK = 256 };
+/* Detail slots from which a level is worth the hand-off (a second running thread slows this one's decoding by
+ * several percent on the VMs measured): triangle levels, whose butterfly predictions cost most, gain 10-15% at
+ * 10 752 slots; quad and dual levels lose 1-5% there and gain from about 16 000 (bench/README.md). */
+static int help_worth(const lift_Level *lv) {
+  return lv->nFine - lv->nv >= (lv->topo == LIFT_TOPO_TRI ? 4096u : 12288u);
+}
 
 typedef struct dec_Helper {
   pthread_t thread;
@@ -871,7 +877,7 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
     int rc = SL_OK;
     const uint32_t nd = end - first;
     if (ent_decBypass(&e, 1)) {
-      dec_Helper *hp = nd >= DEC_HELP_MIN ? get_helper(d) : NULL;
+      dec_Helper *hp = help_worth(lv) ? get_helper(d) : NULL;
       if (!hp) {
         rc = sl_buildShear(&shear, d->plan, &d->h, j, d->xyz);
       } else { /* the helper computes the frames ahead of the decoding, and predict-only final values behind it */

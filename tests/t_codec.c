@@ -504,17 +504,18 @@ static int decodeWith(const uint8_t *buf, size_t n, int threads, sl_Mesh *out) {
   return sl_decompress(out, buf, n, &dp);
 }
 static void testHelper(t_Counts *tc) {
-  static const struct { int topo, normal, scheme, shear; } cases[] = {
-    {LIFT_TOPO_QUAD, 2, SL_SCHEME_AUTO, SL_SHEAR_AUTO},
-    {LIFT_TOPO_TRI, 2, SL_SCHEME_AUTO, SL_SHEAR_AUTO},
-    {LIFT_TOPO_DUAL, 1, SL_SCHEME_AUTO, SL_SHEAR_AUTO},
-    {LIFT_TOPO_QUAD, 0, SL_SCHEME_CUBIC, SL_SHEAR_ON},
+  static const struct { int topo, levels, normal, scheme, shear; } cases[] = { /* finest levels the helper takes */
+    {LIFT_TOPO_QUAD, 6, 2, SL_SCHEME_AUTO, SL_SHEAR_AUTO},  /* 43 008 detail slots */
+    {LIFT_TOPO_TRI, 5, 2, SL_SCHEME_AUTO, SL_SHEAR_AUTO},   /* 10 752 */
+    {LIFT_TOPO_DUAL, 6, 1, SL_SCHEME_AUTO, SL_SHEAR_AUTO},  /* 43 008 */
+    {LIFT_TOPO_QUAD, 6, 0, SL_SCHEME_CUBIC, SL_SHEAR_ON},
   };
   for (size_t ci = 0; ci < sizeof cases / sizeof cases[0]; ci++) {
     mesh_Mesh m;
     mesh_Err err;
     memset(&m, 0, sizeof m);
-    if (rm_presetMeshNormal("two-blobs", (lift_Topology)cases[ci].topo, 5, cases[ci].normal, &m, NULL, &err) != 0) {
+    if (rm_presetMeshNormal("two-blobs", (lift_Topology)cases[ci].topo, cases[ci].levels, cases[ci].normal, &m, NULL,
+                            &err) != 0) {
       CHECKF(tc, 0, "case %zu: remesh: %s", ci, err.msg);
       continue;
     }
@@ -524,8 +525,9 @@ static void testHelper(t_Counts *tc) {
     uint8_t *buf = encodeShear(&m, cases[ci].scheme, 1, cases[ci].shear, &n, &info, &rc);
     CHECKF(tc, rc == SL_OK, "case %zu: %s", ci, sl_errorName(rc));
     const int L = info.levels;
-    /* the finest level is sheared and has at least 4096 detail slots, so the helper takes it */
-    CHECKF(tc, rc == SL_OK && info.levelShear[L - 1] && info.vertexCount[L] - info.vertexCount[L - 1] >= 4096,
+    /* the finest level is sheared and large enough for the helper (sl_dec.c help_worth) */
+    const uint32_t slots = info.vertexCount[L] - info.vertexCount[L - 1];
+    CHECKF(tc, rc == SL_OK && info.levelShear[L - 1] && slots >= (cases[ci].topo == LIFT_TOPO_TRI ? 4096u : 12288u),
            "case %zu: finest level not sheared or too small for the helper", ci);
     if (rc != SL_OK) {
       mesh_free(&m);
