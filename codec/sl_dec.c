@@ -653,15 +653,6 @@ typedef struct {
   uint32_t n;
 } dec_Acc;
 
-/* n zeroed accumulators, written rather than calloc'd: a calloc'd page that is read first maps the shared zero
- * page, and its first write then faults again and (with a second thread in the process) makes the kernel flush
- * the other CPU's TLB, an interrupt per page. */
-static dec_Acc *acc_new(size_t n) {
-  dec_Acc *a = malloc(n * sizeof *a + 1);
-  if (a) memset(a, 0, n * sizeof *a);
-  return a;
-}
-
 static inline void acc_add(dec_Acc *A, const int32_t *x) {
   for (int a = 0; a < 3; a++) {
     A->sum[a] += x[a];
@@ -772,7 +763,7 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
   if (lv->topo == LIFT_TOPO_DUAL) {
     uint32_t first = nv, n = lv->nFine - first, nf = lv->nf;
     uint32_t *slotFace = malloc((size_t)n * sizeof *slotFace + 1), *slotVert = malloc((size_t)n * sizeof *slotVert + 1);
-    dec_Acc *acc = acc_new((size_t)nf + nv); /* F-faces, then V-faces */
+    dec_Acc *acc = sl_zalloc((size_t)nf + nv, sizeof *acc); /* F-faces, then V-faces */
     if (!slotFace || !slotVert || !acc) rc = SL_ERR_MEMORY;
     for (uint32_t f = 0; rc == SL_OK && f < nf; f++)
       for (uint32_t k = lv->faceCorners.start[f]; k < lv->faceCorners.start[f + 1]; k++)
@@ -802,7 +793,7 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
     return rc;
   }
   /* edge points (quad and triangle) */
-  dec_Acc *acc = acc_new(nv);
+  dec_Acc *acc = sl_zalloc(nv, sizeof *acc);
   if (!acc) return SL_ERR_MEMORY;
   const uint32_t *ev = lv->edgeVerts, *wings = lv->topo == LIFT_TOPO_TRI ? lv->edgeWings : NULL;
   for (uint32_t ed = 0; rc == SL_OK && ed < ne && !e->over; ed++) {

@@ -10,8 +10,7 @@
  * caller gets the same bits, whichever thread and however many ranges compute them. */
 int lift_shearBegin(lift_ShearState *st, const lift_Level *lv, const lift_Csr *faces, const double *pos) {
   const uint32_t nv = lv->nv, n = lv->nFine - nv;
-  st->vn = malloc((3 * (size_t)nv + 1) * sizeof *st->vn); /* zeroed by writing: sums are read before written, and
-                                                             a calloc'd page read first faults twice */
+  st->vn = lift_zalloc(3 * (size_t)nv + 1, sizeof *st->vn); /* sums: read before written */
   st->owner = lv->topo == LIFT_TOPO_DUAL ? malloc((size_t)n * sizeof *st->owner + 1) : NULL;
   if (!st->vn || (lv->topo == LIFT_TOPO_DUAL && !st->owner)) {
     lift_shearEnd(st);
@@ -19,7 +18,6 @@ int lift_shearBegin(lift_ShearState *st, const lift_Level *lv, const lift_Csr *f
   }
   /* vertex normals: the Newell vectors of the level's faces, added to each corner in face order */
   double *vn = st->vn;
-  memset(vn, 0, 3 * (size_t)nv * sizeof *vn);
   for (uint32_t f = 0; f < faces->rows; f++) {
     const uint32_t a = faces->start[f], b = faces->start[f + 1];
     double nn[3] = {0, 0, 0};
