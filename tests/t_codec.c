@@ -398,6 +398,19 @@ static void testPrefixes(t_Counts *tc) {
   mesh_free(&m);
 }
 
+/* A one-thread and a two-thread decoding context, each fed the whole stream; 1 if both took it. */
+static int feedBoth(sl_DCtx *dc[2], const uint8_t *buf, size_t n) {
+  int ok = 1;
+  for (int t = 0; t < 2; t++) {
+    sl_dParams dp;
+    sl_defaultDParams(&dp);
+    dp.threads = t + 1;
+    dc[t] = sl_createDCtx(&dp);
+    ok &= dc[t] && sl_feed(dc[t], buf, n) == SL_OK;
+  }
+  return ok;
+}
+
 /* Loop streams decode the same with one thread and with two (a second thread builds the update weights,
  * sl_dParams.threads); progressively too, where contexts freed mid-stream stop that thread. */
 static void testThreads(t_Counts *tc) {
@@ -431,14 +444,7 @@ static void testThreads(t_Counts *tc) {
     /* every level's preview (and the finest positions) the same with one thread and with two */
     {
       sl_DCtx *dc[2];
-      int same = 1, levels = 0;
-      for (int t = 0; t < 2; t++) {
-        sl_dParams dp;
-        sl_defaultDParams(&dp);
-        dp.threads = t + 1;
-        dc[t] = sl_createDCtx(&dp);
-        same &= dc[t] && sl_feed(dc[t], buf, n) == SL_OK;
-      }
+      int same = feedBoth(dc, buf, n), levels = 0;
       for (;;) {
         sl_Level a, b;
         int ra = same ? sl_nextLevel(dc[0], &a) : SL_ERR_PARAM, rb = same ? sl_nextLevel(dc[1], &b) : SL_ERR_PARAM;
@@ -542,14 +548,7 @@ static void testHelper(t_Counts *tc) {
     /* progressively with two threads: every level's preview as with one; freed after each level */
     for (int stopAt = 0; stopAt <= L; stopAt++) {
       sl_DCtx *dc[2];
-      int same = 1;
-      for (int t = 0; t < 2; t++) {
-        sl_dParams dp;
-        sl_defaultDParams(&dp);
-        dp.threads = t + 1;
-        dc[t] = sl_createDCtx(&dp);
-        same &= dc[t] && sl_feed(dc[t], buf, n) == SL_OK;
-      }
+      int same = feedBoth(dc, buf, n);
       for (int k = 0; same && k <= stopAt; k++) {
         sl_Level a, b;
         same &= sl_nextLevel(dc[0], &a) == SL_OK && sl_nextLevel(dc[1], &b) == SL_OK && a.level == k && b.level == k &&
