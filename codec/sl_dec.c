@@ -110,15 +110,21 @@ static void start_finisher(sl_DCtx *d) {
   d->fin = f;
 }
 
-static void stop_finisher(sl_DCtx *d) {
+/* Join the finisher once it returns by itself (every step complete); stop_finisher cancels it first. */
+static void join_finisher(sl_DCtx *d) {
   dec_Finisher *f = d->fin;
   if (!f) return;
-  lift_planCancel(d->plan); /* the step in progress stops within a chunk, later ones do not start */
   pthread_join(f->thread, NULL);
   pthread_cond_destroy(&f->cv);
   pthread_mutex_destroy(&f->mu);
   free(f);
   d->fin = NULL;
+}
+
+static void stop_finisher(sl_DCtx *d) {
+  if (!d->fin) return;
+  lift_planCancel(d->plan); /* the step in progress stops within a chunk, later ones do not start */
+  join_finisher(d);
 }
 
 /* ---- the level helper --------------------------------------------------------------------------------
@@ -156,9 +162,13 @@ typedef struct dec_Helper {
   const lift_ShearState *st; /* the level's vertex normals (lift_shearBegin, on the decoding thread)        */
   int64_t *pred;             /* scratch for DEC_HELP_CHUNK predictions: the helper allocates nothing, so that */
   int32_t *frac;             /* no free() of its makes the kernel interrupt the decoding thread's CPU      */
+  /* each counter on its own cache line: the helper writes `frames`, the decoding thread `decoded` and `stop` */
+  char pad0[64];
   _Atomic uint32_t frames;  /* detail slots whose frames are written                                */
+  char pad1[64];
   _Atomic uint32_t decoded; /* detail slots whose coefficients are final                            */
   _Atomic int stop;         /* the decoding thread gives up on the level (corrupt input)            */
+  char pad2[64];
 } dec_Helper;
 
 /* Wait until the decoding thread has published `need` decoded slots; 0, or 1 if it gave up on the level. The
@@ -209,7 +219,7 @@ static void *helper_main(void *arg) {
     const int rc = help_level(hp);
     pthread_mutex_lock(&hp->mu);
     hp->status = rc;
-    hp->job = 0;
+    if (hp->job > 0) hp->job = 0; /* a quit posted meanwhile stays */
     hp->done = 1;
     pthread_cond_broadcast(&hp->cv);
   }
@@ -219,7 +229,6 @@ static void *helper_main(void *arg) {
 
 /* The helper, started on first use: NULL when one thread is asked for, when only one CPU is usable, or while the
  * finisher still builds weights (one thread beside the caller at most; once it is done it is joined). */
-static void stop_finisher(sl_DCtx *d);
 static dec_Helper *get_helper(sl_DCtx *d) {
   if (d->help || d->noHelper) return d->help;
   if (d->dp.threads == 1 || (d->dp.threads <= 0 && usable_cpus() < 2)) {
@@ -229,11 +238,14 @@ static dec_Helper *get_helper(sl_DCtx *d) {
   if (d->fin) {
     for (int k = 0; k < d->h.levels; k++)
       if (lift_planStatus(d->plan, k) == LIFT_BUSY) return NULL;
-    stop_finisher(d); /* every step is finished: it is about to return */
+    join_finisher(d); /* every step is finished: it returns without being cancelled */
   }
   dec_Helper *hp = calloc(1, sizeof *hp);
   d->noHelper = 1; /* unless it starts: then one try is enough */
   if (!hp) return NULL;
+  atomic_init(&hp->frames, 0);
+  atomic_init(&hp->decoded, 0);
+  atomic_init(&hp->stop, 0);
   hp->pred = malloc(3 * DEC_HELP_CHUNK * sizeof *hp->pred);
   hp->frac = malloc(3 * DEC_HELP_CHUNK * sizeof *hp->frac);
   int ok = hp->pred && hp->frac && pthread_mutex_init(&hp->mu, NULL) == 0;
@@ -265,6 +277,7 @@ static dec_Helper *get_helper(sl_DCtx *d) {
 static void stop_helper(sl_DCtx *d) {
   dec_Helper *hp = d->help;
   if (!hp) return;
+  atomic_store_explicit(&hp->stop, 1, memory_order_relaxed); /* a level in progress (none today) ends soon */
   pthread_mutex_lock(&hp->mu);
   hp->job = -1;
   pthread_cond_broadcast(&hp->cv);
@@ -783,7 +796,7 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
       frames_wait(fw, i);
       rc = dec_slot(e, d->cm, coef, first + i, base0, sum, mag, F->n + V->n, csum, cmag, nc, q0, sh,
                     frac ? frac + 3 * (size_t)i : NULL, i);
-      frames_decoded(fw, i + 1);
+      if (rc == SL_OK) frames_decoded(fw, i + 1);
       acc_add(F, coef + 3 * (size_t)(first + i));
       acc_add(V, coef + 3 * (size_t)(first + i));
     }
@@ -812,7 +825,7 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
     const int32_t *f = dp ? pred_frac(dp, nv + ed, nv + ne) : NULL;
     frames_wait(fw, ed);
     rc = dec_slot(e, d->cm, coef, nv + ed, base0, sum, mag, A->n + B->n, csum, cmag, nc, q0, sh, f, ed);
-    frames_decoded(fw, ed + 1);
+    if (rc == SL_OK) frames_decoded(fw, ed + 1);
     if (dp && rc == SL_OK) pred_store(dp, nv + ed, coef);
     acc_add(A, coef + 3 * ((size_t)nv + ed));
     acc_add(B, coef + 3 * ((size_t)nv + ed));
@@ -839,7 +852,7 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
     const int32_t *fq = dp ? pred_frac(dp, s, lv->nFine) : NULL;
     frames_wait(fw, ne + f);
     rc = dec_slot(e, d->cm, coef, s, base1, sum, mag, ns, csum, cmag, nc, q1, sh, fq, ne + f);
-    frames_decoded(fw, ne + f + 1);
+    if (rc == SL_OK) frames_decoded(fw, ne + f + 1);
     if (dp && rc == SL_OK) pred_store(dp, s, coef);
   }
   return rc;
