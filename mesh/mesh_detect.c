@@ -1055,9 +1055,19 @@ int mesh_detect(mesh_Detect *d, const mesh_Mesh *m, int topo, int maxLevels, mes
   chainsFree(ch, nc);
   ch = NULL;
   if (bestL <= 0) {
+    /* the input is its own base: under the topology asked for if a hierarchy of it can be built (triangle
+     * topology: triangles only; dual: a closed mesh), else under quad, which takes any oriented manifold */
+    int t0 = topo ? topo : LIFT_TOPO_QUAD;
+    for (uint32_t i = 0; i < nc && t0 != LIFT_TOPO_QUAD; i++) {
+      const dm_Mesh *M = &cs[i].m;
+      for (uint32_t f = 0; f < M->nf && t0 == LIFT_TOPO_TRI; f++)
+        if (M->fs[f + 1] - M->fs[f] != 3) t0 = LIFT_TOPO_QUAD;
+      for (uint32_t h = 0; h < M->fs[M->nf] && t0 == LIFT_TOPO_DUAL; h++)
+        if (M->tw[h] == NONE) t0 = LIFT_TOPO_QUAD;
+    }
     chainsFree(best, nc);
     compsFree(cs, nc);
-    d->topo = (lift_Topology)(topo ? topo : LIFT_TOPO_QUAD);
+    d->topo = (lift_Topology)t0;
     if ((r = setIdentity(d, m)) < 0) { mesh_freeDetect(d); fmt(err->msg, "out of memory during detection"); return r; }
     fmt(err->msg, "%s", all);
     return 0;

@@ -62,7 +62,9 @@ typedef struct {
  * same mesh, so the base is ambiguous from connectivity alone; among equally deep answers detection takes
  * the base closest to all-quads (smallest sum of |degree - 4|), then the one with more vertices, then the
  * first found. Deterministic. Succeeds with levels >= 0 (levels == 0: the base is the input itself, and err->msg
- * says why no level was found); fails with MESH_ERR_INVALID if m is not a valid oriented manifold. */
+ * says why no level was found; its topology is the one asked for where a hierarchy of the input can be built
+ * under it, else quad: triangle topology takes triangles only, dual a closed mesh); fails with
+ * MESH_ERR_INVALID if m is not a valid oriented manifold. */
 int mesh_detect(mesh_Detect *d, const mesh_Mesh *m, int topo, int maxLevels, mesh_Err *err);
 void mesh_freeDetect(mesh_Detect *d);
 

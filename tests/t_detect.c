@@ -132,8 +132,8 @@ static int verifyDetect(const mesh_Mesh *m, const mesh_Detect *d) {
     fprintf(stderr, "verify: base faces not in traversal order\n");
     return 0;
   }
-  /* a 0-level answer is the input itself, whatever topology was asked for */
-  if (mesh_buildHier(&h, d->levels ? d->topo : LIFT_TOPO_QUAD, d->levels, d->baseNv, d->baseNf, d->baseFaceStart, d->baseFaceIdx, 0, &e)) {
+  /* a 0-level answer is the input itself, under a topology it can be built under */
+  if (mesh_buildHier(&h, d->topo, d->levels, d->baseNv, d->baseNf, d->baseFaceStart, d->baseFaceIdx, 0, &e)) {
     fprintf(stderr, "verify: rebuild failed: %s\n", e.msg);
     return 0;
   }
@@ -343,10 +343,22 @@ static void testLimitsAndErrors(t_Counts *tc, unsigned long long *seed) {
   /* wrong topology: quads are not triangles, valence-3 corners are not dual */
   CHECK(tc, mesh_detect(&d, &sh, LIFT_TOPO_TRI, MESH_MAX_LEVELS, &e) == 0 && d.levels == 0 && verifyDetect(&sh, &d));
   CHECKF(tc, strstr(e.msg, "triangles") != NULL, "msg: %s", e.msg);
+  CHECKF(tc, d.topo == LIFT_TOPO_QUAD, "quads asked as triangles: 0-level answer under topology %d", (int)d.topo);
   mesh_freeDetect(&d);
-  CHECK(tc, mesh_detect(&d, &sh, LIFT_TOPO_DUAL, MESH_MAX_LEVELS, &e) == 0 && d.levels == 0);
+  CHECK(tc, mesh_detect(&d, &sh, LIFT_TOPO_DUAL, MESH_MAX_LEVELS, &e) == 0 && d.levels == 0 && verifyDetect(&sh, &d));
   CHECKF(tc, strstr(e.msg, "valence") != NULL, "msg: %s", e.msg);
+  CHECKF(tc, d.topo == LIFT_TOPO_DUAL, "closed mesh asked as dual: 0-level answer under topology %d", (int)d.topo);
   mesh_freeDetect(&d);
+  /* an open mesh asked as dual (found by fuzz_mesh): the 0-level answer must be buildable, hence quad */
+  {
+    mesh_Mesh grid;
+    CHECK(tc, tg_grid(&grid, 4, 3) == 0);
+    CHECK(tc, mesh_detect(&d, &grid, LIFT_TOPO_DUAL, MESH_MAX_LEVELS, &e) == 0 && d.levels == 0 && verifyDetect(&grid, &d));
+    CHECKF(tc, d.topo == LIFT_TOPO_QUAD && strstr(e.msg, "boundary") != NULL, "open grid as dual: topology %d, msg %s",
+           (int)d.topo, e.msg);
+    mesh_freeDetect(&d);
+    mesh_free(&grid);
+  }
   /* the cube itself has no structure */
   CHECK(tc, mesh_detect(&d, &cube, 0, MESH_MAX_LEVELS, &e) == 0 && d.levels == 0 && verifyDetect(&cube, &d));
   CHECKF(tc, strstr(e.msg, "quad: ") && strstr(e.msg, "tri: ") && strstr(e.msg, "dual: "), "msg: %s", e.msg);
