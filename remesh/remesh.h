@@ -145,10 +145,10 @@ typedef struct {
 } rm_Options;
 void rm_defaultOptions(rm_Options *o); /* quad, 5 levels, iso 0.5, no quantization, smooth (normal 0) */
 /* The CLI's default rm_Options.normal: the finest two levels (dual: one), at most `levels`. Measured on the
- * presets and the liver (bench/README.md, "Normal remeshes"): most of the size gain of normal remeshing (-30% to
- * -50% against the smooth remesh), faces as regular as the smooth remesh's (smallest angle 23-75 degrees against
- * 24-78), where normal coarse levels too would cost regularity (13-64 degrees) for a few percent more; dual
- * remeshes with two normal levels leave vertices far from the surface. */
+ * presets and the liver (bench/README.md, "Normal remeshes"): most of the size gain of normal remeshing (-30%
+ * to -50% against the smooth remesh), faces about as regular as the smooth remesh's (smallest angle 23-75
+ * degrees against 24-78), where normal coarse levels too would cost regularity (13-64 degrees) for a few
+ * percent more; dual remeshes with two normal levels leave vertices far from the surface. */
 int rm_defaultNormal(lift_Topology topo, int levels);
 
 typedef struct {

@@ -40,7 +40,7 @@ static void usage(FILE *f) {
           "                         encodes) among those within two grid steps of the surface (dual: each\n"
           "                         vertex's designated corner is what the corner mean leaves, near the surface\n"
           "                         only on fine levels). 0: the smooth remesh. Default 2 (dual: 1): most of\n"
-          "                         the size gain, faces as regular as the smooth remesh's; if that leaves\n"
+          "                         the size gain, faces about as regular as the smooth ones; if that leaves\n"
           "                         vertices far from the surface, the smooth remesh is written instead\n"
           "  -o FILE                output: binary PLY, int32 coordinates, quantization in a comment\n"
 #ifdef SL_HAVE_GLTF
