@@ -858,6 +858,13 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
   return rc;
 }
 
+/* Level j is predict-only with edge and face point groups (interp-quad, interp-tri): its final values are each
+ * detail plus a prediction that lift_predictRange gives chunk by chunk. */
+static int predicts_edges(const sl_DCtx *d, int j) {
+  const lift_Level *lv = &d->h.lev[j - 1];
+  return lv->topo != LIFT_TOPO_DUAL && lift_predictRange(d->plan, j - 1, d->xyz, lv->nv, lv->nv, NULL, NULL) == LIFT_OK;
+}
+
 static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n) {
   const lift_Level *lv = &d->h.lev[j - 1];
   uint32_t first = lv->nv, end = lv->nFine;
@@ -893,19 +900,19 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
         if (rc == SL_OK && lift_shearBegin(&st, lv, mesh_hierFaces(&d->h, j - 1), pos) != LIFT_OK) rc = SL_ERR_MEMORY;
         free(pos);
         if (rc == SL_OK) {
-          help_post(hp, d, j - 1, &st, shear.lead, shear.ratio,
-                    lv->topo != LIFT_TOPO_DUAL && lift_predictRange(d->plan, j - 1, d->xyz, first, first, NULL, NULL) == LIFT_OK);
+          help_post(hp, d, j - 1, &st, shear.lead, shear.ratio, predicts_edges(d, j));
           fw.hp = hp;
         }
       }
-    } else if (lv->topo != LIFT_TOPO_DUAL && lift_predictRange(d->plan, j - 1, d->xyz, first, first, NULL, NULL) == LIFT_OK) {
+    } else if (predicts_edges(d, j)) {
       dp = malloc(sizeof *dp);
       if (!dp) rc = SL_ERR_MEMORY;
       else *dp = (dec_Pred){.plan = d->plan, .k = j - 1, .xyz = d->xyz};
     } else {
       rc = sl_fracEdges(&fr, d->plan, &d->h, j, d->xyz); /* interp-dual: one chain over the level */
     }
-    if (rc == SL_OK) rc = decode_coded(d, j, sl_levelClass(j, d->h.levels), p[0], shear.lead ? &shear : NULL, &fr, dp, &fw, &e);
+    if (rc == SL_OK)
+      rc = decode_coded(d, j, sl_levelClass(j, d->h.levels), p[0], shear.lead ? &shear : NULL, &fr, dp, &fw, &e);
     int predicted = dp != NULL;
     if (fw.hp) { /* the helper's part of the level: done, or stopped where this thread stopped */
       if (rc == SL_OK && !e.over) atomic_store_explicit(&fw.hp->decoded, nd, memory_order_release);

@@ -580,8 +580,8 @@ static void testHelper(t_Counts *tc) {
       if (q1 == SL_OK) sl_freeMesh(&d1);
       if (q2 == SL_OK) sl_freeMesh(&d2);
     }
-    CHECKF(tc, agree && tried == 40 && failed > 0, "case %zu: damaged level: threads disagree (%d tried, %d failed)", ci,
-           tried, failed);
+    CHECKF(tc, agree && tried == 40 && failed > 0, "case %zu: damaged level: threads disagree (%d tried, %d failed)",
+           ci, tried, failed);
     printf("t_codec: helper case %zu (%u vertices, finest level %s): one and two threads agree, %d damaged payloads "
            "(%d rejected)\n", ci, m.nv, info.levelShear[L - 1] ? "sheared" : "plain", tried, failed);
     free(bad);
