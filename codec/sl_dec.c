@@ -129,21 +129,16 @@ static void stop_finisher(sl_DCtx *d) {
 
 /* ---- the level helper --------------------------------------------------------------------------------
  * A level coded in shear frames (FORMAT.md#normal-shear) needs its slots' frames, computed from level j-1's
- * values, before their residuals can be decoded; on a predict-only level each slot's final value is its detail
- * plus a prediction from level j-1 (edge points) or from the level's edge points (face points). With a second
- * thread, the helper computes the frames ahead of the decoding thread, chunk by chunk, then the final values
- * behind it, while this thread range-decodes. Both run the same functions on the same values as the one-thread
+ * values, before their residuals can be decoded; on a predict-only level (interp-quad, interp-tri) each slot's
+ * final value is its detail plus a prediction from level j-1 (edge points) or from the level's edge points (face
+ * points). With a second thread, on such levels when they are large (help_worth), the helper computes the
+ * frames ahead of the decoding thread, chunk by chunk, then the final values behind it, while this thread
+ * range-decodes. Both run the same functions on the same values as the one-thread
  * path (lift_shearRange, lift_predictRange), so the output is the same.
  * Sharing: the decoding thread writes coef (detail slots, in order) and publishes how many are final in
  * `decoded` (release); the helper writes lead/ratio and publishes `frames` (release), and writes xyz's detail
  * slots of the level, which the decoding thread does not touch until the level is done (`done`, under mu). */
 enum { DEC_HELP_CHUNK = 256 };
-/* Detail slots from which a level is worth the hand-off (a second running thread slows this one's decoding by
- * several percent on the VMs measured): triangle levels, whose butterfly predictions cost most, gain 10-15% at
- * 10 752 slots; quad and dual levels lose 1-5% there and gain from about 16 000 (bench/README.md). */
-static int help_worth(const lift_Level *lv) {
-  return lv->nFine - lv->nv >= (lv->topo == LIFT_TOPO_TRI ? 4096u : 12288u);
-}
 
 typedef struct dec_Helper {
   pthread_t thread;
@@ -154,7 +149,6 @@ typedef struct dec_Helper {
   const lift_Plan *plan;
   const mesh_Hier *h;
   int k;                   /* the step: level k+1 from level k                                     */
-  int synth;               /* predict-only: the helper also stores the final values                */
   int32_t *xyz;
   const int32_t *coef;
   uint8_t *lead;
@@ -193,7 +187,6 @@ static int help_level(dec_Helper *hp) {
     atomic_store_explicit(&hp->frames, to, memory_order_release);
     i = to;
   }
-  if (!hp->synth) return SL_OK;
   /* final values, group by group (face points predict from the final edge points), behind the decoding */
   int rc = SL_OK;
   const uint32_t groups[3] = {nv, nv + lv->ne, lv->nFine};
@@ -291,14 +284,12 @@ static void stop_helper(sl_DCtx *d) {
   d->help = NULL;
 }
 
-/* Post step k of d's plan (level k+1): frames from st into lead/ratio; synth: store its final values too. */
-static void help_post(dec_Helper *hp, sl_DCtx *d, int k, const lift_ShearState *st, uint8_t *lead, int16_t *ratio,
-                      int synth) {
+/* Post step k of d's plan (level k+1): frames from st into lead/ratio, then its final values. */
+static void help_post(dec_Helper *hp, sl_DCtx *d, int k, const lift_ShearState *st, uint8_t *lead, int16_t *ratio) {
   hp->st = st;
   hp->plan = d->plan; /* the helper is idle (no level posted): these are this thread's to write */
   hp->h = &d->h;
   hp->k = k;
-  hp->synth = synth;
   hp->xyz = d->xyz;
   hp->coef = d->coef;
   hp->lead = lead;
@@ -865,6 +856,16 @@ static int predicts_edges(const sl_DCtx *d, int j) {
   return lv->topo != LIFT_TOPO_DUAL && lift_predictRange(d->plan, j - 1, d->xyz, lv->nv, lv->nv, NULL, NULL) == LIFT_OK;
 }
 
+/* Whether level j (coded in shear frames) is worth the helper: predict-only, since the frames alone are too cheap
+ * to pay for the hand-off (dual and approximating levels: no measurable gain), and large enough, since a second
+ * running thread slows this one's decoding by several percent on the VMs measured: triangle levels, whose
+ * butterfly predictions cost most, gain 10-15% at 10 752 detail slots; quad levels lose 1-5% there and gain from
+ * about 16 000 (bench/README.md). */
+static int help_worth(const sl_DCtx *d, int j) {
+  const lift_Level *lv = &d->h.lev[j - 1];
+  return lv->nFine - lv->nv >= (lv->topo == LIFT_TOPO_TRI ? 4096u : 12288u) && predicts_edges(d, j);
+}
+
 static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n) {
   const lift_Level *lv = &d->h.lev[j - 1];
   uint32_t first = lv->nv, end = lv->nFine;
@@ -888,7 +889,7 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
     int rc = SL_OK;
     const uint32_t nd = end - first;
     if (ent_decBypass(&e, 1)) {
-      dec_Helper *hp = help_worth(lv) ? get_helper(d) : NULL;
+      dec_Helper *hp = help_worth(d, j) ? get_helper(d) : NULL;
       if (!hp) {
         rc = sl_buildShear(&shear, d->plan, &d->h, j, d->xyz);
       } else { /* the helper computes the frames ahead of the decoding, and predict-only final values behind it */
@@ -900,7 +901,7 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
         if (rc == SL_OK && lift_shearBegin(&st, lv, mesh_hierFaces(&d->h, j - 1), pos) != LIFT_OK) rc = SL_ERR_MEMORY;
         free(pos);
         if (rc == SL_OK) {
-          help_post(hp, d, j - 1, &st, shear.lead, shear.ratio, predicts_edges(d, j));
+          help_post(hp, d, j - 1, &st, shear.lead, shear.ratio);
           fw.hp = hp;
         }
       }
@@ -920,7 +921,7 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
       const int hr = help_finish(fw.hp);
       lift_shearEnd(&st);
       if (rc == SL_OK && hr != SL_OK) rc = hr;
-      predicted = fw.hp->synth;
+      predicted = 1;
     }
     sl_freeShear(&shear);
     free(dp);

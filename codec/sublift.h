@@ -128,10 +128,10 @@ typedef struct {
                                for untrusted input when the meshes you expect are smaller.         */
   int threads;              /* at most this many threads: 1 = only the calling thread; 2 or more = a
                                second thread works beside the caller: it builds the Loop levels'
-                               update weights, and once those are done, on each level coded in shear
-                               frames with 4096 or more detail slots, computes the frames ahead of
-                               the range decoding and (predict-only levels) the final positions
-                               behind it; <= 0 (default 0) = the same when this thread may run on
+                               update weights, and once those are done, on each predict-only level
+                               coded in shear frames (interp-tri from 4096 detail slots, interp-quad
+                               from 12288), computes the frames ahead of the range decoding and the
+                               final positions behind it; <= 0 (default 0) = the same when this thread may run on
                                more than one CPU (the weights: when the Loop levels have 4096 edges
                                or more). The output is the same whatever the setting. Do not fork()
                                while a decoding context of the parent may still run its thread

@@ -497,12 +497,12 @@ static void testThreads(t_Counts *tc) {
   mesh_free(&tri);
 }
 
-/* The level helper (a second thread computing a sheared level's frames ahead of the decoding and, on
- * predict-only levels, the final values behind it): normal remeshes whose finest levels are sheared and large
- * enough for it (quad, tri: predict-only; dual: frames only; a cubic stream sheared on every level: frames only)
- * decode to the same arrays with one thread and with two, one-shot and progressively (contexts freed
- * mid-stream), and a finest level whose payload is damaged behind a valid CRC gives the same result (error or
- * mesh) with one thread and two, for every damaged byte tried. */
+/* The level helper (a second thread computing a large predict-only sheared level's frames ahead of the decoding
+ * and its final values behind it): normal quad and tri remeshes whose finest levels it takes, and, as controls
+ * it does not take, a dual normal remesh and a cubic stream sheared on every level, decode to the same arrays
+ * with one thread and with two, one-shot and progressively (contexts freed mid-stream), and a finest level
+ * whose payload is damaged behind a valid CRC gives the same result (error or mesh) with one thread and two,
+ * for every damaged byte tried. */
 static int decodeWith(const uint8_t *buf, size_t n, int threads, sl_Mesh *out) {
   sl_dParams dp;
   sl_defaultDParams(&dp);
@@ -531,10 +531,10 @@ static void testHelper(t_Counts *tc) {
     uint8_t *buf = encodeShear(&m, cases[ci].scheme, 1, cases[ci].shear, &n, &info, &rc);
     CHECKF(tc, rc == SL_OK, "case %zu: %s", ci, sl_errorName(rc));
     const int L = info.levels;
-    /* the finest level is sheared and large enough for the helper (sl_dec.c help_worth) */
+    /* the finest level is sheared, and for the quad and tri cases large enough for the helper (help_worth) */
     const uint32_t slots = info.vertexCount[L] - info.vertexCount[L - 1];
     CHECKF(tc, rc == SL_OK && info.levelShear[L - 1] && slots >= (cases[ci].topo == LIFT_TOPO_TRI ? 4096u : 12288u),
-           "case %zu: finest level not sheared or too small for the helper", ci);
+           "case %zu: finest level not sheared or small", ci);
     if (rc != SL_OK) {
       mesh_free(&m);
       continue;
