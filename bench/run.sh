@@ -169,9 +169,12 @@ while read -r name ply; do
   if [ -x "$BC" ]; then
     "$BC" $sh $best -n "$n" -t "$BUDGET" "$name=$ply" >> "$tmp/rows.csv" || status=1
   fi
-  # the decode speed of the summary: Draco best and sublift's default stream decoded alternately in one process
+  # the decode speed of the summary: Draco best and sublift's default stream decoded alternately in one process;
+  # decodes only, so up to RUNS pairs below 500k vertices (3 runs left the 123k-vertex liver's figure 20% noisy)
+  pn=$n
+  if [ "${V:-0}" -le 500000 ]; then pn=$RUNS; fi
   if [ $have_draco = 1 ] && "$S" encode "$ply" -o "$tmp/$name.slift" > /dev/null 2>&1; then
-    "$BX" --no-header --pair "$tmp/$name.slift" -n "$n" -t "$BUDGET" -l "$lv" "$name=$ply" >> "$tmp/rows.csv" ||
+    "$BX" --no-header --pair "$tmp/$name.slift" -n "$pn" -t "$BUDGET" -l "$lv" "$name=$ply" >> "$tmp/rows.csv" ||
       note "bx_draco --pair reported errors for $name"
     rm -f "$tmp/$name.slift"
   fi
@@ -195,7 +198,7 @@ done
   echo "host: $(uname -srm), $(grep -m1 'model name' /proc/cpuinfo 2> /dev/null | sed 's/.*: //'), $(nproc 2> /dev/null) cpus"
   echo "draco: $(dpkg-query -W -f '${Version}' libdraco-dev 2> /dev/null || echo unknown)"
   echo "compiler: $(${CC:-cc} --version 2> /dev/null | head -n 1)"
-  echo "runs: best of up to $RUNS timed runs (after one warm-up) within ${BUDGET} s per figure, at least 5; 3 runs above 100k vertices, 1 above 500k"
+  echo "runs: best of up to $RUNS timed runs (after one warm-up) within ${BUDGET} s per figure, at least 5; 3 runs above 100k vertices, 1 above 500k (the paired decodes: up to $RUNS pairs up to 500k vertices)"
   echo "elapsed: $(($(date +%s) - t_start)) s"
 } > "$tmp/env.txt"
 python3 bench/report.py "$tmp" "$OUT" || status=1
