@@ -401,9 +401,10 @@ oom:
 }
 
 /* ---- normal shear (FORMAT.md#normal-shear) ------------------------------------------------------------ */
-/* Every step below is a binary64 operation in the order written (no fused multiply-add), so encoder and
- * decoder get the same bits. */
-int sl_buildShear(sl_Shear *sh, const lift_Plan *plan, const mesh_Hier *h, int j, const int32_t *xyz) {
+/* The frames are lift_shear.c's (binary64 operations in a fixed order), so encoder and decoder get the same bits
+ * whichever thread and however many ranges compute them. */
+int sl_shearBegin(sl_Shear *sh, lift_ShearState *st, const lift_Plan *plan, const mesh_Hier *h, int j,
+                  const int32_t *xyz) {
   const lift_Level *lv = &h->lev[j - 1];
   const uint32_t n = lv->nFine - lv->nv;
   double *pos = malloc(3 * (size_t)lv->nv * sizeof *pos + 1);
@@ -412,13 +413,22 @@ int sl_buildShear(sl_Shear *sh, const lift_Plan *plan, const mesh_Hier *h, int j
   int rc = pos && sh->lead && sh->ratio ? LIFT_OK : LIFT_ERR_MEMORY;
   if (rc == LIFT_OK) {
     lift_preview(plan, j - 1, xyz, pos);
-    rc = lift_shearFrames(lv, mesh_hierFaces(h, j - 1), pos, sh->lead, sh->ratio);
+    rc = lift_shearBegin(st, lv, mesh_hierFaces(h, j - 1), pos);
   }
   free(pos);
   if (rc != LIFT_OK) {
     sl_freeShear(sh);
     return SL_ERR_MEMORY;
   }
+  return SL_OK;
+}
+
+int sl_buildShear(sl_Shear *sh, const lift_Plan *plan, const mesh_Hier *h, int j, const int32_t *xyz) {
+  lift_ShearState st;
+  if (sl_shearBegin(sh, &st, plan, h, j, xyz) != SL_OK) return SL_ERR_MEMORY;
+  const lift_Level *lv = &h->lev[j - 1];
+  lift_shearRange(&st, lv, 0, lv->nFine - lv->nv, sh->lead, sh->ratio);
+  lift_shearEnd(&st);
   return SL_OK;
 }
 

@@ -784,10 +784,8 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
       uint32_t nc = 0;
       for (int a = 0; a < 3; a++) sum[a] = F->sum[a] + V->sum[a], mag[a] = F->mag[a] + V->mag[a];
       coarse_add(csum, cmag, &nc, coef, v, baseVerts);
-      frames_wait(fw, i);
       rc = dec_slot(e, d->cm, coef, first + i, base0, sum, mag, F->n + V->n, csum, cmag, nc, q0, sh,
                     frac ? frac + 3 * (size_t)i : NULL, i);
-      if (rc == SL_OK) frames_decoded(fw, i + 1);
       acc_add(F, coef + 3 * (size_t)(first + i));
       acc_add(V, coef + 3 * (size_t)(first + i));
     }
@@ -892,14 +890,8 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
       dec_Helper *hp = help_worth(d, j) ? get_helper(d) : NULL;
       if (!hp) {
         rc = sl_buildShear(&shear, d->plan, &d->h, j, d->xyz);
-      } else { /* the helper computes the frames ahead of the decoding, and predict-only final values behind it */
-        double *pos = malloc(3 * (size_t)lv->nv * sizeof *pos + 1);
-        shear.lead = malloc((size_t)nd + 1);
-        shear.ratio = malloc(2 * (size_t)nd * sizeof *shear.ratio + 1);
-        if (!pos || !shear.lead || !shear.ratio) rc = SL_ERR_MEMORY;
-        if (rc == SL_OK) lift_preview(d->plan, j - 1, d->xyz, pos);
-        if (rc == SL_OK && lift_shearBegin(&st, lv, mesh_hierFaces(&d->h, j - 1), pos) != LIFT_OK) rc = SL_ERR_MEMORY;
-        free(pos);
+      } else { /* the helper computes the frames ahead of the decoding, and the final values behind it */
+        rc = sl_shearBegin(&shear, &st, d->plan, &d->h, j, d->xyz);
         if (rc == SL_OK) {
           help_post(hp, d, j - 1, &st, shear.lead, shear.ratio);
           fw.hp = hp;

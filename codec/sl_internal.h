@@ -210,6 +210,11 @@ typedef struct {
 /* Shear frames of level j's details from the synthesized values of level j-1 (xyz, slots < V_(j-1)) under
  * plan. SL_OK or SL_ERR_MEMORY. */
 int sl_buildShear(sl_Shear *sh, const lift_Plan *plan, const mesh_Hier *h, int j, const int32_t *xyz);
+/* The same in parts: sh's arrays allocated and st's vertex normals computed (lift_shearBegin), so that
+ * lift_shearRange can fill sh in chunks (the decoder's helper thread); lift_shearEnd(st) after. SL_OK, or
+ * SL_ERR_MEMORY with nothing left to free. */
+int sl_shearBegin(sl_Shear *sh, lift_ShearState *st, const lift_Plan *plan, const mesh_Hier *h, int j,
+                  const int32_t *xyz);
 void sl_freeShear(sl_Shear *sh);
 
 /* ---- base mesh models (FORMAT.md#base_block) -------------------------------------------------------- */
