@@ -686,10 +686,13 @@ static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_
     const int k = sh->lead[i];
     const int64_t lead = ent_decSIntS(e, &cm->m[ctx[k]], &cm->sign[ctx[k]][sctx[k]]);
     v[k] = lead + pr[k];
+    /* the other axes: sheared by the lead detail (no neighbour prediction), or by the lead residual */
+    const int64_t by = sh->form == SL_FORM_DETAIL ? v[k] : lead;
     for (int a = 0, t = 0; a < 3; a++) {
       if (a == k) continue;
       const int m = SL_CTX_SHEARED + ctx[a];
-      v[a] = ent_decSIntS(e, &cm->m[m], &cm->sign[m][sctx[a]]) + lift_shearTerm(sh->ratio[2 * (size_t)i + t++], lead) + pr[a];
+      const int64_t pa = sh->form == SL_FORM_DETAIL ? 0 : pr[a];
+      v[a] = ent_decSIntS(e, &cm->m[m], &cm->sign[m][sctx[a]]) + lift_shearTerm(sh->ratio[2 * (size_t)i + t++], by) + pa;
     }
   } else if (frac) {
     for (int a = 0; a < 3; a++) {
@@ -879,7 +882,7 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
     if (n < 1 || (p[0] & 15) > SL_PRED_MAX || (p[0] >> 4) > SL_PRED_MAX) return SL_ERR_CORRUPT;
     ent_Dec e;
     ent_decInit(&e, p + 1, n - 1);
-    sl_Shear shear = {NULL, NULL};
+    sl_Shear shear = {NULL, NULL, SL_FORM_RESIDUAL};
     sl_Frac fr = {NULL, NULL};
     dec_Pred *dp = NULL;
     dec_Frames fw = {NULL, 0};
@@ -887,6 +890,7 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
     int rc = SL_OK;
     const uint32_t nd = end - first;
     if (ent_decBypass(&e, 1)) {
+      shear.form = ent_decBypass(&e, 1) ? SL_FORM_DETAIL : SL_FORM_RESIDUAL;
       dec_Helper *hp = help_worth(d, j) ? get_helper(d) : NULL;
       if (!hp) {
         rc = sl_buildShear(&shear, d->plan, &d->h, j, d->xyz);

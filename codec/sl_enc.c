@@ -68,6 +68,7 @@ static size_t code_level(const sl_LevelCtx *c, int levelClass, const int32_t *co
   ent_Enc e;
   ent_encInit(&e, buf + 1, cap - 1);
   ent_encBypass(&e, sh != NULL, 1);
+  if (sh) ent_encBypass(&e, sh->form == SL_FORM_DETAIL, 1);
   for (uint32_t s = c->first; s < c->end; s++) {
     int ctx[3], sctx[3];
     int32_t p[3];
@@ -89,13 +90,14 @@ static size_t code_level(const sl_LevelCtx *c, int levelClass, const int32_t *co
       }
       continue;
     }
-    const int k = sh->lead[i];
+    const int k = sh->lead[i], detail = sh->form == SL_FORM_DETAIL;
     const int64_t lead = (int64_t)x[k] - p[k];
     if (lead > INT32_MAX || lead < -INT32_MAX) return 0;
     ent_encSIntS(&e, &cm->m[ctx[k]], &cm->sign[ctx[k]][sctx[k]], (int32_t)lead);
     for (int a = 0, t = 0; a < 3; a++) {
       if (a == k) continue;
-      const int64_t v = (int64_t)x[a] - p[a] - lift_shearTerm(sh->ratio[2 * (size_t)i + t++], lead);
+      const int r = sh->ratio[2 * (size_t)i + t++];
+      const int64_t v = detail ? (int64_t)x[a] - lift_shearTerm(r, x[k]) : (int64_t)x[a] - p[a] - lift_shearTerm(r, lead);
       if (v > INT32_MAX || v < -INT32_MAX) return 0;
       const int m = SL_CTX_SHEARED + ctx[a];
       ent_encSIntS(&e, &cm->m[m], &cm->sign[m][sctx[a]], (int32_t)v);
@@ -136,7 +138,8 @@ static void residual_l1(const sl_LevelCtx *c, const int32_t *coef, int type, dou
  * first, then type 1 with type 0 fixed); the smallest coding wins, its size goes to *size. cm is left as it
  * was. quick: take the L1-best weights without trial coding (the scheme search's estimate frames). */
 static int choose_pred(const sl_LevelCtx *c, int levelClass, const int32_t *coef, const sl_CoefModels *cm,
-                       sl_CoefModels *trial, const int32_t *frac, uint8_t *buf, size_t cap, int quick, size_t *size) {
+                       sl_CoefModels *trial, const sl_Shear *sh, const int32_t *frac, uint8_t *buf, size_t cap,
+                       int quick, size_t *size) {
   int best = 0;
   size_t bestN = SIZE_MAX;
   int types = c->typeSplit < c->end ? 2 : 1;
@@ -154,8 +157,8 @@ static int choose_pred(const sl_LevelCtx *c, int levelClass, const int32_t *coef
     for (int q = qBest - 1; q <= qBest + 1; q++) {
       if (q < 0 || q > SL_PRED_MAX) continue;
       int pred = (base & ~(15 << (4 * t))) | (q << (4 * t));
-      copy_sets(trial, cm, NULL, frac);
-      size_t n = code_level(c, levelClass, coef, trial, pred, NULL, frac, buf, cap);
+      copy_sets(trial, cm, sh, frac);
+      size_t n = code_level(c, levelClass, coef, trial, pred, sh, frac, buf, cap);
       if (n && n < bestN) {
         bestN = n;
         best = pred;
@@ -602,10 +605,12 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
     if (sl_fracEdges(&fr, plan, h, j, synth) != SL_OK) { sl_freeLevelCtx(&c); rc = SL_ERR_MEMORY; goto done; }
     sl_fracFaces(&fr, plan, h, j, synth, st->coef);
     const int32_t *frac = fr.frac;
+    const int lc = sl_levelClass(j, L);
     size_t plain;
-    int pred = choose_pred(&c, sl_levelClass(j, L), st->coef, cm, saved, frac, buf, tcap, st->quickPred, &plain);
-    /* shear frames where they code smaller */
-    sl_Shear shear = {NULL, NULL}, *sh = NULL;
+    int pred = choose_pred(&c, lc, st->coef, cm, saved, NULL, frac, buf, tcap, st->quickPred, &plain);
+    /* shear frames where they code smaller: of the residual with the weights above, or of the detail with
+     * weights of their own (they predict the lead only) */
+    sl_Shear shear = {NULL, NULL, SL_FORM_RESIDUAL}, *sh = NULL;
     if (p->shear != SL_SHEAR_OFF) {
       if (sl_buildShear(&shear, plan, h, j, synth) != SL_OK) {
         sl_freeFrac(&fr);
@@ -614,21 +619,39 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
         goto done;
       }
       sh = &shear;
-      if (p->shear != SL_SHEAR_ON) {
-        if (plain == SIZE_MAX) { /* not trial coded (or no trial fitted) */
-          copy_sets(saved, cm, NULL, frac);
-          plain = code_level(&c, sl_levelClass(j, L), st->coef, saved, pred, NULL, frac, buf, tcap);
-        }
-        copy_sets(saved, cm, sh, NULL);
-        size_t sheared = code_level(&c, sl_levelClass(j, L), st->coef, saved, pred, sh, NULL, buf, tcap);
-        if (!sheared || (plain && plain <= sheared)) sh = NULL;
+      const int forced = p->shear != SL_SHEAR_AUTO;
+      if (!forced && plain == SIZE_MAX) { /* not trial coded (or no trial fitted) */
+        copy_sets(saved, cm, NULL, frac);
+        plain = code_level(&c, lc, st->coef, saved, pred, NULL, frac, buf, tcap);
       }
+      size_t ofResidual = 0, ofDetail = 0;
+      if (p->shear != SL_SHEAR_DETAIL) {
+        copy_sets(saved, cm, sh, NULL);
+        ofResidual = code_level(&c, lc, st->coef, saved, pred, sh, NULL, buf, tcap);
+      }
+      int predD = pred;
+      if (p->shear != SL_SHEAR_RESIDUAL) {
+        shear.form = SL_FORM_DETAIL;
+        predD = choose_pred(&c, lc, st->coef, cm, saved, sh, NULL, buf, tcap, st->quickPred, &ofDetail);
+        if (ofDetail == SIZE_MAX) {
+          copy_sets(saved, cm, sh, NULL);
+          ofDetail = code_level(&c, lc, st->coef, saved, predD, sh, NULL, buf, tcap);
+        }
+      }
+      const size_t sheared = ofDetail && (!ofResidual || ofDetail < ofResidual) ? ofDetail : ofResidual;
+      if (p->shear == SL_SHEAR_DETAIL || (p->shear != SL_SHEAR_RESIDUAL && sheared == ofDetail && ofDetail)) {
+        shear.form = SL_FORM_DETAIL;
+        pred = predD;
+      } else {
+        shear.form = SL_FORM_RESIDUAL;
+      }
+      if (!forced && (!sheared || (plain && plain <= sheared))) sh = NULL;
     }
     copy_sets(saved, cm, sh, frac); /* to undo the coding if the block goes raw */
-    size_t n = code_level(&c, sl_levelClass(j, L), st->coef, cm, pred, sh, frac, buf, lcap);
+    size_t n = code_level(&c, lc, st->coef, cm, pred, sh, frac, buf, lcap);
     memcpy(synth + 3 * (size_t)c.first, st->coef + 3 * (size_t)c.first, 12 * (size_t)(c.end - c.first));
     lift_synthesizeStep(plan, j - 1, synth); /* level j's values, for the next level's frames and offsets */
-    if (info) info->levelShear[j - 1] = n && n < raw && sh;
+    if (info) info->levelShear[j - 1] = n && n < raw && sh ? sh->form : 0;
     if (n && n < raw) {
       write_block(o, SL_BLOCK_CODED, buf, n);
     } else { /* stored: the decoder's models do not see this level, so neither may ours */
@@ -797,7 +820,7 @@ int sl_compress(void *dst, size_t dstCap, size_t *dstSize, const sl_Mesh *m, con
     return SL_ERR_PARAM;
   }
   if (p->scheme < 0 || (p->scheme != SL_SCHEME_AUTO && !sl_topologyOfScheme(p->scheme)) || p->topology < 0 ||
-      p->topology > SL_TOPO_DUAL || p->maxLevels < 1 || p->shear < SL_SHEAR_AUTO || p->shear > SL_SHEAR_ON) {
+      p->topology > SL_TOPO_DUAL || p->maxLevels < 1 || p->shear < SL_SHEAR_AUTO || p->shear > SL_SHEAR_DETAIL) {
     sl_setWhy(why, whyCap, "invalid parameters");
     return SL_ERR_PARAM;
   }

@@ -201,11 +201,15 @@ static inline int sl_levelClass(int level, int levels) {
 /* ---- normal shear (FORMAT.md#normal-shear) ------------------------------------------------------------
  * Details of noisy levels point mostly along the surface normal. A level coded in shear frames codes each slot's
  * lead axis k (where the coarse normal n is largest) first, then each other axis c minus the share of the lead
- * residual that n predicts for it: lift_shearTerm(r_c, residual_k) with r_c = round(256 n_c / n_k), so
- * |r_c| <= 256. Exactly invertible given n, which both sides compute from level j-1 (lift_shearFrames). */
+ * that n predicts for it: lift_shearTerm(r_c, x) with r_c = round(256 n_c / n_k), so |r_c| <= 256. Two forms:
+ * x = the lead residual (after the neighbour prediction, which then applies to every axis), or x = the lead
+ * detail itself (the neighbour prediction applies to the lead only), which leaves exactly zero on both other
+ * axes of a detail on its normal line (a normal remesh's). Exactly invertible given n, which both sides compute
+ * from level j-1 (lift_shearFrames). */
 typedef struct {
   uint8_t *lead;  /* per detail slot of the level: k                                        */
   int16_t *ratio; /* per detail slot: r_c of the two other axes, in increasing axis order     */
+  int form;       /* SL_FORM_RESIDUAL or SL_FORM_DETAIL (sublift.h)                          */
 } sl_Shear;
 /* Shear frames of level j's details from the synthesized values of level j-1 (xyz, slots < V_(j-1)) under
  * plan. SL_OK or SL_ERR_MEMORY. */

@@ -27,7 +27,7 @@
 extern "C" {
 #endif
 
-#define SL_FORMAT_VERSION 3
+#define SL_FORMAT_VERSION 4
 #define SL_MAX_LEVELS 12
 #define SL_MAX_COORD (1 << 24)
 
@@ -86,10 +86,13 @@ typedef struct {
   int keepOrder;            /* store the vertex and face order: decode gives the input arrays   */
   int best;                 /* with SL_SCHEME_AUTO: try every scheme at every level (slower)    */
   int shear;                /* normal shear frames (FORMAT.md#normal-shear): SL_SHEAR_AUTO (default)
-                               per level where they code smaller, SL_SHEAR_OFF, SL_SHEAR_ON on every
-                               coded level                                                        */
+                               per level where they code smaller, in the smaller form; SL_SHEAR_OFF;
+                               SL_SHEAR_ON on every coded level, in the smaller form; SL_SHEAR_RESIDUAL,
+                               SL_SHEAR_DETAIL on every coded level, in that form                  */
 } sl_cParams;
-enum { SL_SHEAR_AUTO = 0, SL_SHEAR_OFF = 1, SL_SHEAR_ON = 2 };
+enum { SL_SHEAR_AUTO = 0, SL_SHEAR_OFF = 1, SL_SHEAR_ON = 2, SL_SHEAR_RESIDUAL = 3, SL_SHEAR_DETAIL = 4 };
+/* The two forms of shear frames: the other axes sheared by the lead axis's residual, or by its detail. */
+enum { SL_FORM_RESIDUAL = 1, SL_FORM_DETAIL = 2 };
 void sl_defaultCParams(sl_cParams *p);
 
 /* What the encoder did (optional output). */
@@ -100,7 +103,8 @@ typedef struct {
   uint32_t faceCount[SL_MAX_LEVELS + 1];
   size_t headerBytes, baseBytes, orderBytes;
   size_t levelBytes[SL_MAX_LEVELS];        /* block k+1 (details of level k+1)                  */
-  int levelShear[SL_MAX_LEVELS];           /* block k+1 is coded in normal shear frames          */
+  int levelShear[SL_MAX_LEVELS];           /* block k+1 is coded in normal shear frames: 0 no, else
+                                              their form, SL_FORM_RESIDUAL or SL_FORM_DETAIL          */
   size_t totalBytes;
   double order0Bytes;                      /* order-0 entropy of all coefficients (one static histogram,
                                               the method of Bertram et al.), for comparison with the

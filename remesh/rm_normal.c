@@ -5,13 +5,12 @@
  * prediction p of interp-quad / interp-tri, computed from the final integer values of its sources exactly as the
  * decoder computes it (lift_predictRange), and moves along the normal shear frame of its slot
  * (lift_shearFrames): the lattice line p + t e_lead + sum_c lift_shearTerm(r_c, t) e_c. Its detail is then
- * (t, shear(t), shear(t)), so a level coded in shear frames (docs/FORMAT.md#normal-shear) has a zero residual on
- * both tangential axes, and t is the signed distance to the surface along the normal (Guskov et al.'s normal
- * meshes, on the integer lattice); both tangential residuals are zero as long as the encoder's neighbour
- * prediction of the level is off, which its trials pick on such levels. Of the lattice points around the crossing
- * of the line with F = iso (Newton's from p, else the nearest one), the one nearest the surface is taken; a
- * vertex whose line finds no crossing within the local edge length falls back to the gradient projection of p,
- * rounded (a full 3-axis detail).
+ * (t, shear(t), shear(t)), so a level coded in shear frames of the details (docs/FORMAT.md#normal-shear) has a
+ * zero residual on both tangential axes whatever the neighbour prediction of the lead axis, and t is the signed
+ * distance to the surface along the normal (Guskov et al.'s normal meshes, on the integer lattice). Of the
+ * lattice points around the crossing of the line with F = iso (Newton's from p, else the nearest one), the one
+ * nearest the surface is taken; a vertex whose line finds no crossing within the local edge length falls back
+ * to the gradient projection of p, rounded (a full 3-axis detail).
  *
  * Dual (interp-dual): levels are not nested; a coarse vertex's value is the rounded mean chain of its corners,
  * and synthesis rebuilds corner i (= k-1 .. 1) from the running mean g as D + g - R(D / (i+1)), D = its

@@ -114,18 +114,23 @@ static uint8_t *encode(const mesh_Mesh *m, int scheme, int keepOrder, size_t *n,
   return encodeShear(m, scheme, keepOrder, SL_SHEAR_AUTO, n, info, rc);
 }
 
-/* Encode (both order modes, and with shear frames on every level) and decode; everything must come back
- * exactly. */
+/* Encode (both order modes, and with shear frames of each form on every level) and decode; everything must come
+ * back exactly. */
 static void roundTrip(t_Counts *tc, const mesh_Mesh *m, int scheme, const char *what) {
-  for (int mode = 0; mode < 3; mode++) {
+  static const int k_shear[4] = {SL_SHEAR_AUTO, SL_SHEAR_AUTO, SL_SHEAR_RESIDUAL, SL_SHEAR_DETAIL};
+  for (int mode = 0; mode < 4; mode++) {
     const int keep = mode == 1;
     size_t n;
     sl_encodeInfo info;
     int rc;
-    uint8_t *buf = encodeShear(m, scheme, keep, mode == 2 ? SL_SHEAR_ON : SL_SHEAR_AUTO, &n, &info, &rc);
+    uint8_t *buf = encodeShear(m, scheme, keep, k_shear[mode], &n, &info, &rc);
     CHECKF(tc, rc == SL_OK, "%s scheme %d mode %d: %s", what, scheme, mode, sl_errorName(rc));
     if (rc != SL_OK) continue;
     CHECK(tc, info.totalBytes == n);
+    if (mode >= 2) /* every coded level in the form asked for (a stored level has none) */
+      for (int k = 0; k < info.levels; k++)
+        CHECKF(tc, info.levelShear[k] == (mode == 2 ? SL_FORM_RESIDUAL : SL_FORM_DETAIL) || info.levelShear[k] == 0,
+               "%s scheme %d mode %d: level %d shear %d", what, scheme, mode, k + 1, info.levelShear[k]);
     sl_Mesh d, s = t_slView(m);
     rc = sl_decompress(&d, buf, n, NULL);
     CHECKF(tc, rc == SL_OK, "%s scheme %d mode %d: decode %s", what, scheme, mode, sl_errorName(rc));
@@ -288,7 +293,7 @@ static void testShear(t_Counts *tc) {
     if (r1 == SL_OK && r2 == SL_OK && r3 == SL_OK) {
       CHECKF(tc, nAuto < 0.95 * (double)nOff && nOn < 0.95 * (double)nOff, "topology %d: auto %zu, on %zu, off %zu B",
              (int)topos[t], nAuto, nOn, nOff);
-      CHECK(tc, info.levelShear[info.levels - 1] == 1);
+      CHECK(tc, info.levelShear[info.levels - 1] != 0);
       for (int k = 0; k < infoOff.levels; k++) CHECK(tc, infoOff.levelShear[k] == 0);
     }
     const uint8_t *streams[3] = {a, b, c};

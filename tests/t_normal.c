@@ -107,6 +107,9 @@ static void testPreset(t_Counts *tc, const char *name, lift_Topology topo, int L
   for (int k = 0; k < info.levels; k++) sheared += info.levelShear[k] != 0;
   CHECKF(tc, info.levels == L && info.levelShear[L - 1] && (N < L || sheared >= L - 1),
          "%s topo %d: %d of %d levels sheared", name, (int)topo, sheared, info.levels);
+  /* the details on their normal lines leave zeros on both other axes in the frames of the detail */
+  CHECKF(tc, info.levels == L && info.levelShear[L - 1] == SL_FORM_DETAIL, "%s topo %d: finest level's shear form %d",
+         name, (int)topo, info.levelShear[L - 1]);
   /* the whole hierarchy normal can cost more than the smooth remesh (two-blobs tri at 4 levels: coarse normal
    * offsets cost more than Loop's coarse wavelets); the finest two levels normal always paid when measured (dual:
    * the finest one) */

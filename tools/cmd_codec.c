@@ -213,7 +213,9 @@ static void printEncodeInfo(FILE *f, const sl_encodeInfo *in, uint32_t nv) {
   fprintf(f, "\n");
   for (int k = 0; k < in->levels; k++)
     fprintf(f, "  level %2d  %-12s %8u vertices %9zu B%s\n", k + 1, sl_schemeName(in->scheme[k]),
-            in->vertexCount[k + 1], in->levelBytes[k], in->levelShear[k] ? "  (normal shear)" : "");
+            in->vertexCount[k + 1], in->levelBytes[k],
+            in->levelShear[k] == SL_FORM_DETAIL ? "  (normal shear of details)"
+            : in->levelShear[k] ? "  (normal shear of residuals)" : "");
   size_t coefBytes = in->baseBytes;
   for (int k = 0; k < in->levels; k++) coefBytes += in->levelBytes[k];
   fprintf(f, "  base + levels %zu B; order-0 entropy of the same coefficients %.0f B (coded: %.1f%% smaller)\n",
@@ -254,7 +256,9 @@ static void encodeUsage(FILE *f) {
              "  --keep-order   also store the vertex and face order (decode reproduces the input arrays)\n"
              "  --best         with --scheme auto: slower, exhaustive search\n"
              "  --shear M      auto (default: per level, where smaller), on, off: code details in frames\n"
-             "                 sheared along the coarse surface normal (docs/FORMAT.md, Normal shear)\n"
+             "                 sheared along the coarse surface normal (docs/FORMAT.md, Normal shear), by\n"
+             "                 the lead axis's residual or detail, whichever is smaller; residual, detail:\n"
+             "                 on, in that form\n"
              "  -q             quiet\n", SL_MAX_LEVELS);
 }
 
@@ -285,7 +289,9 @@ int cmd_encode(int argc, char **argv) {
       if (!strcmp(m, "auto")) p.shear = SL_SHEAR_AUTO;
       else if (!strcmp(m, "on")) p.shear = SL_SHEAR_ON;
       else if (!strcmp(m, "off")) p.shear = SL_SHEAR_OFF;
-      else return cli_fail("encode", "unknown --shear mode '%s' (auto, on, off)", m), 2;
+      else if (!strcmp(m, "residual")) p.shear = SL_SHEAR_RESIDUAL;
+      else if (!strcmp(m, "detail")) p.shear = SL_SHEAR_DETAIL;
+      else return cli_fail("encode", "unknown --shear mode '%s' (auto, on, off, residual, detail)", m), 2;
     }
     else if (!strcmp(a, "-q")) quiet = 1;
     else if (a[0] == '-' && a[1]) return cli_fail("encode", "unknown or incomplete option '%s' (see sublift encode --help)", a), 2;

@@ -22,7 +22,7 @@ What it does, in stream order (tests/sh_spec.sh compares its output with the C d
     sigma_0 depends on the refinement hierarchy; the reader says so and decodes the connectivity only
     (in raw mode the coefficients are stored and always read).
   - Level_Block[j]: framing, CRC, Mode, the raw payload size and coefficient range, the predictor byte's
-    nibbles and the coded payload's shear flag (its first bypass bit).
+    nibbles and the coded payload's shear flag and form (its first one or two bypass bits).
     OUT OF SCOPE: decoding the residuals of the level blocks. Their context model (FORMAT.md Coefficients,
     Normal shear, Rounding offsets) needs the neighbour structure of the refinement hierarchy (FORMAT.md
     Hierarchy numbering) and the synthesized values of the coarser level, i.e. every scheme's synthesis
@@ -75,7 +75,7 @@ def truncated(why):
 
 # ---- constants -------------------------------------------------------------------------------------------
 MAGIC = b'SLFT'
-VERSION = 3
+VERSION = 4
 MAX_LEVELS = 12
 MAX_DEGREE = 64
 MAX_COEF = 1 << 30
@@ -979,7 +979,10 @@ def read_stream(b, out, max_vertices=1 << 26, raw_copy=None, relabel=False):
             q0, q1 = p[0] & 15, p[0] >> 4
             if q0 > 8 or q1 > 8:
                 corrupt('coded Level_Block[%d]: predictor byte 0x%02x' % (j, p[0]))
-            shear = RangeDecoder(p[1:]).bypass(1)
+            rd = RangeDecoder(p[1:])
+            shear = rd.bypass(1)
+            if shear:
+                shear += rd.bypass(1)  # the frame's form: 1 of the residuals, 2 of the details
             say('# Level_Block[%d]: coded, %d payload bytes, q0 %d, q1 %d, shear %d (residuals not decoded)'
                 % (j, len(p), q0, q1, shear))
         new_blocks.append(b[blk.start:blk.end])
