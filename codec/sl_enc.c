@@ -116,14 +116,16 @@ static void copy_sets(sl_CoefModels *dst, const sl_CoefModels *src, const sl_She
 }
 
 /* Sum of |residual| of the slots of one type for every prediction weight q/8: a cheap stand-in for the
- * coded size, used to narrow the trial coding. */
-static void residual_l1(const sl_LevelCtx *c, const int32_t *coef, int type, double l1[SL_PRED_MAX + 1]) {
+ * coded size, used to narrow the trial coding. lead: NULL for all three axes, else each slot's lead axis only
+ * (shear frames of the details, where the weight predicts nothing else). */
+static void residual_l1(const sl_LevelCtx *c, const int32_t *coef, const uint8_t *lead, int type,
+                        double l1[SL_PRED_MAX + 1]) {
   for (int q = 0; q <= SL_PRED_MAX; q++) l1[q] = 0;
   uint32_t s0 = type ? c->typeSplit : c->first, s1 = type ? c->end : c->typeSplit;
   for (uint32_t s = s0; s < s1; s++) {
     uint32_t i = s - c->first, k0 = c->sameStart[i], k1 = c->sameStart[i + 1];
     if (k1 == k0) continue;
-    for (int a = 0; a < 3; a++) {
+    for (int a = lead ? lead[i] : 0; a < (lead ? lead[i] + 1 : 3); a++) {
       int64_t sum = 0, x = coef[3 * (size_t)s + a], d = 8 * (int64_t)(k1 - k0);
       for (uint32_t k = k0; k < k1; k++) sum += coef[3 * (size_t)c->same[k] + a];
       for (int q = 0; q <= SL_PRED_MAX; q++) {
@@ -145,7 +147,7 @@ static int choose_pred(const sl_LevelCtx *c, int levelClass, const int32_t *coef
   int types = c->typeSplit < c->end ? 2 : 1;
   for (int t = 0; t < types; t++) {
     double l1[SL_PRED_MAX + 1];
-    residual_l1(c, coef, t, l1);
+    residual_l1(c, coef, sh && sh->form == SL_FORM_DETAIL ? sh->lead : NULL, t, l1);
     int qBest = 0;
     for (int q = 1; q <= SL_PRED_MAX; q++)
       if (l1[q] < l1[qBest]) qBest = q;
@@ -637,8 +639,13 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
           copy_sets(saved, cm, sh, NULL);
           ofDetail = code_level(&c, lc, st->coef, saved, predD, sh, NULL, buf, tcap);
         }
+        if (predD != pred && !st->quickPred) { /* the weights of the plain coding may still do better */
+          copy_sets(saved, cm, sh, NULL);
+          const size_t n = code_level(&c, lc, st->coef, saved, pred, sh, NULL, buf, tcap);
+          if (n && (!ofDetail || n <= ofDetail)) ofDetail = n, predD = pred;
+        }
       }
-      const size_t sheared = ofDetail && (!ofResidual || ofDetail < ofResidual) ? ofDetail : ofResidual;
+      const size_t sheared = ofDetail && (!ofResidual || ofDetail <= ofResidual) ? ofDetail : ofResidual; /* ties: details */
       if (p->shear == SL_SHEAR_DETAIL || (p->shear != SL_SHEAR_RESIDUAL && sheared == ofDetail && ofDetail)) {
         shear.form = SL_FORM_DETAIL;
         pred = predD;
