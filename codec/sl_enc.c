@@ -57,9 +57,9 @@ size_t sl_compressBound(const sl_Mesh *m) {
 }
 
 /* ---- payloads --------------------------------------------------------------------------------------- */
-/* Coded payload of the details of one level into buf: the predictor byte, then the range-coded shear flag and
- * residuals, in shear frames if sh is not NULL, else with rounding-offset models if frac is not NULL (3 per
- * detail slot). Returns its size, or 0 if it did not fit (it stops as soon as it cannot) or a residual left
+/* Coded payload of the details of one level into buf: the predictor byte, then the range-coded shear flag (and
+ * with it the form bit) and residuals, in shear frames of sh->form if sh is not NULL, else with rounding-offset
+ * models if frac is not NULL (3 per detail slot). Returns its size, or 0 if it did not fit (it stops as soon as it cannot) or a residual left
  * the SInt range. */
 static size_t code_level(const sl_LevelCtx *c, int levelClass, const int32_t *coef, sl_CoefModels *cm,
                          int pred, const sl_Shear *sh, const int32_t *frac, uint8_t *buf, size_t cap) {
@@ -137,8 +137,10 @@ static void residual_l1(const sl_LevelCtx *c, const int32_t *coef, const uint8_t
 }
 
 /* Choose the predictor byte: per type, the L1-best weight and its two neighbours are trial coded (type 0
- * first, then type 1 with type 0 fixed); the smallest coding wins, its size goes to *size. cm is left as it
- * was. quick: take the L1-best weights without trial coding (the scheme search's estimate frames). */
+ * first, then type 1 with type 0 fixed), in the frames sh (NULL: plain, with the offsets frac); the smallest
+ * coding wins, its size goes to *size. In frames of the details the L1 is the lead axis's, the only one the
+ * weight predicts. cm is left as it was. quick: take the L1-best weights without trial coding (the scheme
+ * search's estimate frames). */
 static int choose_pred(const sl_LevelCtx *c, int levelClass, const int32_t *coef, const sl_CoefModels *cm,
                        sl_CoefModels *trial, const sl_Shear *sh, const int32_t *frac, uint8_t *buf, size_t cap,
                        int quick, size_t *size) {
@@ -610,8 +612,8 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
     const int lc = sl_levelClass(j, L);
     size_t plain;
     int pred = choose_pred(&c, lc, st->coef, cm, saved, NULL, frac, buf, tcap, st->quickPred, &plain);
-    /* shear frames where they code smaller: of the residual with the weights above, or of the detail with
-     * weights of their own (they predict the lead only) */
+    /* shear frames where they code smaller than plain: of the residuals with the weights above, or of the
+     * details with weights of their own (they predict the lead axis only) */
     sl_Shear shear = {NULL, NULL, SL_FORM_RESIDUAL}, *sh = NULL;
     if (p->shear != SL_SHEAR_OFF) {
       if (sl_buildShear(&shear, plan, h, j, synth) != SL_OK) {
@@ -626,13 +628,16 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
         copy_sets(saved, cm, NULL, frac);
         plain = code_level(&c, lc, st->coef, saved, pred, NULL, frac, buf, tcap);
       }
+      /* the forms' sizes, where the choice needs them (0: did not fit) */
+      const int tryResidual = p->shear == SL_SHEAR_AUTO || p->shear == SL_SHEAR_ON;
+      const int tryDetail = tryResidual || p->shear == SL_SHEAR_DETAIL;
       size_t ofResidual = 0, ofDetail = 0;
-      if (p->shear != SL_SHEAR_DETAIL) {
+      if (tryResidual) {
         copy_sets(saved, cm, sh, NULL);
         ofResidual = code_level(&c, lc, st->coef, saved, pred, sh, NULL, buf, tcap);
       }
       int predD = pred;
-      if (p->shear != SL_SHEAR_RESIDUAL) {
+      if (tryDetail) {
         shear.form = SL_FORM_DETAIL;
         predD = choose_pred(&c, lc, st->coef, cm, saved, sh, NULL, buf, tcap, st->quickPred, &ofDetail);
         if (ofDetail == SIZE_MAX) {
@@ -645,14 +650,15 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
           if (n && (!ofDetail || n <= ofDetail)) ofDetail = n, predD = pred;
         }
       }
-      const size_t sheared = ofDetail && (!ofResidual || ofDetail <= ofResidual) ? ofDetail : ofResidual; /* ties: details */
-      if (p->shear == SL_SHEAR_DETAIL || (p->shear != SL_SHEAR_RESIDUAL && sheared == ofDetail && ofDetail)) {
-        shear.form = SL_FORM_DETAIL;
-        pred = predD;
+      const int detail = p->shear == SL_SHEAR_DETAIL ||
+                         (tryResidual && ofDetail && (!ofResidual || ofDetail <= ofResidual)); /* ties: details */
+      const size_t sheared = detail ? ofDetail : ofResidual;
+      if (!forced && (!sheared || (plain && plain <= sheared))) {
+        sh = NULL; /* plain, with the plain coding's weights */
       } else {
-        shear.form = SL_FORM_RESIDUAL;
+        shear.form = detail ? SL_FORM_DETAIL : SL_FORM_RESIDUAL;
+        if (detail) pred = predD;
       }
-      if (!forced && (!sheared || (plain && plain <= sheared))) sh = NULL;
     }
     copy_sets(saved, cm, sh, frac); /* to undo the coding if the block goes raw */
     size_t n = code_level(&c, lc, st->coef, cm, pred, sh, frac, buf, lcap);

@@ -6,7 +6,7 @@
  * decoder computes it (lift_predictRange), and moves along the normal shear frame of its slot
  * (lift_shearFrames): the lattice line p + t e_lead + sum_c lift_shearTerm(r_c, t) e_c. Its detail is then
  * (t, shear(t), shear(t)), so a level coded in shear frames of the details (docs/FORMAT.md#normal-shear) has a
- * zero residual on both tangential axes whatever the neighbour prediction of the lead axis, and t is the signed
+ * zero residual on both other axes whatever the neighbour prediction of the lead axis, and t is the signed
  * distance to the surface along the normal (Guskov et al.'s normal meshes, on the integer lattice). Of the
  * lattice points around the crossing of the line with F = iso (Newton's from p, else the nearest one), the one
  * nearest the surface is taken; a vertex whose line finds no crossing within the local edge length falls back

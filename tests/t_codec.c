@@ -117,8 +117,8 @@ static uint8_t *encode(const mesh_Mesh *m, int scheme, int keepOrder, size_t *n,
 /* Encode (both order modes, and with shear frames of each form on every level) and decode; everything must come
  * back exactly. */
 static void roundTrip(t_Counts *tc, const mesh_Mesh *m, int scheme, const char *what) {
-  static const int k_shear[4] = {SL_SHEAR_AUTO, SL_SHEAR_AUTO, SL_SHEAR_RESIDUAL, SL_SHEAR_DETAIL};
-  for (int mode = 0; mode < 4; mode++) {
+  static const int k_shear[5] = {SL_SHEAR_AUTO, SL_SHEAR_AUTO, SL_SHEAR_RESIDUAL, SL_SHEAR_DETAIL, SL_SHEAR_ON};
+  for (int mode = 0; mode < 5; mode++) {
     const int keep = mode == 1;
     size_t n;
     sl_encodeInfo info;
@@ -127,7 +127,7 @@ static void roundTrip(t_Counts *tc, const mesh_Mesh *m, int scheme, const char *
     CHECKF(tc, rc == SL_OK, "%s scheme %d mode %d: %s", what, scheme, mode, sl_errorName(rc));
     if (rc != SL_OK) continue;
     CHECK(tc, info.totalBytes == n);
-    if (mode >= 2) /* every coded level in the form asked for (a stored level has none) */
+    if (mode == 2 || mode == 3) /* every coded level in the form asked for (a stored level has none) */
       for (int k = 0; k < info.levels; k++)
         CHECKF(tc, info.levelShear[k] == (mode == 2 ? SL_FORM_RESIDUAL : SL_FORM_DETAIL) || info.levelShear[k] == 0,
                "%s scheme %d mode %d: level %d shear %d", what, scheme, mode, k + 1, info.levelShear[k]);
@@ -518,6 +518,7 @@ static void testHelper(t_Counts *tc) {
   static const struct { int topo, levels, normal, scheme, shear; } cases[] = { /* finest levels the helper takes */
     {LIFT_TOPO_QUAD, 6, 2, SL_SCHEME_AUTO, SL_SHEAR_AUTO},  /* 43 008 detail slots */
     {LIFT_TOPO_TRI, 5, 2, SL_SCHEME_AUTO, SL_SHEAR_AUTO},   /* 10 752 */
+    {LIFT_TOPO_TRI, 5, 2, SL_SCHEME_AUTO, SL_SHEAR_RESIDUAL}, /* the helper on frames of the residuals */
     {LIFT_TOPO_DUAL, 6, 1, SL_SCHEME_AUTO, SL_SHEAR_AUTO},  /* 43 008 */
     {LIFT_TOPO_QUAD, 6, 0, SL_SCHEME_CUBIC, SL_SHEAR_ON},
   };
@@ -540,6 +541,7 @@ static void testHelper(t_Counts *tc) {
     const uint32_t slots = info.vertexCount[L] - info.vertexCount[L - 1];
     CHECKF(tc, rc == SL_OK && info.levelShear[L - 1] && slots >= (cases[ci].topo == LIFT_TOPO_TRI ? 4096u : 12288u),
            "case %zu: finest level not sheared or small", ci);
+    if (cases[ci].shear == SL_SHEAR_RESIDUAL) CHECK(tc, rc != SL_OK || info.levelShear[L - 1] == SL_FORM_RESIDUAL);
     if (rc != SL_OK) {
       mesh_free(&m);
       continue;

@@ -201,7 +201,7 @@ static void g_makeErrors(t_Counts *tc, const uint8_t *s, size_t n, const sl_enco
   uint8_t *r = g_reheader(s, n, &fi, SL_FORMAT_VERSION + 1, &m);
   g_writeError(tc, "VERSION", "version-next", r, m);
   free(r);
-  r = g_reheader(s, n, &fi, SL_FORMAT_VERSION - 1, &m); /* version 1: the base block before scale-aware prediction and boundary lists */
+  r = g_reheader(s, n, &fi, SL_FORMAT_VERSION - 1, &m); /* the previous version, 3: no frames of the details */
   g_writeError(tc, "VERSION", "version-previous", r, m);
   free(r);
   r = g_reheader(s, n, &fi, 0, &m);
