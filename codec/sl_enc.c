@@ -632,10 +632,6 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
       const int tryResidual = p->shear == SL_SHEAR_AUTO || p->shear == SL_SHEAR_ON;
       const int tryDetail = tryResidual || p->shear == SL_SHEAR_DETAIL;
       size_t ofResidual = 0, ofDetail = 0;
-      if (tryResidual) {
-        copy_sets(saved, cm, sh, NULL);
-        ofResidual = code_level(&c, lc, st->coef, saved, pred, sh, NULL, buf, tcap);
-      }
       int predD = pred;
       if (tryDetail) {
         shear.form = SL_FORM_DETAIL;
@@ -648,6 +644,15 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
           copy_sets(saved, cm, sh, NULL);
           const size_t n = code_level(&c, lc, st->coef, saved, pred, sh, NULL, buf, tcap);
           if (n && (!ofDetail || n <= ofDetail)) ofDetail = n, predD = pred;
+        }
+      }
+      if (tryResidual) {
+        if (pred == 0 && predD == 0) { /* no neighbour prediction: both forms code the same bits but the form bit */
+          ofResidual = ofDetail;
+        } else {
+          shear.form = SL_FORM_RESIDUAL;
+          copy_sets(saved, cm, sh, NULL);
+          ofResidual = code_level(&c, lc, st->coef, saved, pred, sh, NULL, buf, tcap);
         }
       }
       const int detail = p->shear == SL_SHEAR_DETAIL ||
