@@ -194,8 +194,11 @@ static int help_level(dec_Helper *hp) {
     for (uint32_t from = groups[g]; from < groups[g + 1] && rc == SL_OK;) {
       const uint32_t to = groups[g + 1] - from > DEC_HELP_CHUNK ? from + DEC_HELP_CHUNK : groups[g + 1];
       if (help_waitDecoded(hp, to - nv)) break;
-      if (lift_predictRange(hp->plan, hp->k, hp->xyz, from, to, hp->pred, hp->frac) != LIFT_OK) rc = SL_ERR_CORRUPT;
-      for (size_t i = 3 * (size_t)from; rc == SL_OK && i < 3 * (size_t)to; i++) /* wrapping like lift_store */
+      if (lift_predictRange(hp->plan, hp->k, hp->xyz, from, to, hp->pred, hp->frac) != LIFT_OK) {
+        rc = SL_ERR_CORRUPT;
+        break;
+      }
+      for (size_t i = 3 * (size_t)from; i < 3 * (size_t)to; i++) /* wrapping like lift_store */
         hp->xyz[i] = (int32_t)(uint32_t)(uint64_t)(hp->coef[i] + hp->pred[i - 3 * (size_t)from]);
       from = to;
     }
@@ -860,8 +863,8 @@ static int predicts_edges(const sl_DCtx *d, int j) {
 /* Whether level j (coded in shear frames) is worth the helper: predict-only, since the frames alone are too cheap
  * to pay for the hand-off (dual and approximating levels: no measurable gain), and large enough, since a second
  * running thread slows this one's decoding by several percent on the VMs measured: triangle levels, whose
- * butterfly predictions cost most, gain 10-15% at 10 752 detail slots; quad levels lose 1-5% there and gain from
- * about 16 000 (bench/README.md). */
+ * butterfly predictions cost most, gain 10-15% at 10 752 detail slots; quad levels lose 1-5% there and gain at
+ * 43 008, so the quad threshold lies between (bench/README.md). */
 static int help_worth(const sl_DCtx *d, int j) {
   const lift_Level *lv = &d->h.lev[j - 1];
   return lv->nFine - lv->nv >= (lv->topo == LIFT_TOPO_TRI ? 4096u : 12288u) && predicts_edges(d, j);

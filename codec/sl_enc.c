@@ -59,8 +59,8 @@ size_t sl_compressBound(const sl_Mesh *m) {
 /* ---- payloads --------------------------------------------------------------------------------------- */
 /* Coded payload of the details of one level into buf: the predictor byte, then the range-coded shear flag (and
  * with it the form bit) and residuals, in shear frames of sh->form if sh is not NULL, else with rounding-offset
- * models if frac is not NULL (3 per detail slot). Returns its size, or 0 if it did not fit (it stops as soon as it cannot) or a residual left
- * the SInt range. */
+ * models if frac is not NULL (3 per detail slot). Returns its size, or 0 if it did not fit (it stops as soon as
+ * it cannot) or a residual left the SInt range. */
 static size_t code_level(const sl_LevelCtx *c, int levelClass, const int32_t *coef, sl_CoefModels *cm,
                          int pred, const sl_Shear *sh, const int32_t *frac, uint8_t *buf, size_t cap) {
   if (cap < 1) return 0;

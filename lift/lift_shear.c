@@ -3,7 +3,6 @@
  * both compute the same bits. */
 #include <math.h>
 #include <stdlib.h>
-#include <string.h>
 #include "lift_impl.h"
 
 /* Every step below is a binary64 operation in the order written (no fused multiply-add, lift_impl.h), so every

@@ -503,7 +503,8 @@ static void testThreads(t_Counts *tc) {
 }
 
 /* The level helper (a second thread computing a large predict-only sheared level's frames ahead of the decoding
- * and its final values behind it): normal quad and tri remeshes whose finest levels it takes, and, as controls
+ * and its final values behind it): normal quad and tri remeshes whose finest levels it takes (the tri one also
+ * forced to frames of the residuals), and, as controls
  * it does not take, a dual normal remesh and a cubic stream sheared on every level, decode to the same arrays
  * with one thread and with two, one-shot and progressively (contexts freed mid-stream), and a finest level
  * whose payload is damaged behind a valid CRC gives the same result (error or mesh) with one thread and two,
