@@ -27,8 +27,8 @@ int sl_buildBasePred(sl_BasePred *bp, uint32_t nv, uint32_t nf, const uint32_t *
         return SL_ERR_MEMORY;
       }
   bp->nv = nv;
-  bp->pstart = sl_zalloc((size_t)nv + 1, sizeof *bp->pstart);
-  bp->nstart = sl_zalloc((size_t)nv + 1, sizeof *bp->nstart);
+  bp->pstart = lift_allocZero((size_t)nv + 1, sizeof *bp->pstart);
+  bp->nstart = lift_allocZero((size_t)nv + 1, sizeof *bp->nstart);
   uint32_t *pcur = NULL, *ncur = NULL;
   if (!bp->pstart || !bp->nstart) goto oom;
   for (int pass = 0; pass < 2; pass++) {

@@ -32,15 +32,6 @@
 
 /* ---- byte helpers ---------------------------------------------------------------------------------- */
 uint32_t sl_crc32(const uint8_t *p, size_t n);
-/* n zeroed elements of size `size` for arrays read before they are written (sums, counts, models): written zero
- * rather than calloc'd, because a calloc'd page read first maps the shared zero page and its first write faults
- * again (and, while the decoder's second thread runs, interrupts that CPU to flush its TLB). NULL on overflow. */
-static inline void *sl_zalloc(size_t n, size_t size) {
-  if (size && n > (SIZE_MAX - 1) / size) return NULL;
-  void *p = malloc(n * size + 1);
-  if (p) memset(p, 0, n * size);
-  return p;
-}
 /* LEB128: at most 5 bytes, value < 2^32. Returns bytes used, 0 if more input is needed, -1 if invalid. */
 int sl_readVarint(const uint8_t *p, size_t n, uint32_t *v);
 size_t sl_writeVarint(uint8_t *p, uint32_t v); /* writes 1..5 bytes */

@@ -184,6 +184,17 @@ int  lift_shearBegin(lift_ShearState *st, const lift_Level *lv, const lift_Csr *
 void lift_shearRange(const lift_ShearState *st, const lift_Level *lv, uint32_t from, uint32_t to, uint8_t *lead,
                      int16_t *ratio);
 void lift_shearEnd(lift_ShearState *st); /* accepts a state lift_shearBegin failed on */
+
+/* ---- memory (lift_mem.c; also used by mesh/ and codec/) ---------------------------------------- */
+/* malloc for arrays of megabytes that are filled soon after: from 2 MB on, 2 MB-aligned and advised for
+ * transparent huge pages on Linux, which saves most of their first-touch page faults (on the VMs measured, a
+ * fifth of a large mesh's decode time at 4 KB pages: bench/README.md). Free with free(). NULL on failure. */
+void *lift_alloc(size_t bytes);
+/* n zeroed elements of size `size` for arrays that are read before they are written (counts, sums, flags):
+ * written zero rather than calloc'd, because a calloc'd page that is read first maps the shared zero page and
+ * its first write then faults a second time (and, while another thread of the process runs, interrupts that
+ * CPU to flush its TLB). NULL on overflow or failure. */
+void *lift_allocZero(size_t n, size_t size);
 /* floor((r x + 128) / 256), |r| <= 256, |x| < 2^40: the share of a lead-axis value that a ratio r predicts */
 static inline int64_t lift_shearTerm(int r, int64_t x) {
   int64_t t = (int64_t)r * x + 128;

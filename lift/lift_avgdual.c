@@ -73,7 +73,7 @@ static int ad_prepare(void **state, const lift_Level *lv, double *sigmaFine, dou
   int rc = LIFT_ERR_MEMORY;
   ad_State *st = calloc(1, sizeof *st);
   uint32_t *cf = malloc(((size_t)nFine + 1) * sizeof *cf), *cp = malloc(((size_t)nFine + 1) * sizeof *cp);
-  double *acc = lift_zalloc((size_t)nv + 1, sizeof *acc);
+  double *acc = lift_allocZero((size_t)nv + 1, sizeof *acc);
   int32_t *at = malloc(((size_t)nv + 1) * sizeof *at); /* position of a vertex in the row being built, or -1 */
   double (*dsw)[AD_MAX_DEGREE] = calloc(AD_MAX_DEGREE + 1, sizeof *dsw); /* Doo-Sabin weights per degree */
   uint8_t have[AD_MAX_DEGREE + 1] = {0};

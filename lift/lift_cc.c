@@ -130,7 +130,7 @@ static int cc_check(const lift_Level *lv) {
 static int cc_buildUpdate(cc_State *s, const lift_Level *lv, const double *sf, const double *sc) {
   const uint32_t nv = lv->nv, ne = lv->ne, nf = lv->nf;
   int ok = 1;
-  s->uStart = lift_zalloc((size_t)nv + 1, sizeof *s->uStart);
+  s->uStart = lift_allocZero((size_t)nv + 1, sizeof *s->uStart);
   if (!s->uStart) return LIFT_ERR_MEMORY;
   for (uint32_t v = 0; v < nv; v++) s->uStart[v + 1] = lv->vertEdges.start[v + 1] - lv->vertEdges.start[v];
   for (uint32_t f = 0; f < nf; f++) {
@@ -307,8 +307,8 @@ static int cc_prepareClass(cc_State *s, const lift_Level *lv, const double *sf, 
     s->cls[v] = (uint16_t)map[last].cls;
   }
   s->tab = malloc(((size_t)nCls + 1) * sizeof *s->tab);
-  s->rStart = lift_zalloc((size_t)nv + 1, sizeof *s->rStart);
-  s->rSplit = lift_zalloc((size_t)nv + 1, sizeof *s->rSplit); /* first the corner counts */
+  s->rStart = lift_allocZero((size_t)nv + 1, sizeof *s->rStart);
+  s->rSplit = lift_allocZero((size_t)nv + 1, sizeof *s->rSplit); /* first the corner counts */
   s->wF = malloc(((size_t)fv[nf] + 1) * sizeof *s->wF);
   if (!s->tab || !s->rStart || !s->rSplit || !s->wF) {
     free(map);

@@ -50,17 +50,6 @@ typedef struct {
                 const _Atomic int *cancel, int *complete);
 } lift_SchemeOps;
 
-/* n zeroed elements of size `size` for arrays that are read before they are written (counts, sums, flags):
- * written zero rather than calloc'd, because a calloc'd page that is read first maps the shared zero page and
- * its first write then faults a second time (and, while another thread of the process runs, interrupts that
- * CPU to flush its TLB). NULL on overflow or failure. */
-static inline void *lift_zalloc(size_t n, size_t size) {
-  if (size && n > (SIZE_MAX - 1) / size) return NULL;
-  void *p = malloc(n * size + 1);
-  if (p) memset(p, 0, n * size);
-  return p;
-}
-
 /* Floor division for a positive divisor: the only division kernels may use on signed values. */
 static inline int64_t lift_floorDiv(int64_t a, int64_t d) {
   int64_t q = a / d;

@@ -104,10 +104,10 @@ static inline int64_t lp_roundShift(int64_t a, int s) {
 }
 
 static int lp_rowsAlloc(lp_Rows *r, uint32_t rows, size_t entries) {
-  r->start = lift_zalloc((size_t)rows + 1, sizeof *r->start);
+  r->start = lift_allocZero((size_t)rows + 1, sizeof *r->start);
   r->slot = malloc((entries + 1) * sizeof *r->slot);
-  r->q = lift_zalloc(entries + 1, sizeof *r->q);
-  r->shift = lift_zalloc((size_t)rows + 1, 1);
+  r->q = lift_allocZero(entries + 1, sizeof *r->q);
+  r->shift = lift_allocZero((size_t)rows + 1, 1);
   return (r->start && r->slot && r->q && r->shift) ? LIFT_OK : LIFT_ERR_MEMORY;
 }
 static void lp_rowsFree(lp_Rows *r) {
@@ -380,7 +380,7 @@ static int lp_sysGrow(lp_Gram *g) {
   if (w) g->sysW = w;
   int8_t *m = realloc(g->sysM, cap);
   if (m) g->sysM = m;
-  uint32_t *tab = lift_zalloc(cap, sizeof *tab);
+  uint32_t *tab = lift_allocZero(cap, sizeof *tab);
   if (!key || !w || !m || !tab) { free(tab); return 0; }
   for (uint32_t id = 0; id < g->nSys; id++) {
     uint32_t t = lp_sysHash(&g->sysKey[16 * (size_t)id]) & (cap - 1);
@@ -527,8 +527,8 @@ static int lp_gramInit(lp_Gram *g, const lift_Level *lv) {
   g->val = malloc((bound + 1) * sizeof *g->val);
   g->self = malloc((nv + 1) * sizeof *g->self);
   g->ring = malloc((nr + 1) * sizeof *g->ring);
-  g->hasSelf = lift_zalloc(nv + 1, 1);
-  g->hasRing = lift_zalloc(nr + 1, 1);
+  g->hasSelf = lift_allocZero(nv + 1, 1);
+  g->hasRing = lift_allocZero(nr + 1, 1);
   g->clean = malloc(nv + 1);
   g->ePos = malloc((2 * (size_t)lv->ne + 1) * sizeof *g->ePos);
   if (!g->at || !g->len || !g->slot || !g->val || !g->self || !g->ring || !g->hasSelf || !g->hasRing || !g->clean ||
@@ -739,7 +739,7 @@ static int lp_finish(void *state, const lift_Level *lv, const double *sigF, cons
   const uint64_t span = atomic_load(&st->span);
   if (atomic_load(cancel) || (st->chunks && (uint32_t)span >= (uint32_t)(span >> 32)))
     return LIFT_OK; /* cancelled, or all taken: spare the scratch */
-  double *dense = lift_zalloc((size_t)lv->nFine + 1, sizeof *dense);
+  double *dense = lift_allocZero((size_t)lv->nFine + 1, sizeof *dense);
   uint32_t *list = malloc(8 * (LIFT_MAX_ROW + 8) * sizeof *list);
   double *vals = malloc(8 * (LIFT_MAX_ROW + 8) * sizeof *vals);
   lp_Gram gram;
@@ -841,7 +841,7 @@ int lift_loopUpdateWeights(const lift_Level *lv, uint32_t e, uint32_t *verts, do
   if (!lv || lv->topo != LIFT_TOPO_TRI || e >= lv->ne) return -1;
   const uint32_t nv = lv->nv;
   double *alpha = malloc(((size_t)nv + 1) * sizeof *alpha), *delta = malloc(((size_t)nv + 1) * sizeof *delta);
-  double *dense = lift_zalloc((size_t)lv->nFine + 1, sizeof *dense);
+  double *dense = lift_allocZero((size_t)lv->nFine + 1, sizeof *dense);
   uint32_t *list = malloc(8 * (LIFT_MAX_ROW + 8) * sizeof *list);
   double *vals = malloc(8 * (LIFT_MAX_ROW + 8) * sizeof *vals);
   int m = -1;

@@ -9,7 +9,7 @@
  * caller gets the same bits, whichever thread and however many ranges compute them. */
 int lift_shearBegin(lift_ShearState *st, const lift_Level *lv, const lift_Csr *faces, const double *pos) {
   const uint32_t nv = lv->nv, n = lv->nFine - nv;
-  st->vn = lift_zalloc(3 * (size_t)nv + 1, sizeof *st->vn); /* sums: read before written */
+  st->vn = lift_allocZero(3 * (size_t)nv + 1, sizeof *st->vn); /* sums: read before written */
   st->owner = lv->topo == LIFT_TOPO_DUAL ? malloc((size_t)n * sizeof *st->owner + 1) : NULL;
   if (!st->vn || (lv->topo == LIFT_TOPO_DUAL && !st->owner)) {
     lift_shearEnd(st);
