@@ -407,9 +407,9 @@ int sl_shearBegin(sl_Shear *sh, lift_ShearState *st, const lift_Plan *plan, cons
                   const int32_t *xyz) {
   const lift_Level *lv = &h->lev[j - 1];
   const uint32_t n = lv->nFine - lv->nv;
-  double *pos = lift_alloc(3 * (size_t)lv->nv * sizeof *pos + 1);
-  sh->lead = lift_alloc((size_t)n + 1);
-  sh->ratio = lift_alloc(2 * (size_t)n * sizeof *sh->ratio + 1);
+  double *pos = malloc(3 * (size_t)lv->nv * sizeof *pos + 1);
+  sh->lead = malloc((size_t)n + 1);
+  sh->ratio = malloc(2 * (size_t)n * sizeof *sh->ratio + 1);
   int rc = pos && sh->lead && sh->ratio ? LIFT_OK : LIFT_ERR_MEMORY;
   if (rc == LIFT_OK) {
     lift_preview(plan, j - 1, xyz, pos);
@@ -446,8 +446,8 @@ int sl_fracEdges(sl_Frac *fr, const lift_Plan *plan, const mesh_Hier *h, int j, 
   fr->frac = NULL;
   fr->pred = NULL;
   if (lift_predictRange(plan, j - 1, xyz, lv->nv, lv->nv, NULL, NULL) != LIFT_OK) return SL_OK; /* not predict-only */
-  fr->frac = lift_alloc(3 * nd * sizeof *fr->frac + 1);
-  fr->pred = lift_alloc(3 * nd * sizeof *fr->pred + 1); /* edge points, then scratch for the face points */
+  fr->frac = malloc(3 * nd * sizeof *fr->frac + 1);
+  fr->pred = malloc(3 * nd * sizeof *fr->pred + 1); /* edge points, then scratch for the face points */
   if (!fr->frac || !fr->pred) {
     sl_freeFrac(fr);
     return SL_ERR_MEMORY;

@@ -636,8 +636,8 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
   for (size_t i = 0; i < 3 * (size_t)nv; i++)
     if (coef[i] > SL_MAX_COEF || coef[i] < -SL_MAX_COEF) { rc = SL_ERR_CORRUPT; goto done; }
   size_t n3 = 3 * (size_t)fi->vertexCount[L];
-  d->coef = lift_alloc(n3 * sizeof *d->coef);
-  d->xyz = lift_alloc(n3 * sizeof *d->xyz); /* the output's positions (sl_decompress hands them over) */
+  d->coef = malloc(n3 * sizeof *d->coef);
+  d->xyz = malloc(n3 * sizeof *d->xyz);
   d->cm = malloc(sizeof *d->cm); /* zeroed where a level uses it (zero_models): unused sets stay untouched */
   if (!d->coef || !d->xyz || !d->cm) { rc = SL_ERR_MEMORY; goto done; }
   memcpy(d->coef, coef, 3 * (size_t)nv * sizeof *coef);
@@ -772,7 +772,7 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
   zero_models(d, levelClass, frac || dp);
   if (lv->topo == LIFT_TOPO_DUAL) {
     uint32_t first = nv, n = lv->nFine - first, nf = lv->nf;
-    uint32_t *slotFace = lift_alloc((size_t)n * sizeof *slotFace + 1), *slotVert = lift_alloc((size_t)n * sizeof *slotVert + 1);
+    uint32_t *slotFace = malloc((size_t)n * sizeof *slotFace + 1), *slotVert = malloc((size_t)n * sizeof *slotVert + 1);
     dec_Acc *acc = lift_allocZero((size_t)nf + nv, sizeof *acc); /* F-faces, then V-faces */
     if (!slotFace || !slotVert || !acc) rc = SL_ERR_MEMORY;
     for (uint32_t f = 0; rc == SL_OK && f < nf; f++)
@@ -1042,7 +1042,7 @@ int sl_nextLevel(sl_DCtx *d, sl_Level *out) {
       out->faceStart = f->start;
       out->faceIndex = f->idx;
       if (!d->noPreview) {
-        if (!d->preview && !(d->preview = lift_alloc(3 * (size_t)d->fi.vertexCount[L] * sizeof *d->preview)))
+        if (!d->preview && !(d->preview = malloc(3 * (size_t)d->fi.vertexCount[L] * sizeof *d->preview)))
           return fail(d, SL_ERR_MEMORY);
         if (L) lift_preview(d->plan, k, d->xyz, d->preview);
         else for (size_t i = 0; i < 3 * (size_t)out->vertexCount; i++) d->preview[i] = d->xyz[i];
@@ -1089,11 +1089,11 @@ int sl_decompress(sl_Mesh *out, const void *src, size_t n, const sl_dParams *dp)
       d->xyz = NULL;
       own = mesh_hierTakeFaces(&d->h, &out->faceStart, &out->faceIndex) == 0;
     } else {
-      out->pos = lift_alloc(3 * (size_t)nv * sizeof *out->pos);
+      out->pos = malloc(3 * (size_t)nv * sizeof *out->pos);
     }
     if (!own) {
-      out->faceStart = lift_alloc(((size_t)nf + 1) * sizeof *out->faceStart);
-      out->faceIndex = lift_alloc((size_t)f->start[nf] * sizeof *out->faceIndex);
+      out->faceStart = malloc(((size_t)nf + 1) * sizeof *out->faceStart);
+      out->faceIndex = malloc((size_t)f->start[nf] * sizeof *out->faceIndex);
     }
     if (!out->pos || !out->faceStart || !out->faceIndex) {
       sl_freeMesh(out);

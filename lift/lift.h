@@ -185,11 +185,7 @@ void lift_shearRange(const lift_ShearState *st, const lift_Level *lv, uint32_t f
                      int16_t *ratio);
 void lift_shearEnd(lift_ShearState *st); /* accepts a state lift_shearBegin failed on */
 
-/* ---- memory (lift_mem.c; also used by mesh/ and codec/) ---------------------------------------- */
-/* malloc for arrays of megabytes that are filled soon after: from 2 MB on, 2 MB-aligned and advised for
- * transparent huge pages on Linux, which saves most of their first-touch page faults (on the VMs measured, a
- * fifth of a large mesh's decode time at 4 KB pages: bench/README.md). Free with free(). NULL on failure. */
-void *lift_alloc(size_t bytes);
+/* ---- memory (lift_mem.c; also used by codec/) ---------------------------------------------------- */
 /* n zeroed elements of size `size` for arrays that are read before they are written (counts, sums, flags):
  * written zero rather than calloc'd, because a calloc'd page that is read first maps the shared zero page and
  * its first write then faults a second time (and, while another thread of the process runs, interrupts that

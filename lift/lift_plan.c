@@ -97,7 +97,7 @@ static int planBuild(lift_Plan **out, const lift_Level *lev, int levels, const l
   p->state = calloc(n, sizeof *p->state);
   p->scale = calloc(n, sizeof *p->scale);
   p->status = calloc(n, sizeof *p->status);
-  double *sig = levels > 0 ? lift_alloc((size_t)lev[levels - 1].nFine * sizeof *sig + 1) : NULL;
+  double *sig = levels > 0 ? malloc((size_t)lev[levels - 1].nFine * sizeof *sig + 1) : NULL;
   int rc = (!p->lev || !p->ops || !p->state || !p->scale || !p->status || (levels > 0 && !sig)) ? LIFT_ERR_MEMORY
                                                                                                 : LIFT_OK;
   if (rc == LIFT_OK && levels > 0) {
@@ -106,7 +106,7 @@ static int planBuild(lift_Plan **out, const lift_Level *lev, int levels, const l
     for (int k = levels - 1; k >= 0 && rc == LIFT_OK; k--) {
       p->lev[k] = lev[k];
       p->ops[k] = k_ops[schemes[k]];
-      p->scale[k] = lift_alloc(((size_t)lev[k].nv + 1) * sizeof(double));
+      p->scale[k] = malloc(((size_t)lev[k].nv + 1) * sizeof(double));
       if (!p->scale[k]) { rc = LIFT_ERR_MEMORY; break; }
       rc = p->ops[k]->prepare(&p->state[k], &lev[k], sig, p->scale[k]);
       if (rc != LIFT_OK) break;

@@ -22,75 +22,28 @@
 #include <string.h>
 #include "mesh_hier.h"
 
-/* Every array of a hierarchy lives in blocks recorded here, so mesh_freeHier frees them all. In a hierarchy of
- * at least HIER_PACK_VERTS finest vertices the arrays are packed into chunks of HIER_CHUNK bytes on huge pages
- * (lift_alloc): its tables are megabytes, each written once soon after it is allocated. Arrays of HIER_CHUNK / 2
- * bytes and more get blocks of their own, as do those a caller takes over (mesh_hierTakeFaces), one that does
- * not fit the current chunk while its rest is still large, and every array of a smaller hierarchy (malloc: a
- * few hundred KB that the heap reuses from one decode to the next, where a huge page would be zeroed whole). */
-#if defined(__SANITIZE_ADDRESS__)
-#define HIER_PACK_VERTS UINT32_MAX /* ASan: every array alone, so that an overrun between two stays detectable */
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define HIER_PACK_VERTS UINT32_MAX
-#endif
-#endif
-#ifndef HIER_PACK_VERTS
-#define HIER_PACK_VERTS 32768u
-#endif
-#define HIER_CHUNK ((size_t)8 << 20)
+/* Every array of a hierarchy is one allocation recorded here, so mesh_freeHier frees them all. */
 typedef struct {
   void **blocks;
   size_t count, cap;
-  char *cur; /* the current chunk's unused rest */
-  size_t left;
-  int pack;  /* pack arrays into chunks */
 } hier_Store;
 
-static int store_record(hier_Store *s, void *p) {
+static void *store_get(hier_Store *s, size_t n, size_t size, int zero) {
   if (s->count == s->cap) {
     size_t cap = s->cap ? 2 * s->cap : 64;
     void **b = realloc(s->blocks, cap * sizeof *b);
-    if (!b) return 0;
+    if (!b) return NULL;
     s->blocks = b;
     s->cap = cap;
   }
-  s->blocks[s->count++] = p;
-  return 1;
-}
-/* A block of its own, recorded; NULL (nothing allocated) on failure. A small hierarchy's zeroed blocks come from
- * calloc (heap memory fresh from the OS is then not written twice), a large hierarchy's blocks from lift_alloc. */
-static void *store_block(hier_Store *s, size_t n, size_t size, int zero) {
-  void *p;
-  if (!s->pack) p = zero ? calloc(n, size) : malloc(n * size);
-  else if ((p = lift_alloc(n * size)) && zero) memset(p, 0, n * size);
-  if (p && !store_record(s, p)) {
-    free(p);
-    return NULL;
-  }
-  return p;
-}
-static void *store_get(hier_Store *s, size_t n, size_t size, int zero, int own) {
   if (n == 0) n = 1;
-  if (size && n > (SIZE_MAX - 64) / size) return NULL;
-  const size_t bytes = (n * size + 63) & ~(size_t)63; /* arrays stay 64-byte aligned in a chunk */
-  if (own || !s->pack || bytes >= HIER_CHUNK / 2 || (bytes > s->left && s->left >= HIER_CHUNK / 8))
-    return store_block(s, n, size, zero);
-  if (bytes > s->left) {
-    char *c = store_block(s, HIER_CHUNK, 1, 0);
-    if (!c) return NULL;
-    s->cur = c;
-    s->left = HIER_CHUNK;
-  }
-  void *p = s->cur;
-  s->cur += bytes;
-  s->left -= bytes;
-  if (zero) memset(p, 0, n * size);
+  void *p = zero ? calloc(n, size) : size && n > SIZE_MAX / size ? NULL : malloc(n * size);
+  if (p) s->blocks[s->count++] = p;
   return p;
 }
 /* Uninitialised: for arrays that are written in full before they are read (most of them). */
-static void *store_alloc(hier_Store *s, size_t n, size_t size) { return store_get(s, n, size, 0, 0); }
-static void *store_zalloc(hier_Store *s, size_t n, size_t size) { return store_get(s, n, size, 1, 0); }
+static void *store_alloc(hier_Store *s, size_t n, size_t size) { return store_get(s, n, size, 0); }
+static void *store_zalloc(hier_Store *s, size_t n, size_t size) { return store_get(s, n, size, 1); }
 
 static void store_free(hier_Store *s) {
   if (!s) return;
@@ -508,11 +461,10 @@ static int split_rings(const hier_Coarse *c, const hier_Coarse *pc, const hier_R
   return MESH_OK;
 }
 
-/* own: blocks of their own (the finest faces, which mesh_hierTakeFaces may hand over) */
 static int csr_alloc(hier_Store *s, lift_Csr *out, uint32_t rows, uint64_t entries, uint32_t **start,
-                     uint32_t **idx, int own) {
-  *start = store_get(s, (size_t)rows + 1, sizeof(uint32_t), 0, own);
-  *idx = store_get(s, (size_t)entries, sizeof(uint32_t), 0, own);
+                     uint32_t **idx) {
+  *start = store_alloc(s, (size_t)rows + 1, sizeof(uint32_t));
+  *idx = store_alloc(s, (size_t)entries, sizeof(uint32_t));
   out->rows = rows;
   out->start = *start;
   out->idx = *idx;
@@ -566,7 +518,7 @@ static int build_level(mesh_Hier *h, int k, const hier_Coarse *c, const hier_Rin
     }
     lv->edgeFaces = efc;
     lv->nFine = nv + ne + nf;
-    if (!csr_alloc(s, &lv->fineFaces, nh, 4 * (uint64_t)nh, &st, &ix, k == h->levels - 1))
+    if (!csr_alloc(s, &lv->fineFaces, nh, 4 * (uint64_t)nh, &st, &ix))
       return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
     for (uint32_t q = 0; q <= nh; q++) st[q] = 4 * q;
     for (uint32_t f = 0; f < nf; f++) { /* per face, so that the previous corner needs no lookup */
@@ -590,7 +542,7 @@ static int build_level(mesh_Hier *h, int k, const hier_Coarse *c, const hier_Rin
       }
     lv->edgeWings = w;
     lv->nFine = nv + ne;
-    if (!csr_alloc(s, &lv->fineFaces, 4 * nf, 12 * (uint64_t)nf, &st, &ix, k == h->levels - 1))
+    if (!csr_alloc(s, &lv->fineFaces, 4 * nf, 12 * (uint64_t)nf, &st, &ix))
       return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
     for (uint32_t q = 0; q <= 4 * nf; q++) st[q] = 3 * q;
     for (uint32_t f = 0; f < nf; f++) {
@@ -612,14 +564,14 @@ static int build_level(mesh_Hier *h, int k, const hier_Coarse *c, const hier_Rin
     lift_Csr fv = {nf, c->fs, c->fi}, fc = {nf, c->fs, slot}; /* shared, as for the primal levels */
     lv->faceVerts = fv;
     lv->faceCorners = fc;
-    int okd = csr_alloc(s, &lv->vertCorners, nv, r->fstart[nv], &st, &ix, 0); /* the dual's rings are scratch */
+    int okd = csr_alloc(s, &lv->vertCorners, nv, r->fstart[nv], &st, &ix); /* the dual's rings are scratch */
     if (okd) {
       memcpy(st, r->fstart, ((size_t)nv + 1) * sizeof *st);
       for (uint32_t i = 0; i < r->fstart[nv]; i++) ix[i] = slot[r->corner[i]];
     }
     uint32_t nFaces = nf + ne + nv;
     uint64_t entries = (uint64_t)nh + 4 * (uint64_t)ne + r->fstart[nv];
-    okd = okd && csr_alloc(s, &lv->fineFaces, nFaces, entries, &st, &ix, k == h->levels - 1);
+    okd = okd && csr_alloc(s, &lv->fineFaces, nFaces, entries, &st, &ix);
     if (!okd) return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
     uint32_t q = 0, pos = 0;
     for (uint32_t f = 0; f < nf; f++) {
@@ -737,7 +689,7 @@ int mesh_buildHierExpect(mesh_Hier *h, lift_Topology topo, int levels, uint32_t 
 
   uint32_t *bs, *bi;
   int rc = MESH_OK;
-  if (!csr_alloc(s, &h->baseFaces, nf, faceStart[nf], &bs, &bi, h->levels == 0)) goto fail_mem;
+  if (!csr_alloc(s, &h->baseFaces, nf, faceStart[nf], &bs, &bi)) goto fail_mem;
   memcpy(bs, faceStart, ((size_t)nf + 1) * sizeof *bs);
   memcpy(bi, faceIdx, (size_t)faceStart[nf] * sizeof *bi);
 
@@ -751,7 +703,6 @@ int mesh_buildHierExpect(mesh_Hier *h, lift_Topology topo, int levels, uint32_t 
   for (int k = 0; k < levels || k == 0; k++) {
     hier_Store *tmp = calloc(1, sizeof *tmp);
     if (!tmp) { store_free(ptmp); goto fail_mem; }
-    tmp->pack = s->pack;
     /* the primal levels keep their rings as vertex tables (and edge ends): build them in the hierarchy's store */
     int split = k > 0 && topo != LIFT_TOPO_DUAL, keepRings = k < levels && topo != LIFT_TOPO_DUAL;
     hier_Rings r;
@@ -766,7 +717,6 @@ int mesh_buildHierExpect(mesh_Hier *h, lift_Topology topo, int levels, uint32_t 
             rc = mesh_fail(err, MESH_ERR_INVALID, "edge (%u,%u) is on a boundary; the dual topology needs a closed mesh",
                       c.edgeV[2 * e], c.edgeV[2 * e + 1]);
       if (rc >= 0) rc = predict_counts(h, nv, c.ne, nf, c.nh, maxVertices ? maxVertices : UINT64_MAX, err);
-      if (rc >= 0) s->pack = h->nVerts[levels] >= HIER_PACK_VERTS;
       for (int j = 0; rc >= 0 && expectVerts && expectFaces && j <= levels; j++)
         if (h->nVerts[j] != expectVerts[j] || h->nFaces[j] != expectFaces[j])
           rc = mesh_fail(err, MESH_ERR_INVALID, "level %d would have %u vertices and %u faces, not %u and %u", j,

@@ -1,5 +1,4 @@
 /* t_hier.c -- refinement hierarchies: counts, prefix numbering, manifold output, ring order, limits. */
-#include <stdlib.h>
 #include <string.h>
 #include "mesh_hier.h"
 #include "test.h"
@@ -98,56 +97,6 @@ static void testCounts(t_Counts *tc) {
   mesh_freeHier(&h);
 }
 
-/* Two CSR tables with the same rows and entries. */
-static int csrSame(const lift_Csr *a, const lift_Csr *b) {
-  if (a->rows != b->rows || !a->start != !b->start) return 0;
-  return !a->start || (!memcmp(a->start, b->start, 4 * ((size_t)a->rows + 1)) &&
-                       !memcmp(a->idx, b->idx, 4 * (size_t)a->start[a->rows]));
-}
-static int arrSame(const void *a, const void *b, size_t bytes) { return (!a && !b) || (a && b && !memcmp(a, b, bytes)); }
-
-/* Hierarchies of at least 32768 finest vertices pack their tables into shared chunks (mesh_hier.c, store_get;
- * not under ASan), smaller ones allocate each table alone. Numbering is by prefix, so the same base refined once more must give
- * identical tables on every common level: checked across the threshold for each topology. */
-static void testPacked(t_Counts *tc) {
-  uint32_t st[15], ix[56];
-  twoBlobs(st, ix);
-  const struct { lift_Topology topo; int L; uint32_t nv, nf; const uint32_t *start, *idx; } c[3] = {
-    {LIFT_TOPO_QUAD, 6, 16, 14, st, ix},                 /* 14 338 -> 57 346 finest vertices */
-    {LIFT_TOPO_TRI, 7, 4, 4, k_tetStart, k_tetIdx},      /* 8 194 -> 32 770 */
-    {LIFT_TOPO_DUAL, 7, 8, 6, k_cubeStart, k_cubeIdx}};  /* 24 576 -> 98 304 */
-  for (int i = 0; i < 3; i++) {
-    mesh_Hier big, small;
-    mesh_Err err = {{0}};
-    CHECKF(tc, mesh_buildHier(&big, c[i].topo, c[i].L, c[i].nv, c[i].nf, c[i].start, c[i].idx, 0, &err) == 0, "%s",
-           err.msg);
-    CHECKF(tc, mesh_buildHier(&small, c[i].topo, c[i].L - 1, c[i].nv, c[i].nf, c[i].start, c[i].idx, 0, &err) == 0,
-           "%s", err.msg);
-    CHECK(tc, big.nVerts[c[i].L] >= 32768 && small.nVerts[c[i].L - 1] < 32768);
-    int same = 1;
-    for (int k = 0; k < c[i].L - 1 && same; k++) {
-      const lift_Level *a = &big.lev[k], *b = &small.lev[k];
-      const size_t ne2 = 8 * (size_t)a->ne;
-      same = a->nv == b->nv && a->ne == b->ne && a->nf == b->nf && a->nFine == b->nFine &&
-             arrSame(a->edgeVerts, b->edgeVerts, ne2) && arrSame(a->edgeFaces, b->edgeFaces, ne2) &&
-             arrSame(a->edgeWings, b->edgeWings, ne2) && arrSame(a->vertBoundary, b->vertBoundary, a->nv) &&
-             csrSame(&a->faceVerts, &b->faceVerts) && csrSame(&a->faceEdges, &b->faceEdges) &&
-             csrSame(&a->vertEdges, &b->vertEdges) && csrSame(&a->vertVerts, &b->vertVerts) &&
-             csrSame(&a->vertFaces, &b->vertFaces) && csrSame(&a->faceCorners, &b->faceCorners) &&
-             csrSame(&a->vertCorners, &b->vertCorners) && csrSame(&a->fineFaces, &b->fineFaces);
-      CHECKF(tc, same, "topology %d: level %d's tables differ", (int)c[i].topo, k);
-    }
-    checkLevels(tc, &big);
-    uint32_t *fs = NULL, *fi = NULL; /* the finest faces are blocks of their own even when packed */
-    CHECK(tc, mesh_hierTakeFaces(&big, &fs, &fi) == 0 && fs && fi && fs[0] == 0 &&
-                  fs[big.nFaces[c[i].L]] == mesh_hierFaces(&big, c[i].L)->start[big.nFaces[c[i].L]]);
-    free(fs);
-    free(fi);
-    mesh_freeHier(&big);
-    mesh_freeHier(&small);
-  }
-}
-
 static void testErrors(t_Counts *tc) {
   mesh_Hier h;
   mesh_Err err = {{0}};
@@ -171,7 +120,6 @@ static void testErrors(t_Counts *tc) {
 int main(void) {
   t_Counts tc = {0, 0};
   testCounts(&tc);
-  testPacked(&tc);
   testErrors(&tc);
   return t_report("t_hier", &tc);
 }
