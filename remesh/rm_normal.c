@@ -18,7 +18,7 @@
  * the frame of its vertex, t chosen to put it on the surface as above; the designated corner (slot v) is what
  * the mean leaves, so the corners share its distance from the surface (placeDualVertex). The first normal step
  * starts from the codec's own means of the smooth remesh's corners, and a vertex whose corners cannot all come
- * within one grid step keeps the smooth ones. Later steps have no such fallback: they stay near the surface only
+ * within one grid step takes the fewest of the smooth ones that bring them there (all, if none do). Later steps have no such fallback: they stay near the surface only
  * where the corners' mean does, i.e. on fine levels of smooth surfaces (callers check: remesh --normal auto). */
 #include <math.h>
 #include <stdlib.h>
@@ -104,6 +104,7 @@ typedef struct {
   int64_t u[RM_MAX_CORNERS], uKeep[RM_MAX_CORNERS];
   uint8_t onLine[RM_MAX_CORNERS];
   int64_t Doff[RM_MAX_CORNERS][3];
+  int64_t Dsmooth[RM_MAX_CORNERS][3]; /* the smooth corners' chain differences */
 } DualVertex;
 
 /* Chain difference of detail corner i for line parameter u. */
@@ -203,7 +204,8 @@ static double worstResidual(const rm_Field *f, double iso, const double origin[3
  * where a corner stays farther than half a grid diagonal from the surface, the others' line parameters are
  * searched around the balanced choice (+-3 for up to 3 detail corners, +-1 for up to 6) for the placement whose
  * largest distance to the surface is smallest. If a corner is still farther than one grid step and the smooth
- * remesh's corners are given (the first normal step: the coarse value is their mean), the vertex keeps those.
+ * remesh's corners are given (the first normal step: the coarse value is their mean), the fewest detail corners
+ * take the smooth chain differences instead (up to 6 detail corners: every subset is tried), or all of them.
  * Returns how many detail corners are off their line. xs: scratch for 2k corners. */
 static uint32_t placeDualVertex(const rm_Field *f, double iso, const rm_ProjectOpts *po, const double origin[3],
                                 double step, const lift_Level *lv, uint32_t v, const int64_t *pred,
@@ -254,9 +256,46 @@ static uint32_t placeDualVertex(const rm_Field *f, double iso, const rm_ProjectO
     dualCorners(lv, dv, pred, lead, ratio, NULL, xs);
   }
   if (worst > step && smooth) { /* the smooth remesh's corners: their mean is the coarse value */
-    for (uint32_t i = 0; i < k; i++)
-      for (int c = 0; c < 3; c++) xs[i][c] = smooth[3 * (size_t)dv->cs[i] + c];
-    off = k - 1;
+    /* Fewest smooth corners first: any detail corner may take its smooth chain difference instead of its line
+     * (the designated one then takes what the chain leaves); the subset with the fewest that brings every corner
+     * within one grid step wins, then the smaller worst distance; all of them if none does. */
+    int64_t g[3];
+    for (int c = 0; c < 3; c++) g[c] = smooth[3 * (size_t)dv->cs[0] + c];
+    for (uint32_t i = 1; i < k; i++)
+      for (int c = 0; c < 3; c++) {
+        const int64_t d = smooth[3 * (size_t)dv->cs[i] + c] - g[c];
+        dv->Dsmooth[i][c] = d;
+        g[c] += floorDiv(2 * d + (int64_t)i + 1, 2 * ((int64_t)i + 1));
+      }
+    uint32_t bestMask = 0, bestCount = k;
+    double bestE = HUGE_VAL;
+    if (off == 0 && k >= 2 && k <= 7) {
+      for (uint32_t mask = 1; mask + 1 < (1u << (k - 1)); mask++) {
+        const uint32_t count = (uint32_t)__builtin_popcount(mask);
+        if (count > bestCount) continue;
+        for (uint32_t i = 1; i < k; i++) {
+          dv->onLine[i] = !(mask >> (i - 1) & 1);
+          if (!dv->onLine[i]) memcpy(dv->Doff[i], dv->Dsmooth[i], sizeof dv->Doff[i]);
+        }
+        dualCorners(lv, dv, pred, lead, ratio, NULL, xs + k);
+        const double e = worstResidual(f, iso, origin, step, (const int64_t(*)[3])(xs + k), k, step);
+        if (e <= step && (count < bestCount || e < bestE)) {
+          bestMask = mask, bestCount = count, bestE = e;
+        }
+      }
+    }
+    if (bestMask) {
+      for (uint32_t i = 1; i < k; i++) {
+        dv->onLine[i] = !(bestMask >> (i - 1) & 1);
+        if (!dv->onLine[i]) memcpy(dv->Doff[i], dv->Dsmooth[i], sizeof dv->Doff[i]);
+      }
+      dualCorners(lv, dv, pred, lead, ratio, NULL, xs);
+      off = bestCount;
+    } else {
+      for (uint32_t i = 0; i < k; i++)
+        for (int c = 0; c < 3; c++) xs[i][c] = smooth[3 * (size_t)dv->cs[i] + c];
+      off = k - 1;
+    }
   }
   for (uint32_t i = 0; i < k; i++)
     for (int c = 0; c < 3; c++) /* clamped so that the caller's range check sees what left it */

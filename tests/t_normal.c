@@ -28,7 +28,8 @@ static void testPreset(t_Counts *tc, const char *name, lift_Topology topo, int L
   CHECK(tc, m.nv == s.nv && m.nf == s.nf && !memcmp(m.faceStart, s.faceStart, 4 * ((size_t)m.nf + 1)) &&
                 !memcmp(m.faceIdx, s.faceIdx, 4 * (size_t)m.faceStart[m.nf]));
   CHECK(tc, m.hasQuant && m.step == p.step && r.nonConverged == 0);
-  CHECKF(tc, r.offLine <= (m.nv - r.nVerts[K]) / (topo == LIFT_TOPO_DUAL ? 20 : 100), "%s topo %d: %u off their line",
+  /* dual: 2%, which needs the fallback's fewest smooth corners (all of them: 1.8% and 3.1% on the presets) */
+  CHECKF(tc, r.offLine <= (m.nv - r.nVerts[K]) / (topo == LIFT_TOPO_DUAL ? 50 : 100), "%s topo %d: %u off their line",
          name, (int)topo, r.offLine);
   CHECKF(tc, r.flipped == 0 && r.minAngle > 10.0, "%s topo %d: flipped %u, min angle %g", name, (int)topo, r.flipped,
          r.minAngle);
