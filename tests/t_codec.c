@@ -127,10 +127,14 @@ static void roundTrip(t_Counts *tc, const mesh_Mesh *m, int scheme, const char *
     CHECKF(tc, rc == SL_OK, "%s scheme %d mode %d: %s", what, scheme, mode, sl_errorName(rc));
     if (rc != SL_OK) continue;
     CHECK(tc, info.totalBytes == n);
-    if (mode == 2 || mode == 3) /* every coded level in the form asked for (a stored level has none) */
-      for (int k = 0; k < info.levels; k++)
-        CHECKF(tc, info.levelShear[k] == (mode == 2 ? SL_FORM_RESIDUAL : SL_FORM_DETAIL) || info.levelShear[k] == 0,
-               "%s scheme %d mode %d: level %d shear %d", what, scheme, mode, k + 1, info.levelShear[k]);
+    if (mode == 2 || mode == 3) /* every coded level in the form asked for; a stored level (none) is raw int32s */
+      for (int k = 0; k < info.levels; k++) {
+        const size_t raw = 12 * (size_t)(info.vertexCount[k + 1] - info.vertexCount[k]);
+        CHECKF(tc, info.levelShear[k] == (mode == 2 ? SL_FORM_RESIDUAL : SL_FORM_DETAIL) ||
+                       (info.levelShear[k] == 0 && info.levelBytes[k] >= raw),
+               "%s scheme %d mode %d: level %d shear %d, %zu bytes", what, scheme, mode, k + 1, info.levelShear[k],
+               info.levelBytes[k]);
+      }
     sl_Mesh d, s = t_slView(m);
     rc = sl_decompress(&d, buf, n, NULL);
     CHECKF(tc, rc == SL_OK, "%s scheme %d mode %d: decode %s", what, scheme, mode, sl_errorName(rc));
