@@ -17,9 +17,10 @@
  * predicted chain difference plus its detail. Each corner i >= 1 gets the detail (t, shear(t), shear(t)) in
  * the frame of its vertex, t chosen to put it on the surface as above; the designated corner (slot v) is what
  * the mean leaves, so the corners share its distance from the surface (placeDualVertex). The first normal step
- * starts from the codec's own means of the smooth remesh's corners, and a vertex whose corners cannot all come
- * within one grid step takes the fewest of the smooth ones that bring them there (all, if none do). Later steps have no such fallback: they stay near the surface only
- * where the corners' mean does, i.e. on fine levels of smooth surfaces (callers check: remesh --normal auto). */
+ * starts from the codec's own means of the smooth remesh's corners; where a vertex's corners cannot all come
+ * within one grid step, the fewest of them take the smooth remesh's chain differences instead of their lines
+ * (all: the smooth corners). Later steps have no such fallback: they stay near the surface only where the
+ * corners' mean does, i.e. on fine levels of smooth surfaces (callers check: remesh --normal auto). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -104,7 +105,7 @@ typedef struct {
   int64_t u[RM_MAX_CORNERS], uKeep[RM_MAX_CORNERS];
   uint8_t onLine[RM_MAX_CORNERS];
   int64_t Doff[RM_MAX_CORNERS][3];
-  int64_t Dsmooth[RM_MAX_CORNERS][3]; /* the smooth corners' chain differences */
+  int64_t Dsmooth[8][3]; /* valence <= 7: the smooth corners' chain differences */
 } DualVertex;
 
 /* Chain difference of detail corner i for line parameter u. */
@@ -259,17 +260,18 @@ static uint32_t placeDualVertex(const rm_Field *f, double iso, const rm_ProjectO
     /* Fewest smooth corners first: any detail corner may take its smooth chain difference instead of its line
      * (the designated one then takes what the chain leaves); the subset with the fewest that brings every corner
      * within one grid step wins, then the smaller worst distance; all of them if none does. */
-    int64_t g[3];
-    for (int c = 0; c < 3; c++) g[c] = smooth[3 * (size_t)dv->cs[0] + c];
-    for (uint32_t i = 1; i < k; i++)
-      for (int c = 0; c < 3; c++) {
-        const int64_t d = smooth[3 * (size_t)dv->cs[i] + c] - g[c];
-        dv->Dsmooth[i][c] = d;
-        g[c] += floorDiv(2 * d + (int64_t)i + 1, 2 * ((int64_t)i + 1));
-      }
     uint32_t bestMask = 0, bestCount = k;
     double bestE = HUGE_VAL;
-    if (off == 0 && k >= 2 && k <= 7) {
+    if (off == 0 && k >= 2 && k <= 7) { /* every detail corner on its line so far */
+      int64_t g[3]; /* the mean chain of the analysis (lift_avgdual.c), which dualCorners inverts */
+      for (int c = 0; c < 3; c++) g[c] = smooth[3 * (size_t)dv->cs[0] + c];
+      for (uint32_t i = 1; i < k; i++)
+        for (int c = 0; c < 3; c++) {
+          const int64_t d = smooth[3 * (size_t)dv->cs[i] + c] - g[c];
+          dv->Dsmooth[i][c] = d;
+          g[c] += floorDiv(2 * d + (int64_t)i + 1, 2 * ((int64_t)i + 1));
+        }
+      const double within = nextafter(step, HUGE_VAL); /* worstResidual may stop at this, not at step itself */
       for (uint32_t mask = 1; mask + 1 < (1u << (k - 1)); mask++) {
         const uint32_t count = (uint32_t)__builtin_popcount(mask);
         if (count > bestCount) continue;
@@ -278,7 +280,7 @@ static uint32_t placeDualVertex(const rm_Field *f, double iso, const rm_ProjectO
           if (!dv->onLine[i]) memcpy(dv->Doff[i], dv->Dsmooth[i], sizeof dv->Doff[i]);
         }
         dualCorners(lv, dv, pred, lead, ratio, NULL, xs + k);
-        const double e = worstResidual(f, iso, origin, step, (const int64_t(*)[3])(xs + k), k, step);
+        const double e = worstResidual(f, iso, origin, step, (const int64_t(*)[3])(xs + k), k, within);
         if (e <= step && (count < bestCount || e < bestE)) {
           bestMask = mask, bestCount = count, bestE = e;
         }

@@ -127,11 +127,14 @@ static void roundTrip(t_Counts *tc, const mesh_Mesh *m, int scheme, const char *
     CHECKF(tc, rc == SL_OK, "%s scheme %d mode %d: %s", what, scheme, mode, sl_errorName(rc));
     if (rc != SL_OK) continue;
     CHECK(tc, info.totalBytes == n);
-    if (mode == 2 || mode == 3) /* every coded level in the form asked for; a stored level (none) is raw int32s */
+    if (mode == 2 || mode == 3) /* every coded level in the form asked for; a level without is a stored block */
       for (int k = 0; k < info.levels; k++) {
+        /* FORMAT.md#blocks: varint size, mode byte, the raw int32s, CRC; a coded payload is smaller than raw */
         const size_t raw = 12 * (size_t)(info.vertexCount[k + 1] - info.vertexCount[k]);
+        const size_t varint = raw < 1u << 7 ? 1 : raw < 1u << 14 ? 2 : raw < 1u << 21 ? 3 : raw < 1u << 28 ? 4 : 5;
+        const size_t stored = raw + 5 + varint;
         CHECKF(tc, info.levelShear[k] == (mode == 2 ? SL_FORM_RESIDUAL : SL_FORM_DETAIL) ||
-                       (info.levelShear[k] == 0 && info.levelBytes[k] >= raw),
+                       (info.levelShear[k] == 0 && info.levelBytes[k] == stored),
                "%s scheme %d mode %d: level %d shear %d, %zu bytes", what, scheme, mode, k + 1, info.levelShear[k],
                info.levelBytes[k]);
       }

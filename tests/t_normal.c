@@ -74,7 +74,8 @@ static void testPreset(t_Counts *tc, const char *name, lift_Topology topo, int L
       }
     }
   }
-  /* dual fallbacks keep smooth corners, whose details may happen to lie on their lines (a zero detail does) */
+  /* dual fallbacks give corners the smooth chain differences, whose details may happen to lie on their lines (a zero
+   * detail does) */
   CHECKF(tc, total == m.nv - h.nVerts[K] && (topo == LIFT_TOPO_DUAL ? off <= r.offLine : off == r.offLine), "%s topo %d: %u of %u slots off their line, report %u",
          name, (int)topo, off, total, r.offLine);
   lift_planFree(plan);
