@@ -206,7 +206,8 @@ static double worstResidual(const rm_Field *f, double iso, const double origin[3
  * searched around the balanced choice (+-3 for up to 3 detail corners, +-1 for up to 6) for the placement whose
  * largest distance to the surface is smallest. If a corner is still farther than one grid step and the smooth
  * remesh's corners are given (the first normal step: the coarse value is their mean), the fewest detail corners
- * take the smooth chain differences instead (up to 6 detail corners: every subset is tried), or all of them.
+ * take the smooth chain differences instead, the others rebalanced on their lines (up to 6 detail corners: every
+ * subset is tried), or all of them.
  * Returns how many detail corners are off their line. xs: scratch for 2k corners. */
 static uint32_t placeDualVertex(const rm_Field *f, double iso, const rm_ProjectOpts *po, const double origin[3],
                                 double step, const lift_Level *lv, uint32_t v, const int64_t *pred,
@@ -258,9 +259,12 @@ static uint32_t placeDualVertex(const rm_Field *f, double iso, const rm_ProjectO
   }
   if (worst > step && smooth) { /* the smooth remesh's corners: their mean is the coarse value */
     /* Fewest smooth corners first: any detail corner may take its smooth chain difference instead of its line
-     * (the designated one then takes what the chain leaves); the subset with the fewest that brings every corner
-     * within one grid step wins, then the smaller worst distance; all of them if none does. */
+     * (the designated one then takes what the chain leaves), and the corners left on their lines move by up to
+     * +-2 lattice steps (one or two of them; +-1 for three or four) to rebalance; the subset with the fewest
+     * that brings every corner within one grid step wins, then the smaller worst distance; all of them if none
+     * does. */
     uint32_t bestMask = 0, bestCount = k;
+    int64_t bestDelta[8] = {0};
     double bestE = HUGE_VAL;
     if (off == 0 && k >= 2 && k <= 7) { /* every detail corner on its line so far */
       int64_t g[3]; /* the mean chain of the analysis (lift_avgdual.c), which dualCorners inverts */
@@ -273,16 +277,29 @@ static uint32_t placeDualVertex(const rm_Field *f, double iso, const rm_ProjectO
         }
       const double within = nextafter(step, HUGE_VAL); /* worstResidual may stop at this, not at step itself */
       for (uint32_t mask = 1; mask + 1 < (1u << (k - 1)); mask++) {
-        const uint32_t count = (uint32_t)__builtin_popcount(mask);
+        const uint32_t count = (uint32_t)__builtin_popcount(mask), lines = k - 1 - count;
         if (count > bestCount) continue;
+        const int64_t reach = lines <= 2 ? 2 : lines <= 4 ? 1 : 0;
+        int64_t delta[8] = {0};
         for (uint32_t i = 1; i < k; i++) {
           dv->onLine[i] = !(mask >> (i - 1) & 1);
           if (!dv->onLine[i]) memcpy(dv->Doff[i], dv->Dsmooth[i], sizeof dv->Doff[i]);
+          delta[i] = dv->onLine[i] ? -reach : 0;
         }
-        dualCorners(lv, dv, pred, lead, ratio, NULL, xs + k);
-        const double e = worstResidual(f, iso, origin, step, (const int64_t(*)[3])(xs + k), k, within);
-        if (e <= step && (count < bestCount || e < bestE)) {
-          bestMask = mask, bestCount = count, bestE = e;
+        for (;;) { /* the line corners' offsets, odometer order */
+          dualCorners(lv, dv, pred, lead, ratio, delta, xs + k);
+          const double e = worstResidual(f, iso, origin, step, (const int64_t(*)[3])(xs + k), k, within);
+          if (e <= step && (count < bestCount || e < bestE)) {
+            bestMask = mask, bestCount = count, bestE = e;
+            memcpy(bestDelta, delta, sizeof delta);
+          }
+          uint32_t i = 1;
+          while (i < k && (!dv->onLine[i] || delta[i] == reach)) {
+            if (dv->onLine[i]) delta[i] = -reach;
+            i++;
+          }
+          if (i == k) break;
+          delta[i]++;
         }
       }
     }
@@ -290,6 +307,7 @@ static uint32_t placeDualVertex(const rm_Field *f, double iso, const rm_ProjectO
       for (uint32_t i = 1; i < k; i++) {
         dv->onLine[i] = !(bestMask >> (i - 1) & 1);
         if (!dv->onLine[i]) memcpy(dv->Doff[i], dv->Dsmooth[i], sizeof dv->Doff[i]);
+        else dv->u[i] += bestDelta[i];
       }
       dualCorners(lv, dv, pred, lead, ratio, NULL, xs);
       off = bestCount;
