@@ -185,12 +185,6 @@ void lift_shearRange(const lift_ShearState *st, const lift_Level *lv, uint32_t f
                      int16_t *ratio);
 void lift_shearEnd(lift_ShearState *st); /* accepts a state lift_shearBegin failed on */
 
-/* ---- memory (lift_mem.c; also used by codec/) ---------------------------------------------------- */
-/* n zeroed elements of size `size` for arrays that are read before they are written (counts, sums, flags):
- * written zero rather than calloc'd, because a calloc'd page that is read first maps the shared zero page and
- * its first write then faults a second time (and, while another thread of the process runs, interrupts that
- * CPU to flush its TLB). NULL on overflow or failure. */
-void *lift_allocZero(size_t n, size_t size);
 /* floor((r x + 128) / 256), |r| <= 256, |x| < 2^40: the share of a lead-axis value that a ratio r predicts */
 static inline int64_t lift_shearTerm(int r, int64_t x) {
   int64_t t = (int64_t)r * x + 128;
@@ -198,6 +192,13 @@ static inline int64_t lift_shearTerm(int r, int64_t x) {
 }
 
 int lift_checkRange(const int32_t *xyz, size_t slots); /* LIFT_OK or LIFT_ERR_RANGE */
+
+/* ---- memory (lift_mem.c; also used by codec/) ---------------------------------------------------- */
+/* n zeroed elements of size `size` for arrays that are read before they are written (counts, sums, flags):
+ * written zero rather than calloc'd, because a calloc'd page that is read first maps the shared zero page and
+ * its first write then faults a second time (and, while another thread of the process runs, interrupts that
+ * CPU to flush its TLB). NULL on overflow or failure. */
+void *lift_allocZero(size_t n, size_t size);
 
 #ifdef __cplusplus
 }

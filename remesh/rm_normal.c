@@ -199,6 +199,27 @@ static double worstResidual(const rm_Field *f, double iso, const double origin[3
   return e;
 }
 
+/* The next offsets of the detail corners on their lines, each in [-reach, reach], in odometer order; 0 after the
+ * last. delta starts at -reach for those corners (0 for the others, which it leaves alone). */
+static int nextOffsets(int64_t delta[8], const uint8_t *onLine, uint32_t k, int64_t reach) {
+  uint32_t i = 1;
+  while (i < k && (!onLine[i] || delta[i] == reach)) {
+    if (onLine[i]) delta[i] = -reach;
+    i++;
+  }
+  if (i == k) return 0;
+  delta[i]++;
+  return 1;
+}
+
+/* Detail corner i (valence <= 7) takes its smooth chain difference where bit i-1 of mask is set, its line elsewhere. */
+static void useSmooth(DualVertex *dv, uint32_t mask) {
+  for (uint32_t i = 1; i < dv->k; i++) {
+    dv->onLine[i] = !(mask >> (i - 1) & 1);
+    if (!dv->onLine[i]) memcpy(dv->Doff[i], dv->Dsmooth[i], sizeof dv->Doff[i]);
+  }
+}
+
 /* Places the corners of dual vertex v. The corners' mean is fixed, so the designated corner takes what the others
  * leave: with the others on the surface it lies s0 off it (along their lines' direction), and moving the k-1
  * others by a moves it by about -(k-1) a, so a = s0 / k balances them. The chain's rounding makes that rough:
@@ -241,19 +262,15 @@ static uint32_t placeDualVertex(const rm_Field *f, double iso, const rm_ProjectO
   const int span = k <= 4 ? 3 : 1;
   if (worst > enough && off == 0 && k >= 2 && k <= 7) {
     int64_t delta[8] = {0}, bestDelta[8] = {0};
-    for (uint32_t i = 1; i < k; i++) delta[i] = -span;
-    for (;;) {
+    for (uint32_t i = 1; i < k; i++) delta[i] = -span; /* every detail corner is on its line here */
+    do {
       dualCorners(lv, dv, pred, lead, ratio, delta, xs + k);
       const double e = worstResidual(f, iso, origin, step, (const int64_t(*)[3])(xs + k), k, worst);
       if (e < worst) {
         worst = e;
         memcpy(bestDelta, delta, sizeof delta);
       }
-      uint32_t i = 1; /* the next combination, odometer order */
-      while (i < k && delta[i] == span) delta[i++] = -span;
-      if (i == k) break;
-      delta[i]++;
-    }
+    } while (nextOffsets(delta, dv->onLine, k, span));
     for (uint32_t i = 1; i < k; i++) dv->u[i] += bestDelta[i];
     dualCorners(lv, dv, pred, lead, ratio, NULL, xs);
   }
@@ -281,35 +298,21 @@ static uint32_t placeDualVertex(const rm_Field *f, double iso, const rm_ProjectO
         if (count > bestCount) continue;
         const int64_t reach = lines <= 2 ? 2 : lines <= 4 ? 1 : 0;
         int64_t delta[8] = {0};
-        for (uint32_t i = 1; i < k; i++) {
-          dv->onLine[i] = !(mask >> (i - 1) & 1);
-          if (!dv->onLine[i]) memcpy(dv->Doff[i], dv->Dsmooth[i], sizeof dv->Doff[i]);
-          delta[i] = dv->onLine[i] ? -reach : 0;
-        }
-        for (;;) { /* the line corners' offsets, odometer order */
+        useSmooth(dv, mask);
+        for (uint32_t i = 1; i < k; i++) delta[i] = dv->onLine[i] ? -reach : 0;
+        do {
           dualCorners(lv, dv, pred, lead, ratio, delta, xs + k);
           const double e = worstResidual(f, iso, origin, step, (const int64_t(*)[3])(xs + k), k, within);
           if (e <= step && (count < bestCount || e < bestE)) {
             bestMask = mask, bestCount = count, bestE = e;
             memcpy(bestDelta, delta, sizeof delta);
           }
-          uint32_t i = 1;
-          while (i < k && (!dv->onLine[i] || delta[i] == reach)) {
-            if (dv->onLine[i]) delta[i] = -reach;
-            i++;
-          }
-          if (i == k) break;
-          delta[i]++;
-        }
+        } while (nextOffsets(delta, dv->onLine, k, reach));
       }
     }
     if (bestMask) {
-      for (uint32_t i = 1; i < k; i++) {
-        dv->onLine[i] = !(bestMask >> (i - 1) & 1);
-        if (!dv->onLine[i]) memcpy(dv->Doff[i], dv->Dsmooth[i], sizeof dv->Doff[i]);
-        else dv->u[i] += bestDelta[i];
-      }
-      dualCorners(lv, dv, pred, lead, ratio, NULL, xs);
+      useSmooth(dv, bestMask);
+      dualCorners(lv, dv, pred, lead, ratio, bestDelta, xs);
       off = bestCount;
     } else {
       for (uint32_t i = 0; i < k; i++)

@@ -5,7 +5,7 @@
 #include <string.h>
 #include "mesh_hier.h"
 #include "remesh.h"
-#include "sl_internal.h" /* sl_crc32, sl_readVarint: re-sealing damaged blocks */
+#include "sl_internal.h" /* sl_crc32, sl_readVarint, sl_writeVarint: damaged blocks, block sizes */
 #include "sublift.h"
 #include "test.h"
 #include "t_slview.h"
@@ -131,8 +131,8 @@ static void roundTrip(t_Counts *tc, const mesh_Mesh *m, int scheme, const char *
       for (int k = 0; k < info.levels; k++) {
         /* FORMAT.md#blocks: varint size, mode byte, the raw int32s, CRC; a coded payload is smaller than raw */
         const size_t raw = 12 * (size_t)(info.vertexCount[k + 1] - info.vertexCount[k]);
-        const size_t varint = raw < 1u << 7 ? 1 : raw < 1u << 14 ? 2 : raw < 1u << 21 ? 3 : raw < 1u << 28 ? 4 : 5;
-        const size_t stored = raw + 5 + varint;
+        uint8_t varint[5];
+        const size_t stored = sl_writeVarint(varint, (uint32_t)raw) + 1 + raw + 4;
         CHECKF(tc, info.levelShear[k] == (mode == 2 ? SL_FORM_RESIDUAL : SL_FORM_DETAIL) ||
                        (info.levelShear[k] == 0 && info.levelBytes[k] == stored),
                "%s scheme %d mode %d: level %d shear %d, %zu bytes", what, scheme, mode, k + 1, info.levelShear[k],
