@@ -3,7 +3,9 @@
  * remesher presets (two-blobs, five-blobs; quad, tri, dual; 5 levels) and two-blobs quad at 8 levels
  * (917 k vertices). LARGE=1 adds two-blobs quad at 9 levels (3.7 M) and tri at 8 levels. Every stream is
  * decoded once and compared with its input (every coordinate and every face, as sets: the decoder returns
- * the hierarchy's vertex order) before it is timed.
+ * the hierarchy's vertex order) before it is timed. Each stream is timed twice, alternately in one process: a
+ * fresh context per decode (sl_decompress), and one context and one set of output arrays kept from run to run
+ * (sl_decompressDCtx into sl_Buffers: what a program decoding stream after stream does).
  * Usage: b_decode [-n RUNS] [-t SECONDS] [-j THREADS] [FILE.slift ...]   (with files: time those streams only;
  * -j: sl_dParams.threads, default 0 = the library's default).
  * Markdown on stdout; exit status 1 if a stream fails to decode or differs from its input. */
@@ -16,6 +18,8 @@ typedef struct {
   const unsigned char *src;
   size_t n;
   int threads;
+  sl_DCtx *ctx;      /* bd_decodeReuse: the context kept from run to run */
+  sl_Buffers *dst;   /* and the caller-owned output arrays              */
 } bd_Job;
 
 static int bd_decode(void *ctx) {
@@ -28,14 +32,39 @@ static int bd_decode(void *ctx) {
   sl_freeMesh(&out);
   return rc < 0;
 }
+/* The same stream with one context and one set of output arrays for every run (sl_decompressDCtx). */
+static int bd_decodeReuse(void *ctx) {
+  const bd_Job *j = (const bd_Job *)ctx;
+  sl_Mesh out;
+  return sl_decompressDCtx(j->ctx, &out, j->dst, j->src, j->n) < 0;
+}
 
 /* Timed runs: fewer on big meshes so the whole bench stays within a minute or two. */
 static void bd_row(const char *mesh, const char *topo, int levels, uint32_t nv, const char *scheme,
                    const unsigned char *src, size_t n, int runs, double budget, int threads) {
-  bd_Job j = {src, n, threads};
-  double ms = bn_bestMs(bd_decode, &j, nv > 100000 ? (runs < 3 ? runs : 3) : runs, budget);
-  printf("| %-10s | %-4s | %2d | %9u | %-11s | %9zu | %9.2f | %7.2f |\n", mesh, topo, levels, nv, scheme, n, ms,
-         ms > 0 ? nv / (ms * 1e3) : 0.0);
+  sl_dParams dp;
+  sl_defaultDParams(&dp);
+  dp.threads = threads;
+  sl_frameInfo fi;
+  sl_Buffers dst = {NULL, 0, NULL, 0, NULL, 0};
+  if (sl_getFrameInfo(&fi, src, n) == SL_OK) {
+    dst = sl_buffersFor(&fi);
+    dst.pos = malloc(dst.posCap * sizeof *dst.pos);
+    dst.faceStart = malloc(dst.faceStartCap * sizeof *dst.faceStart);
+    dst.faceIndex = malloc(dst.faceIndexCap * sizeof *dst.faceIndex);
+  }
+  bd_Job j = {src, n, threads, sl_createDCtx(&dp), &dst};
+  const int r = nv > 100000 ? (runs < 3 ? runs : 3) : runs;
+  double ms = -1, reuse = -1; /* timed alternately: the ratio holds on a machine whose speed drifts */
+  if (!j.ctx || !dst.pos || !dst.faceStart || !dst.faceIndex ||
+      bn_pairedBestMs(bd_decode, &j, bd_decodeReuse, &j, r, budget, &ms, &reuse) != 0)
+    ms = bn_bestMs(bd_decode, &j, r, budget);
+  sl_freeDCtx(j.ctx);
+  free(dst.pos);
+  free(dst.faceStart);
+  free(dst.faceIndex);
+  printf("| %-10s | %-4s | %2d | %9u | %-11s | %9zu | %9.2f | %7.2f | %9.2f |\n", mesh, topo, levels, nv, scheme, n, ms,
+         ms > 0 ? nv / (ms * 1e3) : 0.0, reuse);
   fflush(stdout);
 }
 
@@ -144,7 +173,7 @@ static int bd_file(const char *path, int runs, double budget, int threads) {
   }
   static const char *const topoName[] = {"?", "quad", "tri", "dual"};
   const char *name = strrchr(path, '/') ? strrchr(path, '/') + 1 : path;
-  bd_Job j = {buf, (size_t)size, threads};
+  bd_Job j = {buf, (size_t)size, threads, NULL, NULL};
   if (bd_decode(&j)) {
     fprintf(stderr, "b_decode: %s: decoding failed\n", path);
     free(buf);
@@ -172,8 +201,8 @@ int main(int argc, char **argv) {
   const char *large = getenv("LARGE");
   printf("### Decoder throughput (sl_decompress, best of up to %d runs within %.1f s, 3 above 100k vertices; "
          "threads %s)\n\n"
-         "| mesh | topo | L | vertices | scheme | bytes | decode ms | M vert/s |\n"
-         "|---|---|---|---|---|---|---|---|\n", runs, budget, threads == 0 ? "default" : threads == 1 ? "1" : "2");
+         "| mesh | topo | L | vertices | scheme | bytes | decode ms | M vert/s | reused context ms |\n"
+         "|---|---|---|---|---|---|---|---|---|\n", runs, budget, threads == 0 ? "default" : threads == 1 ? "1" : "2");
   int bad = 0;
   if (i < argc) {
     for (; i < argc; i++) bad |= bd_file(argv[i], runs, budget, threads);

@@ -407,15 +407,17 @@ int sl_shearBegin(sl_Shear *sh, lift_ShearState *st, const lift_Plan *plan, cons
                   const int32_t *xyz) {
   const lift_Level *lv = &h->lev[j - 1];
   const uint32_t n = lv->nFine - lv->nv;
-  double *pos = malloc(3 * (size_t)lv->nv * sizeof *pos + 1);
-  sh->lead = malloc((size_t)n + 1);
-  sh->ratio = malloc(2 * (size_t)n * sizeof *sh->ratio + 1);
+  double *pos = lift_poolAlloc(sh->pool, 3 * (size_t)lv->nv, sizeof *pos);
+  sh->n = n;
+  sh->lead = lift_poolAlloc(sh->pool, n, 1);
+  sh->ratio = lift_poolAlloc(sh->pool, 2 * (size_t)n, sizeof *sh->ratio);
+  st->pool = sh->pool;
   int rc = pos && sh->lead && sh->ratio ? LIFT_OK : LIFT_ERR_MEMORY;
   if (rc == LIFT_OK) {
     lift_preview(plan, j - 1, xyz, pos);
     rc = lift_shearBegin(st, lv, mesh_hierFaces(h, j - 1), pos);
   }
-  free(pos);
+  lift_poolRelease(sh->pool, pos, 3 * (size_t)lv->nv, sizeof *pos);
   if (rc != LIFT_OK) {
     sl_freeShear(sh);
     return SL_ERR_MEMORY;
@@ -424,7 +426,7 @@ int sl_shearBegin(sl_Shear *sh, lift_ShearState *st, const lift_Plan *plan, cons
 }
 
 int sl_buildShear(sl_Shear *sh, const lift_Plan *plan, const mesh_Hier *h, int j, const int32_t *xyz) {
-  lift_ShearState st;
+  lift_ShearState st = {NULL, NULL, 0, 0, NULL};
   if (sl_shearBegin(sh, &st, plan, h, j, xyz) != SL_OK) return SL_ERR_MEMORY;
   const lift_Level *lv = &h->lev[j - 1];
   lift_shearRange(&st, lv, 0, lv->nFine - lv->nv, sh->lead, sh->ratio);
@@ -433,8 +435,8 @@ int sl_buildShear(sl_Shear *sh, const lift_Plan *plan, const mesh_Hier *h, int j
 }
 
 void sl_freeShear(sl_Shear *sh) {
-  free(sh->lead);
-  free(sh->ratio);
+  lift_poolRelease(sh->pool, sh->lead, sh->n, 1);
+  lift_poolRelease(sh->pool, sh->ratio, 2 * (size_t)sh->n, sizeof *sh->ratio);
   sh->lead = NULL;
   sh->ratio = NULL;
 }
@@ -446,8 +448,9 @@ int sl_fracEdges(sl_Frac *fr, const lift_Plan *plan, const mesh_Hier *h, int j, 
   fr->frac = NULL;
   fr->pred = NULL;
   if (lift_predictRange(plan, j - 1, xyz, lv->nv, lv->nv, NULL, NULL) != LIFT_OK) return SL_OK; /* not predict-only */
-  fr->frac = malloc(3 * nd * sizeof *fr->frac + 1);
-  fr->pred = malloc(3 * nd * sizeof *fr->pred + 1); /* edge points, then scratch for the face points */
+  fr->nd = nd;
+  fr->frac = lift_poolAlloc(fr->pool, 3 * nd, sizeof *fr->frac);
+  fr->pred = lift_poolAlloc(fr->pool, 3 * nd, sizeof *fr->pred); /* edge points, then scratch for the face points */
   if (!fr->frac || !fr->pred) {
     sl_freeFrac(fr);
     return SL_ERR_MEMORY;
@@ -470,8 +473,8 @@ void sl_fracFaces(sl_Frac *fr, const lift_Plan *plan, const mesh_Hier *h, int j,
 }
 
 void sl_freeFrac(sl_Frac *fr) {
-  free(fr->frac);
-  free(fr->pred);
+  lift_poolRelease(fr->pool, fr->frac, 3 * fr->nd, sizeof *fr->frac);
+  lift_poolRelease(fr->pool, fr->pred, 3 * fr->nd, sizeof *fr->pred);
   fr->frac = NULL;
   fr->pred = NULL;
 }

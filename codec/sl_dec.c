@@ -29,6 +29,7 @@ struct sl_DCtx_s {
   mesh_Hier h;
   lift_Plan *plan;
   int32_t *coef, *xyz;   /* decoded coefficients (contexts read these) and the synthesis state   */
+  size_t n3;             /* their length: 3 * the finest level's vertex count (also the preview's) */
   double *preview;       /* allocated on first use; one-shot decoding needs none                */
   int noPreview;
   sl_CoefModels *cm;     /* zeroed (fresh) a level class of a set at a time, on first use: zero_models */
@@ -40,6 +41,7 @@ struct sl_DCtx_s {
   struct dec_Finisher *fin; /* the thread finishing the plan's deferred steps, or NULL              */
   struct dec_Helper *help;  /* the thread computing shear frames and final values beside, or NULL   */
   int noHelper;             /* it could not start: do not try again                                */
+  lift_Pool pool;           /* the large arrays of the previous stream, for the next (sl_resetDCtx)   */
 };
 
 /* ---- the plan's deferred steps ---------------------------------------------------------------------
@@ -430,20 +432,48 @@ sl_DCtx *sl_createDCtx(const sl_dParams *dp) {
   return d;
 }
 
-void sl_freeDCtx(sl_DCtx *d) {
-  if (!d) return;
-  stop_helper(d);
-  stop_finisher(d); /* before the plan and hierarchy it reads go */
-  free(d->buf);
-  mesh_freeHier(&d->h);
+/* Everything of the stream in progress goes: its large arrays to the pool, the rest freed. */
+static void drop_stream(sl_DCtx *d) {
+  stop_finisher(d); /* before the plan and hierarchy it reads go; the helper, idle between levels, stays */
   lift_planFree(d->plan);
-  free(d->coef);
-  free(d->xyz);
-  free(d->preview);
-  free(d->cm);
+  d->plan = NULL;
+  mesh_freeHier(&d->h);
+  lift_poolRelease(&d->pool, d->coef, d->n3, sizeof *d->coef);
+  lift_poolRelease(&d->pool, d->xyz, d->n3, sizeof *d->xyz);
+  lift_poolRelease(&d->pool, d->preview, d->n3, sizeof *d->preview);
+  lift_poolRelease(&d->pool, d->cm, 1, sizeof *d->cm);
+  d->coef = d->xyz = NULL;
+  d->preview = NULL;
+  d->cm = NULL;
   free(d->vertSlot);
   free(d->faceSlot);
   free(d->faceRot);
+  d->vertSlot = d->faceSlot = NULL;
+  d->faceRot = NULL;
+}
+
+void sl_resetDCtx(sl_DCtx *d) {
+  if (!d) return;
+  drop_stream(d);
+  lift_poolTrim(&d->pool); /* keep what this stream gave back, free what it did not take */
+  d->in = NULL;
+  d->len = d->pos = d->n3 = 0;
+  d->maxFrame = SL_HEADER_MAX;
+  d->state = ST_HEADER;
+  d->err = 0;
+  memset(&d->fi, 0, sizeof d->fi);
+  d->noPreview = 0;
+  memset(d->cmZeroed, 0, sizeof d->cmZeroed);
+  d->ready = -1;
+  d->decoded = 0;
+}
+
+void sl_freeDCtx(sl_DCtx *d) {
+  if (!d) return;
+  stop_helper(d);
+  drop_stream(d);
+  lift_poolFree(&d->pool);
+  free(d->buf);
   free(d);
 }
 
@@ -518,7 +548,7 @@ static int build_hierarchy(sl_DCtx *d, uint32_t nv, uint32_t nf, const uint32_t 
   int L = (int)fi->levels;
   /* the header's counts go in as expectations: a base that disagrees fails before its levels are allocated */
   int hr = mesh_buildHierExpect(&d->h, (lift_Topology)fi->topology, L, nv, nf, fs, fx, d->dp.maxVertices,
-                                fi->vertexCount, fi->faceCount, &err);
+                                fi->vertexCount, fi->faceCount, &d->pool, &err);
   if (hr < 0) return hr == MESH_ERR_MEMORY ? SL_ERR_MEMORY : hr == MESH_ERR_LIMIT ? SL_ERR_LIMIT : SL_ERR_CORRUPT;
   for (int k = 0; k <= L; k++) {
     const lift_Csr *f = mesh_hierFaces(&d->h, k);
@@ -528,7 +558,7 @@ static int build_hierarchy(sl_DCtx *d, uint32_t nv, uint32_t nf, const uint32_t 
   }
   lift_Scheme sc[SL_MAX_LEVELS];
   for (int k = 0; k < L; k++) sc[k] = (lift_Scheme)fi->scheme[k];
-  int pr = L ? lift_planCreateDeferred(&d->plan, d->h.lev, L, sc) : LIFT_OK;
+  int pr = L ? lift_planCreateDeferred(&d->plan, d->h.lev, L, sc, &d->pool) : LIFT_OK;
   if (pr != LIFT_OK) return pr == LIFT_ERR_MEMORY ? SL_ERR_MEMORY : SL_ERR_CORRUPT;
   if (L) start_finisher(d);
   return SL_OK;
@@ -635,10 +665,10 @@ static int decode_base(sl_DCtx *d, int mode, const uint8_t *p, size_t n) {
   }
   for (size_t i = 0; i < 3 * (size_t)nv; i++)
     if (coef[i] > SL_MAX_COEF || coef[i] < -SL_MAX_COEF) { rc = SL_ERR_CORRUPT; goto done; }
-  size_t n3 = 3 * (size_t)fi->vertexCount[L];
-  d->coef = malloc(n3 * sizeof *d->coef);
-  d->xyz = malloc(n3 * sizeof *d->xyz);
-  d->cm = malloc(sizeof *d->cm); /* zeroed where a level uses it (zero_models): unused sets stay untouched */
+  d->n3 = 3 * (size_t)fi->vertexCount[L];
+  d->coef = lift_poolAlloc(&d->pool, d->n3, sizeof *d->coef);
+  d->xyz = lift_poolAlloc(&d->pool, d->n3, sizeof *d->xyz);
+  d->cm = lift_poolAlloc(&d->pool, 1, sizeof *d->cm); /* zeroed where a level uses it (zero_models) */
   if (!d->coef || !d->xyz || !d->cm) { rc = SL_ERR_MEMORY; goto done; }
   memcpy(d->coef, coef, 3 * (size_t)nv * sizeof *coef);
   memcpy(d->xyz, coef, 3 * (size_t)nv * sizeof *coef);
@@ -772,8 +802,8 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
   zero_models(d, levelClass, frac || dp);
   if (lv->topo == LIFT_TOPO_DUAL) {
     uint32_t first = nv, n = lv->nFine - first, nf = lv->nf;
-    uint32_t *slotFace = malloc((size_t)n * sizeof *slotFace + 1), *slotVert = malloc((size_t)n * sizeof *slotVert + 1);
-    dec_Acc *acc = lift_allocZero((size_t)nf + nv, sizeof *acc); /* F-faces, then V-faces */
+    uint32_t *slotFace = lift_poolAlloc(&d->pool, n, sizeof *slotFace), *slotVert = lift_poolAlloc(&d->pool, n, sizeof *slotVert);
+    dec_Acc *acc = lift_poolAllocZero(&d->pool, (size_t)nf + nv, sizeof *acc); /* F-faces, then V-faces */
     if (!slotFace || !slotVert || !acc) rc = SL_ERR_MEMORY;
     for (uint32_t f = 0; rc == SL_OK && f < nf; f++)
       for (uint32_t k = lv->faceCorners.start[f]; k < lv->faceCorners.start[f + 1]; k++)
@@ -795,13 +825,13 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
       acc_add(F, coef + 3 * (size_t)(first + i));
       acc_add(V, coef + 3 * (size_t)(first + i));
     }
-    free(slotFace);
-    free(slotVert);
-    free(acc);
+    lift_poolRelease(&d->pool, slotFace, n, sizeof *slotFace);
+    lift_poolRelease(&d->pool, slotVert, n, sizeof *slotVert);
+    lift_poolRelease(&d->pool, acc, (size_t)nf + nv, sizeof *acc);
     return rc;
   }
   /* edge points (quad and triangle) */
-  dec_Acc *acc = lift_allocZero(nv, sizeof *acc);
+  dec_Acc *acc = lift_poolAllocZero(&d->pool, nv, sizeof *acc);
   if (!acc) return SL_ERR_MEMORY;
   const uint32_t *ev = lv->edgeVerts, *wings = lv->topo == LIFT_TOPO_TRI ? lv->edgeWings : NULL;
   for (uint32_t ed = 0; rc == SL_OK && ed < ne && !e->over; ed++) {
@@ -825,7 +855,7 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
     acc_add(A, coef + 3 * ((size_t)nv + ed));
     acc_add(B, coef + 3 * ((size_t)nv + ed));
   }
-  free(acc);
+  lift_poolRelease(&d->pool, acc, nv, sizeof *acc);
   if (lv->topo != LIFT_TOPO_QUAD || rc != SL_OK || e->over) return rc;
   /* quad face points: the face's edge points and the face points across its edges decoded so far */
   for (uint32_t f = 0; rc == SL_OK && f < lv->nf && !e->over; f++) {
@@ -885,11 +915,11 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
     if (n < 1 || (p[0] & 15) > SL_PRED_MAX || (p[0] >> 4) > SL_PRED_MAX) return SL_ERR_CORRUPT;
     ent_Dec e;
     ent_decInit(&e, p + 1, n - 1);
-    sl_Shear shear = {NULL, NULL, SL_FORM_RESIDUAL};
-    sl_Frac fr = {NULL, NULL};
+    sl_Shear shear = {NULL, NULL, SL_FORM_RESIDUAL, &d->pool, 0};
+    sl_Frac fr = {NULL, NULL, &d->pool, 0};
     dec_Pred *dp = NULL;
     dec_Frames fw = {NULL, 0};
-    lift_ShearState st = {NULL, NULL};
+    lift_ShearState st = {NULL, NULL, 0, 0, &d->pool};
     int rc = SL_OK;
     const uint32_t nd = end - first;
     if (ent_decBypass(&e, 1)) {
@@ -905,7 +935,7 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
         }
       }
     } else if (predicts_edges(d, j)) {
-      dp = malloc(sizeof *dp);
+      dp = lift_poolAlloc(&d->pool, 1, sizeof *dp);
       if (!dp) rc = SL_ERR_MEMORY;
       else *dp = (dec_Pred){.plan = d->plan, .k = j - 1, .xyz = d->xyz};
     } else {
@@ -923,7 +953,7 @@ static int decode_level(sl_DCtx *d, int j, int mode, const uint8_t *p, size_t n)
       predicted = 1;
     }
     sl_freeShear(&shear);
-    free(dp);
+    lift_poolRelease(&d->pool, dp, 1, sizeof *dp);
     if (rc == SL_OK && e.over) rc = SL_ERR_CORRUPT;
     if (rc == SL_OK) rc = dec_finish(&e, n - 1);
     if (rc == SL_OK && predicted) return SL_OK; /* xyz holds the final values */
@@ -1042,7 +1072,7 @@ int sl_nextLevel(sl_DCtx *d, sl_Level *out) {
       out->faceStart = f->start;
       out->faceIndex = f->idx;
       if (!d->noPreview) {
-        if (!d->preview && !(d->preview = malloc(3 * (size_t)d->fi.vertexCount[L] * sizeof *d->preview)))
+        if (!d->preview && !(d->preview = lift_poolAlloc(&d->pool, d->n3, sizeof *d->preview)))
           return fail(d, SL_ERR_MEMORY);
         if (L) lift_preview(d->plan, k, d->xyz, d->preview);
         else for (size_t i = 0; i < 3 * (size_t)out->vertexCount; i++) d->preview[i] = d->xyz[i];
@@ -1064,11 +1094,88 @@ int sl_endOfInput(sl_DCtx *d) {
   return d->pos == d->len ? SL_OK : SL_ERR_TRAILING;
 }
 
-int sl_decompress(sl_Mesh *out, const void *src, size_t n, const sl_dParams *dp) {
-  if (!out || (!src && n)) return SL_ERR_PARAM;
+/* The finest level into out: library arrays (dst NULL; the synthesis result and the finest faces themselves
+ * where the order is the hierarchy's) or the caller's. */
+static int write_output(sl_DCtx *d, sl_Mesh *out, const sl_Buffers *dst) {
+  const int L = d->h.levels;
+  const uint32_t nv = d->h.nVerts[L], nf = d->h.nFaces[L];
+  const lift_Csr *f = mesh_hierFaces(&d->h, L);
+  const size_t nc = f->start[nf];
+  if (dst) {
+    out->pos = dst->pos;
+    out->faceStart = dst->faceStart;
+    out->faceIndex = dst->faceIndex;
+  } else if (!d->fi.keepOrder) {
+    out->pos = d->xyz;
+    d->xyz = NULL;
+    if (mesh_hierTakeFaces(&d->h, &out->faceStart, &out->faceIndex) != 0) {
+      out->faceStart = malloc(((size_t)nf + 1) * sizeof *out->faceStart);
+      out->faceIndex = malloc(nc * sizeof *out->faceIndex);
+      if (out->faceStart && out->faceIndex) {
+        memcpy(out->faceStart, f->start, ((size_t)nf + 1) * sizeof *out->faceStart);
+        memcpy(out->faceIndex, f->idx, nc * sizeof *out->faceIndex);
+      }
+    }
+  } else {
+    out->pos = malloc(3 * (size_t)nv * sizeof *out->pos);
+    out->faceStart = malloc(((size_t)nf + 1) * sizeof *out->faceStart);
+    out->faceIndex = malloc(nc * sizeof *out->faceIndex);
+  }
+  uint32_t *slotToVert = d->fi.keepOrder ? malloc((size_t)nv * sizeof *slotToVert) : NULL;
+  if (!out->pos || !out->faceStart || !out->faceIndex || (d->fi.keepOrder && !slotToVert)) {
+    if (!dst) sl_freeMesh(out);
+    memset(out, 0, sizeof *out);
+    free(slotToVert);
+    return SL_ERR_MEMORY;
+  }
+  out->vertexCount = nv;
+  out->faceCount = nf;
+  out->hasQuant = d->fi.hasQuant;
+  memcpy(out->origin, d->fi.origin, sizeof out->origin);
+  out->step = d->fi.step;
+  if (!d->fi.keepOrder) {
+    if (dst) {
+      memcpy(out->pos, d->xyz, 3 * (size_t)nv * sizeof *out->pos);
+      memcpy(out->faceStart, f->start, ((size_t)nf + 1) * sizeof *out->faceStart);
+      memcpy(out->faceIndex, f->idx, nc * sizeof *out->faceIndex);
+    }
+    return SL_OK;
+  }
+  /* back to the input's vertex and face order (FORMAT.md#order-block) */
+  for (uint32_t i = 0; i < nv; i++) {
+    slotToVert[d->vertSlot[i]] = i;
+    memcpy(out->pos + 3 * (size_t)i, d->xyz + 3 * (size_t)d->vertSlot[i], 3 * sizeof *out->pos);
+  }
+  uint32_t c = 0;
+  for (uint32_t j = 0; j < nf; j++) {
+    uint32_t g = d->faceSlot[j], a = f->start[g], deg = f->start[g + 1] - a;
+    out->faceStart[j] = c;
+    for (uint32_t t = 0; t < deg; t++) out->faceIndex[c++] = slotToVert[f->idx[a + (d->faceRot[j] + t) % deg]];
+  }
+  out->faceStart[nf] = c;
+  free(slotToVert);
+  return SL_OK;
+}
+
+sl_Buffers sl_buffersFor(const sl_frameInfo *fi) {
+  const uint32_t L = fi->levels;
+  return (sl_Buffers){NULL, 3 * (size_t)fi->vertexCount[L], NULL, (size_t)fi->faceCount[L] + 1, NULL,
+                      fi->cornerCount[L]};
+}
+
+int sl_decompressDCtx(sl_DCtx *d, sl_Mesh *out, const sl_Buffers *dst, const void *src, size_t n) {
+  if (!d || !out || (!src && n)) return SL_ERR_PARAM;
   memset(out, 0, sizeof *out);
-  sl_DCtx *d = sl_createDCtx(dp);
-  if (!d) return SL_ERR_MEMORY;
+  sl_resetDCtx(d);
+  sl_frameInfo fi;
+  if (dst && parse_header(&fi, src, n, d->dp.maxVertices) == SL_OK) {
+    /* the header says what the arrays must hold: refuse short ones before decoding anything (a header that does
+     * not parse fails below, with the error sl_decompress gives) */
+    const sl_Buffers need = sl_buffersFor(&fi);
+    if (!dst->pos || !dst->faceStart || !dst->faceIndex) return fail(d, SL_ERR_PARAM);
+    if (dst->posCap < need.posCap || dst->faceStartCap < need.faceStartCap || dst->faceIndexCap < need.faceIndexCap)
+      return fail(d, SL_ERR_DST_SMALL);
+  }
   /* the whole frame is here: parse it in place (the same checks as sl_feed, without the copy) and skip the
    * previews nobody looks at */
   d->in = src;
@@ -1079,56 +1186,18 @@ int sl_decompress(sl_Mesh *out, const void *src, size_t n, const sl_dParams *dp)
   while (rc >= 0 && (rc = sl_nextLevel(d, &lvl)) == SL_OK) {}
   if (rc == SL_AGAIN) rc = SL_ERR_TRUNCATED;
   if (rc == SL_DONE) rc = sl_endOfInput(d);
-  if (rc == SL_OK) {
-    int L = d->h.levels;
-    uint32_t nv = d->h.nVerts[L], nf = d->h.nFaces[L];
-    const lift_Csr *f = mesh_hierFaces(&d->h, L);
-    int own = 0; /* hierarchy order: the synthesis result and the finest faces are the output, no copies */
-    if (!d->fi.keepOrder) {
-      out->pos = d->xyz;
-      d->xyz = NULL;
-      own = mesh_hierTakeFaces(&d->h, &out->faceStart, &out->faceIndex) == 0;
-    } else {
-      out->pos = malloc(3 * (size_t)nv * sizeof *out->pos);
-    }
-    if (!own) {
-      out->faceStart = malloc(((size_t)nf + 1) * sizeof *out->faceStart);
-      out->faceIndex = malloc((size_t)f->start[nf] * sizeof *out->faceIndex);
-    }
-    if (!out->pos || !out->faceStart || !out->faceIndex) {
-      sl_freeMesh(out);
-      rc = SL_ERR_MEMORY;
-    } else {
-      out->vertexCount = nv;
-      out->faceCount = nf;
-      out->hasQuant = d->fi.hasQuant;
-      memcpy(out->origin, d->fi.origin, sizeof out->origin);
-      out->step = d->fi.step;
-      if (!d->fi.keepOrder) {
-        if (!own) memcpy(out->faceStart, f->start, ((size_t)nf + 1) * sizeof *out->faceStart);
-        if (!own) memcpy(out->faceIndex, f->idx, (size_t)f->start[nf] * sizeof *out->faceIndex);
-      } else { /* back to the input's vertex and face order (FORMAT.md#order-block) */
-        uint32_t *slotToVert = malloc((size_t)nv * sizeof *slotToVert);
-        if (!slotToVert) {
-          sl_freeMesh(out);
-          rc = SL_ERR_MEMORY;
-        } else {
-          for (uint32_t i = 0; i < nv; i++) {
-            slotToVert[d->vertSlot[i]] = i;
-            memcpy(out->pos + 3 * (size_t)i, d->xyz + 3 * (size_t)d->vertSlot[i], 3 * sizeof *out->pos);
-          }
-          uint32_t c = 0;
-          for (uint32_t j = 0; j < nf; j++) {
-            uint32_t g = d->faceSlot[j], a = f->start[g], deg = f->start[g + 1] - a;
-            out->faceStart[j] = c;
-            for (uint32_t t = 0; t < deg; t++) out->faceIndex[c++] = slotToVert[f->idx[a + (d->faceRot[j] + t) % deg]];
-          }
-          out->faceStart[nf] = c;
-          free(slotToVert);
-        }
-      }
-    }
-  }
+  if (rc == SL_OK) rc = write_output(d, out, dst);
+  d->in = NULL; /* the caller's buffer is not the context's */
+  d->len = 0;
+  return rc;
+}
+
+int sl_decompress(sl_Mesh *out, const void *src, size_t n, const sl_dParams *dp) {
+  if (!out || (!src && n)) return SL_ERR_PARAM;
+  memset(out, 0, sizeof *out);
+  sl_DCtx *d = sl_createDCtx(dp);
+  if (!d) return SL_ERR_MEMORY;
+  const int rc = sl_decompressDCtx(d, out, NULL, src, n);
   sl_freeDCtx(d);
   return rc;
 }

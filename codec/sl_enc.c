@@ -368,7 +368,7 @@ static int choose_schemes(enc_State *st, const sl_cParams *p, const int32_t *pos
         /* without and with full-weight neighbour prediction: approximating schemes need the latter */
         /* rounding offsets as the decoder gets them: trial's coarse slots hold level k's values; work's edge
          * points already are the final ones, which sl_fracFaces stores there again */
-        sl_Frac fr;
+        sl_Frac fr = {NULL, NULL, NULL, 0};
         if (sl_fracEdges(&fr, pl, h, k + 1, trial) != SL_OK) { lift_planFree(pl); sl_freeLevelCtx(&c); rc = SL_ERR_MEMORY; goto done; }
         sl_fracFaces(&fr, pl, h, k + 1, work, trial);
         for (int pred = 0; pred <= 0x88; pred += 0x88) {
@@ -605,7 +605,7 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
     size_t lcap = tcap;
     if (lcap > o->cap - o->pos) lcap = o->cap - o->pos;
     /* rounding offsets of predict-only levels, from level j-1's values as the decoder has them */
-    sl_Frac fr;
+    sl_Frac fr = {NULL, NULL, NULL, 0};
     if (sl_fracEdges(&fr, plan, h, j, synth) != SL_OK) { sl_freeLevelCtx(&c); rc = SL_ERR_MEMORY; goto done; }
     sl_fracFaces(&fr, plan, h, j, synth, st->coef);
     const int32_t *frac = fr.frac;
@@ -614,7 +614,7 @@ static int write_frame(enc_State *st, const sl_Mesh *m, const sl_cParams *p, enc
     int pred = choose_pred(&c, lc, st->coef, cm, saved, NULL, frac, buf, tcap, st->quickPred, &plain);
     /* shear frames where they code smaller than plain: of the residuals with the weights above, or of the
      * details with weights of their own (they predict the lead axis only) */
-    sl_Shear shear = {NULL, NULL, SL_FORM_RESIDUAL}, *sh = NULL;
+    sl_Shear shear = {NULL, NULL, SL_FORM_RESIDUAL, NULL, 0}, *sh = NULL;
     if (p->shear != SL_SHEAR_OFF) {
       if (sl_buildShear(&shear, plan, h, j, synth) != SL_OK) {
         sl_freeFrac(&fr);

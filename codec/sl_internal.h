@@ -110,6 +110,8 @@ static inline int sl_fracModel(int ctx, int sctx, int32_t frac, int *signCtx) {
 typedef struct {
   int32_t *frac;
   int64_t *pred; /* the edge points' predictions, then the face points' */
+  lift_Pool *pool; /* where they come from (the caller sets it: a decoding context's, or NULL) */
+  size_t nd;       /* their length: 3 nd entries each */
 } sl_Frac;
 int sl_fracEdges(sl_Frac *fr, const lift_Plan *plan, const mesh_Hier *h, int j, const int32_t *xyz); /* SL_ERR_MEMORY */
 void sl_fracFaces(sl_Frac *fr, const lift_Plan *plan, const mesh_Hier *h, int j, int32_t *xyz, const int32_t *coef);
@@ -201,6 +203,8 @@ typedef struct {
   uint8_t *lead;  /* per detail slot of the level: k                                        */
   int16_t *ratio; /* per detail slot: r_c of the two other axes, in increasing axis order     */
   int form;       /* SL_FORM_RESIDUAL or SL_FORM_DETAIL (sublift.h)                          */
+  lift_Pool *pool; /* where lead and ratio come from (the caller sets it), or NULL              */
+  uint32_t n;     /* detail slots: their length                                             */
 } sl_Shear;
 /* Shear frames of level j's details from the synthesized values of level j-1 (xyz, slots < V_(j-1)) under
  * plan. SL_OK or SL_ERR_MEMORY. */

@@ -160,6 +160,30 @@ int sl_getFrameInfo(sl_frameInfo *fi, const void *src, size_t n);
  * src[0..n) exactly: trailing bytes are SL_ERR_TRAILING. dp may be NULL (defaults). */
 int sl_decompress(sl_Mesh *out, const void *src, size_t n, const sl_dParams *dp);
 
+/* A decoding context: the state of one stream at a time (the progressive decoder below), reusable. */
+typedef struct sl_DCtx_s sl_DCtx;
+
+/* Caller-owned arrays for the decoded mesh, capacities in elements. A stream's finest level L needs
+ * posCap >= 3 * vertexCount[L], faceStartCap >= faceCount[L] + 1, faceIndexCap >= cornerCount[L]
+ * (sl_getFrameInfo's counts, L = levels; sl_buffersFor gives them). */
+typedef struct {
+  int32_t *pos;
+  size_t posCap;
+  uint32_t *faceStart;
+  size_t faceStartCap;
+  uint32_t *faceIndex;
+  size_t faceIndexCap;
+} sl_Buffers;
+/* The capacities fi's stream needs (the pointers NULL): allocate each array with its *Cap elements. */
+sl_Buffers sl_buffersFor(const sl_frameInfo *fi);
+/* One shot with a context kept from stream to stream (sl_createDCtx; its dParams apply): the context keeps its
+ * large arrays for the next stream, so decoding many streams in a row does not have the kernel map and zero
+ * their pages again each time (bench/README.md, "Decoding context reuse"). dst NULL: the library allocates out's
+ * arrays, as sl_decompress (release with sl_freeMesh); else out's arrays are dst's (never sl_freeMesh them),
+ * SL_ERR_DST_SMALL if one is too short for the header's counts, checked before anything is decoded; on any
+ * error out is zeroed and dst's contents are unspecified. The context is reset first (sl_resetDCtx). */
+int sl_decompressDCtx(sl_DCtx *d, sl_Mesh *out, const sl_Buffers *dst, const void *src, size_t n);
+
 /* ---- progressive decoding ------------------------------------------------------------------------
  * Feed bytes as they arrive; each time a level's block is complete, sl_nextLevel returns that level's
  * mesh. Typical loop:
@@ -172,7 +196,6 @@ int sl_decompress(sl_Mesh *out, const void *src, size_t n, const sl_dParams *dp)
  *   }
  *   sl_freeDCtx(d);
  */
-typedef struct sl_DCtx_s sl_DCtx;
 typedef struct {
   int level, levels;        /* this level, and the stream's finest level                        */
   uint32_t vertexCount, faceCount;
@@ -183,6 +206,9 @@ typedef struct {
 
 sl_DCtx *sl_createDCtx(const sl_dParams *dp);   /* NULL on allocation failure; dp may be NULL   */
 void sl_freeDCtx(sl_DCtx *d);                   /* accepts NULL                                  */
+/* Back to the state of a new context (same dParams), for the next stream, keeping the large arrays of the
+ * previous one for reuse; the pointers of its sl_Level results become invalid. Accepts NULL. */
+void sl_resetDCtx(sl_DCtx *d);
 int sl_feed(sl_DCtx *d, const void *data, size_t size);  /* copies; <0 on error (sticky)          */
 /* SL_OK: *out holds the next level (levels 0..L in order, the finest in hierarchy vertex order);
  * SL_AGAIN: feed more; SL_DONE: the frame is complete (after the vertex-order block, if any). */

@@ -32,6 +32,8 @@ extern "C" {
 typedef enum { LIFT_TOPO_QUAD = 1, LIFT_TOPO_TRI = 2, LIFT_TOPO_DUAL = 3 } lift_Topology;
 
 /* Compressed sparse rows: row r is idx[start[r] .. start[r+1]-1]. */
+struct lift_Pool; /* lift_mem.c: large freed blocks kept for reuse ("Memory" below) */
+
 typedef struct {
   uint32_t rows;
   const uint32_t *start; /* rows + 1 entries, start[0] == 0 */
@@ -116,8 +118,10 @@ void lift_planFree(lift_Plan *plan); /* accepts NULL */
  * result again at once. Threads may call it at the same time, for the same step or others: callers of one
  * step share its work, one of them completes it, and the others return LIFT_BUSY when their share is done
  * (then wait until lift_planStatus is no longer LIFT_BUSY), or LIFT_ERR_MEMORY if they could take no share.
- * No thread may transform with a step while it is being finished. */
-int  lift_planCreateDeferred(lift_Plan **plan, const lift_Level *lev, int levels, const lift_Scheme *schemes);
+ * No thread may transform with a step while it is being finished. pool (or NULL): where the plan's scale arrays
+ * come from and go back to (from the creating thread only: it must outlive the plan). */
+int  lift_planCreateDeferred(lift_Plan **plan, const lift_Level *lev, int levels, const lift_Scheme *schemes,
+                             struct lift_Pool *pool);
 int  lift_planFinish(lift_Plan *plan, int k);
 /* LIFT_OK, LIFT_BUSY (not complete), finish's error, or LIFT_ERR_PARAM (no plan, k out of range) */
 int  lift_planStatus(const lift_Plan *plan, int k);
@@ -179,6 +183,8 @@ int lift_shearFrames(const lift_Level *lv, const lift_Csr *faces, const double *
 typedef struct {
   double *vn;      /* 3 nv: per coarse vertex, the sum of its faces' Newell vectors */
   uint32_t *owner; /* dual: per detail corner, its coarse vertex; NULL otherwise     */
+  uint32_t nv, n;  /* their lengths' counts                                         */
+  struct lift_Pool *pool; /* where they come from (set before lift_shearBegin), or NULL */
 } lift_ShearState;
 int  lift_shearBegin(lift_ShearState *st, const lift_Level *lv, const lift_Csr *faces, const double *pos);
 void lift_shearRange(const lift_ShearState *st, const lift_Level *lv, uint32_t from, uint32_t to, uint8_t *lead,
@@ -199,6 +205,29 @@ int lift_checkRange(const int32_t *xyz, size_t slots); /* LIFT_OK or LIFT_ERR_RA
  * its first write then faults a second time (and, while another thread of the process runs, interrupts that
  * CPU to flush its TLB). NULL on overflow or failure. */
 void *lift_allocZero(size_t n, size_t size);
+
+/* A cache of large freed blocks, for a context that decodes stream after stream (sl_DCtx): a block kept here
+ * keeps its pages mapped, so the next stream's arrays of about the same sizes are not faulted in again (a
+ * quarter of a small stream's decoding time otherwise; malloc returns large blocks to the kernel on free).
+ * One owner, no locking. Blocks below LIFT_POOL_MIN bytes are plain malloc / free. Every block, pooled or not,
+ * comes from malloc: one taken from the pool may be handed to a caller who frees it with free(). */
+enum { LIFT_POOL_MIN = 4096 };
+typedef struct lift_Pool {
+  struct lift_PoolBlock { void *p; size_t bytes; unsigned gen, out; } *blk; /* out: taken, not given back */
+  size_t count, cap;
+  unsigned gen; /* lift_poolTrim's generation */
+} lift_Pool;
+/* n elements of `size` bytes (uninitialised) from the smallest cached block that holds them and is at most
+ * twice their size, else malloc. pool may be NULL (malloc). NULL on overflow or failure. */
+void *lift_poolAlloc(lift_Pool *pool, size_t n, size_t size);
+void *lift_poolAllocZero(lift_Pool *pool, size_t n, size_t size); /* the same, zeroed (written, see above) */
+/* Gives back a block of lift_poolAlloc(pool, n, size) (the same n and size; p may be NULL): cached if it is
+ * large, else freed. */
+void lift_poolRelease(lift_Pool *pool, void *p, size_t n, size_t size);
+/* After a stream: frees the cached blocks that were not given back since the previous trim (what the stream did
+ * not use), so the pool holds at most the blocks one stream allocated; forgets those still taken (handed over). */
+void lift_poolTrim(lift_Pool *pool);
+void lift_poolFree(lift_Pool *pool); /* frees every cached block; accepts NULL */
 
 #ifdef __cplusplus
 }

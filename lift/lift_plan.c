@@ -42,6 +42,7 @@ struct lift_Plan {
   double **scale;               /* scale[k]: nVerts(k) scales of level k's slots, k < levels */
   atomic_int *status;           /* per step: LIFT_OK, PENDING (not finished yet) or finish's error */
   atomic_int cancel;            /* lift_planCancel: finishing callers stop taking work             */
+  lift_Pool *pool;              /* the scale arrays' (lift_planCreateDeferred), or NULL            */
 };
 enum { PENDING = 1 };
 
@@ -54,7 +55,7 @@ void lift_planFree(lift_Plan *p) {
   if (!p) return;
   for (int k = 0; k < p->levels; k++) {
     if (p->state && p->state[k] && p->ops[k]) p->ops[k]->freeState(p->state[k]);
-    if (p->scale) free(p->scale[k]);
+    if (p->scale) lift_poolRelease(p->pool, p->scale[k], (size_t)p->lev[k].nv + 1, sizeof(double));
   }
   free(p->lev);
   free(p->ops);
@@ -76,7 +77,8 @@ static int finishStep(lift_Plan *p, int k) {
   return rc;
 }
 
-static int planBuild(lift_Plan **out, const lift_Level *lev, int levels, const lift_Scheme *schemes, int deferred) {
+static int planBuild(lift_Plan **out, const lift_Level *lev, int levels, const lift_Scheme *schemes, int deferred,
+                     lift_Pool *pool) {
   if (!out) return LIFT_ERR_PARAM;
   *out = NULL;
   if (levels < 0 || levels > 30 || (levels > 0 && (!lev || !schemes))) return LIFT_ERR_PARAM;
@@ -90,6 +92,7 @@ static int planBuild(lift_Plan **out, const lift_Level *lev, int levels, const l
   lift_Plan *p = calloc(1, sizeof *p);
   if (!p) return LIFT_ERR_MEMORY;
   p->levels = levels;
+  p->pool = pool;
   atomic_init(&p->cancel, 0);
   size_t n = levels > 0 ? (size_t)levels : 1;
   p->lev = calloc(n, sizeof *p->lev);
@@ -97,7 +100,8 @@ static int planBuild(lift_Plan **out, const lift_Level *lev, int levels, const l
   p->state = calloc(n, sizeof *p->state);
   p->scale = calloc(n, sizeof *p->scale);
   p->status = calloc(n, sizeof *p->status);
-  double *sig = levels > 0 ? malloc((size_t)lev[levels - 1].nFine * sizeof *sig + 1) : NULL;
+  const size_t nSig = levels > 0 ? lev[levels - 1].nFine : 0;
+  double *sig = levels > 0 ? lift_poolAlloc(pool, nSig, sizeof *sig) : NULL;
   int rc = (!p->lev || !p->ops || !p->state || !p->scale || !p->status || (levels > 0 && !sig)) ? LIFT_ERR_MEMORY
                                                                                                 : LIFT_OK;
   if (rc == LIFT_OK && levels > 0) {
@@ -106,7 +110,7 @@ static int planBuild(lift_Plan **out, const lift_Level *lev, int levels, const l
     for (int k = levels - 1; k >= 0 && rc == LIFT_OK; k--) {
       p->lev[k] = lev[k];
       p->ops[k] = k_ops[schemes[k]];
-      p->scale[k] = malloc(((size_t)lev[k].nv + 1) * sizeof(double));
+      p->scale[k] = lift_poolAlloc(pool, (size_t)lev[k].nv + 1, sizeof(double));
       if (!p->scale[k]) { rc = LIFT_ERR_MEMORY; break; }
       rc = p->ops[k]->prepare(&p->state[k], &lev[k], sig, p->scale[k]);
       if (rc != LIFT_OK) break;
@@ -115,17 +119,18 @@ static int planBuild(lift_Plan **out, const lift_Level *lev, int levels, const l
       if (!deferred) rc = finishStep(p, k);
     }
   }
-  free(sig);
+  lift_poolRelease(pool, sig, nSig, sizeof *sig);
   if (rc != LIFT_OK) { lift_planFree(p); return rc; }
   *out = p;
   return LIFT_OK;
 }
 
 int lift_planCreate(lift_Plan **out, const lift_Level *lev, int levels, const lift_Scheme *schemes) {
-  return planBuild(out, lev, levels, schemes, 0);
+  return planBuild(out, lev, levels, schemes, 0, NULL);
 }
-int lift_planCreateDeferred(lift_Plan **out, const lift_Level *lev, int levels, const lift_Scheme *schemes) {
-  return planBuild(out, lev, levels, schemes, 1);
+int lift_planCreateDeferred(lift_Plan **out, const lift_Level *lev, int levels, const lift_Scheme *schemes,
+                            lift_Pool *pool) {
+  return planBuild(out, lev, levels, schemes, 1, pool);
 }
 void lift_planCancel(lift_Plan *p) {
   if (p) atomic_store(&p->cancel, 1);

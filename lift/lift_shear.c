@@ -9,8 +9,10 @@
  * caller gets the same bits, whichever thread and however many ranges compute them. */
 int lift_shearBegin(lift_ShearState *st, const lift_Level *lv, const lift_Csr *faces, const double *pos) {
   const uint32_t nv = lv->nv, n = lv->nFine - nv;
-  st->vn = lift_allocZero(3 * (size_t)nv + 1, sizeof *st->vn); /* sums: read before written */
-  st->owner = lv->topo == LIFT_TOPO_DUAL ? malloc((size_t)n * sizeof *st->owner + 1) : NULL;
+  st->nv = nv;
+  st->n = n;
+  st->vn = lift_poolAllocZero(st->pool, 3 * (size_t)nv + 1, sizeof *st->vn); /* sums: read before written */
+  st->owner = lv->topo == LIFT_TOPO_DUAL ? lift_poolAlloc(st->pool, n, sizeof *st->owner) : NULL;
   if (!st->vn || (lv->topo == LIFT_TOPO_DUAL && !st->owner)) {
     lift_shearEnd(st);
     return LIFT_ERR_MEMORY;
@@ -65,14 +67,14 @@ void lift_shearRange(const lift_ShearState *st, const lift_Level *lv, uint32_t f
 }
 
 void lift_shearEnd(lift_ShearState *st) {
-  free(st->vn);
-  free(st->owner);
+  lift_poolRelease(st->pool, st->vn, 3 * (size_t)st->nv + 1, sizeof *st->vn);
+  lift_poolRelease(st->pool, st->owner, st->n, sizeof *st->owner);
   st->vn = NULL;
   st->owner = NULL;
 }
 
 int lift_shearFrames(const lift_Level *lv, const lift_Csr *faces, const double *pos, uint8_t *lead, int16_t *ratio) {
-  lift_ShearState st;
+  lift_ShearState st = {NULL, NULL, 0, 0, NULL};
   if (lift_shearBegin(&st, lv, faces, pos) != LIFT_OK) return LIFT_ERR_MEMORY;
   lift_shearRange(&st, lv, 0, lv->nFine - lv->nv, lead, ratio);
   lift_shearEnd(&st);

@@ -22,23 +22,30 @@
 #include <string.h>
 #include "mesh_hier.h"
 
-/* Every array of a hierarchy is one allocation recorded here, so mesh_freeHier frees them all. */
+/* Every array of a hierarchy is one allocation recorded here, so mesh_freeHier frees them all (or gives them
+ * back to the pool they came from). */
 typedef struct {
-  void **blocks;
+  struct hier_Block { void *p; size_t n, size; } *blocks;
   size_t count, cap;
+  lift_Pool *pool; /* NULL: plain malloc / free */
 } hier_Store;
 
+static hier_Store *store_new(lift_Pool *pool) {
+  hier_Store *s = calloc(1, sizeof *s);
+  if (s) s->pool = pool;
+  return s;
+}
 static void *store_get(hier_Store *s, size_t n, size_t size, int zero) {
   if (s->count == s->cap) {
     size_t cap = s->cap ? 2 * s->cap : 64;
-    void **b = realloc(s->blocks, cap * sizeof *b);
+    struct hier_Block *b = realloc(s->blocks, cap * sizeof *b);
     if (!b) return NULL;
     s->blocks = b;
     s->cap = cap;
   }
   if (n == 0) n = 1;
-  void *p = zero ? calloc(n, size) : size && n > SIZE_MAX / size ? NULL : malloc(n * size);
-  if (p) s->blocks[s->count++] = p;
+  void *p = zero ? lift_poolAllocZero(s->pool, n, size) : lift_poolAlloc(s->pool, n, size);
+  if (p) s->blocks[s->count++] = (struct hier_Block){p, n, size};
   return p;
 }
 /* Uninitialised: for arrays that are written in full before they are read (most of them). */
@@ -47,7 +54,7 @@ static void *store_zalloc(hier_Store *s, size_t n, size_t size) { return store_g
 
 static void store_free(hier_Store *s) {
   if (!s) return;
-  for (size_t i = 0; i < s->count; i++) free(s->blocks[i]);
+  for (size_t i = 0; i < s->count; i++) lift_poolRelease(s->pool, s->blocks[i].p, s->blocks[i].n, s->blocks[i].size);
   free(s->blocks);
   free(s);
 }
@@ -632,13 +639,13 @@ int mesh_hierTakeFaces(mesh_Hier *h, uint32_t **start, uint32_t **idx) {
   if (!f || !s) return -1;
   size_t is = s->count, ii = s->count;
   for (size_t i = 0; i < s->count; i++) {
-    if (s->blocks[i] == f->start) is = i;
-    if (s->blocks[i] == f->idx) ii = i;
+    if (s->blocks[i].p == f->start) is = i;
+    if (s->blocks[i].p == f->idx) ii = i;
   }
   if (is == s->count || ii == s->count || is == ii) return -1;
-  *start = s->blocks[is];
-  *idx = s->blocks[ii];
-  s->blocks[is] = s->blocks[ii] = NULL; /* free(NULL) in store_free */
+  *start = s->blocks[is].p;
+  *idx = s->blocks[ii].p;
+  s->blocks[is].p = s->blocks[ii].p = NULL; /* nothing to free in store_free */
   return 0;
 }
 
@@ -650,12 +657,12 @@ void mesh_freeHier(mesh_Hier *h) {
 
 int mesh_buildHier(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, uint32_t nf,
                    const uint32_t *faceStart, const uint32_t *faceIdx, uint64_t maxVertices, mesh_Err *err) {
-  return mesh_buildHierExpect(h, topo, levels, nv, nf, faceStart, faceIdx, maxVertices, NULL, NULL, err);
+  return mesh_buildHierExpect(h, topo, levels, nv, nf, faceStart, faceIdx, maxVertices, NULL, NULL, NULL, err);
 }
 
 int mesh_buildHierExpect(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, uint32_t nf,
                          const uint32_t *faceStart, const uint32_t *faceIdx, uint64_t maxVertices,
-                         const uint32_t *expectVerts, const uint32_t *expectFaces, mesh_Err *err) {
+                         const uint32_t *expectVerts, const uint32_t *expectFaces, lift_Pool *pool, mesh_Err *err) {
   if (!h) return mesh_fail(err, MESH_ERR_PARAM, "no hierarchy given");
   memset(h, 0, sizeof *h);
   if (topo != LIFT_TOPO_QUAD && topo != LIFT_TOPO_TRI && topo != LIFT_TOPO_DUAL)
@@ -681,7 +688,7 @@ int mesh_buildHierExpect(mesh_Hier *h, lift_Topology topo, int levels, uint32_t 
   if ((uint64_t)faceStart[nf] > UINT32_MAX / 4)
     return mesh_fail(err, MESH_ERR_LIMIT, "base mesh too large (%u corners)", faceStart[nf]);
 
-  hier_Store *s = calloc(1, sizeof *s);
+  hier_Store *s = store_new(pool);
   if (!s) return mesh_fail(err, MESH_ERR_MEMORY, "out of memory");
   h->priv = s;
   h->topo = topo;
@@ -701,7 +708,7 @@ int mesh_buildHierExpect(mesh_Hier *h, lift_Topology topo, int levels, uint32_t 
   hier_Rings pr = {NULL, NULL, NULL, NULL, NULL, NULL, NULL};
   hier_Store *ptmp = NULL; /* pc's scratch, pr's corners */
   for (int k = 0; k < levels || k == 0; k++) {
-    hier_Store *tmp = calloc(1, sizeof *tmp);
+    hier_Store *tmp = store_new(pool);
     if (!tmp) { store_free(ptmp); goto fail_mem; }
     /* the primal levels keep their rings as vertex tables (and edge ends): build them in the hierarchy's store */
     int split = k > 0 && topo != LIFT_TOPO_DUAL, keepRings = k < levels && topo != LIFT_TOPO_DUAL;

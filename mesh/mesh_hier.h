@@ -34,11 +34,12 @@ int mesh_buildHier(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, ui
                    mesh_Err *err);
 /* mesh_buildHier that also fails, with MESH_ERR_INVALID, unless level k (k = 0..levels) will have expectVerts[k]
  * vertices and expectFaces[k] faces, which it knows before building any refined level: a decoder checking a
- * stream header's counts allocates nothing for a base that disagrees with them. */
+ * stream header's counts allocates nothing for a base that disagrees with them. With a pool (else NULL)
+ * the arrays come from it and mesh_freeHier gives them back to it: the pool must outlive the hierarchy. */
 int mesh_buildHierExpect(mesh_Hier *h, lift_Topology topo, int levels, uint32_t nv, uint32_t nf,
                          const uint32_t *faceStart, const uint32_t *faceIdx, uint64_t maxVertices,
-                         const uint32_t *expectVerts, const uint32_t *expectFaces, mesh_Err *err);
-void mesh_freeHier(mesh_Hier *h); /* accepts a zeroed struct */
+                         const uint32_t *expectVerts, const uint32_t *expectFaces, lift_Pool *pool, mesh_Err *err);
+void mesh_freeHier(mesh_Hier *h); /* accepts a zeroed struct; pooled arrays go back to their pool */
 /* Hands the finest level's face arrays (start, idx) over to the caller, who frees them with free(); the
  * hierarchy keeps pointing at them, so afterwards it may only be freed. 0, or -1 (nothing changed). */
 int mesh_hierTakeFaces(mesh_Hier *h, uint32_t **start, uint32_t **idx);

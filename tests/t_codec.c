@@ -786,6 +786,156 @@ static void testRefusals(t_Counts *tc) {
   mesh_free(&base);
 }
 
+/* Exactly the same decoded mesh: counts, quantization, every coordinate and every face array. */
+static int sameDecoded(const sl_Mesh *a, const sl_Mesh *b) {
+  return sameArrays(a, b) && a->hasQuant == b->hasQuant && !memcmp(a->origin, b->origin, sizeof a->origin) &&
+         a->step == b->step;
+}
+
+/* One decoding context for stream after stream (sl_decompressDCtx, sl_resetDCtx): streams of every topology,
+ * of growing and shrinking sizes, Loop levels (the finisher thread), the vertex order stored, quantized
+ * presets, corrupt and truncated streams between them; into library arrays and into caller arrays of exactly
+ * the sizes the header gives. Every result must equal a fresh context's, and an error must neither leak into
+ * the next stream nor differ from a fresh context's. */
+static void testReuse(t_Counts *tc) {
+  enum { NS = 7 };
+  uint8_t *buf[NS] = {NULL};
+  size_t len[NS] = {0};
+  unsigned long long seed = 11;
+  mesh_Mesh m, cube, tri;
+  mesh_Err err;
+  int rc;
+  memset(&cube, 0, sizeof cube);
+  memset(&tri, 0, sizeof tri);
+  tg_cube(&cube);
+  tg_triangulate(&tri, &cube);
+  const lift_Topology topos[3] = {LIFT_TOPO_QUAD, LIFT_TOPO_TRI, LIFT_TOPO_DUAL};
+  for (int t = 0; t < 3; t++) { /* quantized remeshes, 4 levels and 2 */
+    memset(&m, 0, sizeof m);
+    CHECK(tc, rm_presetMesh(t == 1 ? "five-blobs" : "two-blobs", topos[t], t == 2 ? 2 : 4, &m, NULL, &err) == 0);
+    buf[t] = encode(&m, SL_SCHEME_AUTO, 0, &len[t], NULL, &rc);
+    mesh_free(&m);
+  }
+  if (refined(&m, &tri, LIFT_TOPO_TRI, 4, 1000, &seed) == 0) { /* Loop: its weights on the finisher thread */
+    buf[3] = encode(&m, SL_SCHEME_LOOP, 0, &len[3], NULL, &rc);
+    mesh_free(&m);
+  }
+  if (refined(&m, &cube, LIFT_TOPO_QUAD, 2, 1 << 20, &seed) == 0) { /* the order stored */
+    shuffle(&m, &seed);
+    buf[4] = encode(&m, SL_SCHEME_CUBIC, 1, &len[4], NULL, &rc);
+    mesh_free(&m);
+  }
+  if (buf[0]) { /* stream 0 with a bit flipped in its last level, and cut short */
+    buf[5] = malloc(len[0]);
+    memcpy(buf[5], buf[0], len[0]);
+    buf[5][len[0] - 9] ^= 0x10;
+    len[5] = len[0];
+    buf[6] = malloc(len[0]);
+    memcpy(buf[6], buf[0], len[0]);
+    len[6] = len[0] / 2;
+  }
+  mesh_free(&cube);
+  mesh_free(&tri);
+  int ok = 1;
+  for (int i = 0; i < NS; i++) ok &= buf[i] != NULL;
+  CHECK(tc, ok);
+  if (!ok) goto done;
+  sl_Mesh ref[NS];
+  int refRc[NS];
+  for (int i = 0; i < NS; i++) refRc[i] = sl_decompress(&ref[i], buf[i], len[i], NULL);
+  CHECK(tc, refRc[0] == SL_OK && refRc[1] == SL_OK && refRc[2] == SL_OK && refRc[3] == SL_OK && refRc[4] == SL_OK);
+  CHECK(tc, refRc[5] == SL_ERR_CORRUPT && refRc[6] == SL_ERR_TRUNCATED);
+  static const int order[] = {0, 3, 1, 5, 2, 4, 0, 6, 1, 2, 3, 3, 4, 0, 5, 5, 2, 1, 6, 0};
+  for (int threads = 1; threads <= 2; threads++) {
+    sl_dParams dp;
+    sl_defaultDParams(&dp);
+    dp.threads = threads;
+    sl_DCtx *dc = sl_createDCtx(&dp);
+    CHECK(tc, dc != NULL);
+    if (!dc) continue;
+    for (size_t o = 0; o < sizeof order / sizeof order[0]; o++) {
+      const int i = order[o];
+      for (int into = 0; into < 2; into++) {
+        sl_Mesh got;
+        sl_frameInfo fi;
+        sl_Buffers dst = {NULL, 0, NULL, 0, NULL, 0};
+        if (into && sl_getFrameInfo(&fi, buf[i], len[i]) == SL_OK) { /* exactly what the header asks for */
+          dst = sl_buffersFor(&fi);
+          dst.pos = malloc(dst.posCap * sizeof *dst.pos);
+          dst.faceStart = malloc(dst.faceStartCap * sizeof *dst.faceStart);
+          dst.faceIndex = malloc(dst.faceIndexCap * sizeof *dst.faceIndex);
+        }
+        rc = sl_decompressDCtx(dc, &got, into ? &dst : NULL, buf[i], len[i]);
+        CHECKF(tc, rc == refRc[i], "threads %d, stream %d, into %d: %s, not %s", threads, i, into, sl_errorName(rc),
+               sl_errorName(refRc[i]));
+        if (rc == SL_OK && refRc[i] == SL_OK) {
+          CHECKF(tc, sameDecoded(&got, &ref[i]), "threads %d, stream %d, into %d: decoded mesh differs", threads, i,
+                 into);
+          CHECK(tc, !into || (got.pos == dst.pos && got.faceStart == dst.faceStart && got.faceIndex == dst.faceIndex));
+        } else {
+          CHECK(tc, got.pos == NULL && got.vertexCount == 0 && got.faceCount == 0);
+        }
+        if (!into) sl_freeMesh(&got);
+        free(dst.pos);
+        free(dst.faceStart);
+        free(dst.faceIndex);
+      }
+    }
+    /* arrays one element short, each in turn: refused before decoding; then the same context decodes on */
+    sl_frameInfo fi;
+    CHECK(tc, sl_getFrameInfo(&fi, buf[2], len[2]) == SL_OK);
+    const sl_Buffers need = sl_buffersFor(&fi);
+    const size_t caps[3] = {need.posCap, need.faceStartCap, need.faceIndexCap};
+    CHECK(tc, caps[0] == 3 * (size_t)fi.vertexCount[fi.levels] && caps[1] == fi.faceCount[fi.levels] + (size_t)1 &&
+                  caps[2] == fi.cornerCount[fi.levels]);
+    int32_t *pos = malloc(caps[0] * sizeof *pos);
+    uint32_t *fs = malloc(caps[1] * sizeof *fs), *fx = malloc(caps[2] * sizeof *fx);
+    for (int a = 0; a < 4; a++) {
+      sl_Buffers dst = {pos, caps[0] - (a == 0), fs, caps[1] - (a == 1), fx, caps[2] - (a == 2)};
+      sl_Mesh got;
+      rc = sl_decompressDCtx(dc, &got, &dst, buf[2], len[2]);
+      CHECKF(tc, rc == (a < 3 ? SL_ERR_DST_SMALL : SL_OK), "short array %d: %s", a, sl_errorName(rc));
+      if (a == 3) CHECK(tc, rc == SL_OK && sameDecoded(&got, &ref[2]));
+      else CHECK(tc, got.pos == NULL && got.vertexCount == 0);
+    }
+    free(pos);
+    free(fs);
+    free(fx);
+    /* progressive decoding on the same context after sl_resetDCtx: every level, and the finest positions (in
+     * hierarchy order) and faces those of a fresh context */
+    for (size_t o = 0; o < 6; o++) {
+      const int i = order[o] == 5 ? 1 : order[o];
+      sl_DCtx *fresh = sl_createDCtx(&dp);
+      sl_Level lv, lf;
+      int freshRc = fresh ? sl_feed(fresh, buf[i], len[i]) : SL_ERR_MEMORY;
+      while (freshRc >= 0 && (freshRc = sl_nextLevel(fresh, &lf)) == SL_OK && !lf.pos) {}
+      CHECK(tc, freshRc == SL_OK && lf.pos);
+      sl_resetDCtx(dc);
+      int levels = 0, final = 0;
+      for (size_t at = 0; at < len[i]; at += 997) {
+        rc = sl_feed(dc, buf[i] + at, len[i] - at < 997 ? len[i] - at : 997);
+        while (rc >= 0 && (rc = sl_nextLevel(dc, &lv)) == SL_OK) {
+          levels++;
+          if (lv.pos && freshRc == SL_OK)
+            final = lv.vertexCount == lf.vertexCount && lv.faceCount == lf.faceCount &&
+                    !memcmp(lv.pos, lf.pos, 12 * (size_t)lv.vertexCount) &&
+                    !memcmp(lv.faceStart, lf.faceStart, 4 * ((size_t)lv.faceCount + 1)) &&
+                    !memcmp(lv.faceIndex, lf.faceIndex, 4 * (size_t)lv.faceStart[lv.faceCount]);
+        }
+      }
+      CHECKF(tc, rc == SL_DONE && sl_endOfInput(dc) == SL_OK && final, "progressive, stream %d: %s", i,
+             sl_errorName(rc));
+      CHECK(tc, levels >= 3);
+      sl_freeDCtx(fresh);
+    }
+    sl_freeDCtx(dc);
+  }
+  for (int i = 0; i < NS; i++)
+    if (refRc[i] == SL_OK) sl_freeMesh(&ref[i]);
+done:
+  for (int i = 0; i < NS; i++) free(buf[i]);
+}
+
 int main(void) {
   t_Counts tc = {0, 0};
   testRoundTrips(&tc);
@@ -799,5 +949,6 @@ int main(void) {
   testBitFlips(&tc);
   testHostile(&tc);
   testRefusals(&tc);
+  testReuse(&tc);
   return t_report("t_codec", &tc);
 }

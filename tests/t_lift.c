@@ -492,7 +492,7 @@ static void deferredTest(t_Counts *tc, const Base *b, int L, const lift_Scheme *
   if (!build(tc, &h, b, LIFT_TOPO_TRI, L)) return;
   lift_Plan *eager = NULL, *lazy = NULL;
   CHECK(tc, lift_planCreate(&eager, h.lev, L, sch) == LIFT_OK);
-  CHECK(tc, lift_planCreateDeferred(&lazy, h.lev, L, sch) == LIFT_OK);
+  CHECK(tc, lift_planCreateDeferred(&lazy, h.lev, L, sch, NULL) == LIFT_OK);
   const uint32_t n = h.nVerts[L];
   int32_t *x = malloc(3 * (size_t)n * sizeof *x), *y = malloc(3 * (size_t)n * sizeof *y);
   if (!eager || !lazy || !x || !y) goto done;

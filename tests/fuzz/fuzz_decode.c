@@ -9,7 +9,8 @@
  * header's V_L and C_0) (+ the input size and the fixed model table);
  * one-shot and progressive decoding agree on success; a decoded mesh is well formed, within the limit,
  * matches its frame info, and the progressive decoder yields levels 0..L in order ending in the same mesh;
- * a decoded mesh re-encodes (keep-order) and decodes back to identical arrays. */
+ * a decoded mesh re-encodes (keep-order) and decodes back to identical arrays; the progressive context, reused
+ * for a one-shot decode (sl_decompressDCtx, into caller arrays), gives the one-shot result. */
 #include <stdint.h>
 #include <string.h>
 #include "fuzz_util.h"
@@ -197,10 +198,33 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     FZ_REQUIRE(rc == SL_AGAIN || rc == SL_DONE, "nextLevel returned %d", rc);
     rc = sl_endOfInput(d);
   }
-  sl_freeDCtx(d);
   peak = fz_allocEnd();
   if (watch)
     FZ_REQUIRE(peak <= fzd_allocBound(promised, n), "progressive allocated %zu bytes", peak);
+  /* the same context once more, one shot (sl_decompressDCtx resets it, keeping its arrays): the one-shot result,
+   * into caller arrays of exactly the header's sizes when it parses */
+  sl_Buffers dst = {NULL, 0, NULL, 0, NULL, 0};
+  if (rf == SL_OK && fi.vertexCount[fi.levels] <= dp.maxVertices) {
+    dst = sl_buffersFor(&fi);
+    dst.pos = malloc(dst.posCap * sizeof *dst.pos);
+    dst.faceStart = malloc(dst.faceStartCap * sizeof *dst.faceStart);
+    dst.faceIndex = malloc(dst.faceIndexCap * sizeof *dst.faceIndex);
+    FZ_REQUIRE(dst.pos && dst.faceStart && dst.faceIndex, "malloc");
+  }
+  sl_Mesh mr;
+  const int rcR = sl_decompressDCtx(d, &mr, dst.pos ? &dst : NULL, s, n);
+  FZ_REQUIRE(rcR == rc1, "one shot %s, but %s with a reused context", sl_errorName(rc1), sl_errorName(rcR));
+  if (rcR == SL_OK)
+    FZ_REQUIRE(mr.vertexCount == m.vertexCount && mr.faceCount == m.faceCount &&
+                   !memcmp(mr.pos, m.pos, 12 * (size_t)m.vertexCount) &&
+                   !memcmp(mr.faceStart, m.faceStart, 4 * ((size_t)m.faceCount + 1)) &&
+                   !memcmp(mr.faceIndex, m.faceIndex, 4 * (size_t)m.faceStart[m.faceCount]),
+               "a reused context decodes a different mesh");
+  if (!dst.pos) sl_freeMesh(&mr);
+  free(dst.pos);
+  free(dst.faceStart);
+  free(dst.faceIndex);
+  sl_freeDCtx(d);
   FZ_REQUIRE(rc == SL_OK || fzd_isError(rc), "progressive returned %d", rc);
   FZ_REQUIRE((rc == SL_OK) == (rc1 == SL_OK), "one-shot %s but progressive %s (split %zu of %zu)",
              sl_errorName(rc1), sl_errorName(rc), split, n);
