@@ -432,9 +432,11 @@ sl_DCtx *sl_createDCtx(const sl_dParams *dp) {
   return d;
 }
 
-/* Everything of the stream in progress goes: its large arrays to the pool, the rest freed. */
+/* Everything of the stream in progress goes: its large arrays to the pool, the rest freed, its threads joined
+ * (a new stream may want the finisher, and the two never run at once: sl_dParams.threads). */
 static void drop_stream(sl_DCtx *d) {
-  stop_finisher(d); /* before the plan and hierarchy it reads go; the helper, idle between levels, stays */
+  stop_helper(d);
+  stop_finisher(d); /* before the plan and hierarchy it reads go */
   lift_planFree(d->plan);
   d->plan = NULL;
   mesh_freeHier(&d->h);
@@ -466,11 +468,11 @@ void sl_resetDCtx(sl_DCtx *d) {
   memset(d->cmZeroed, 0, sizeof d->cmZeroed);
   d->ready = -1;
   d->decoded = 0;
+  d->noHelper = 0;
 }
 
 void sl_freeDCtx(sl_DCtx *d) {
   if (!d) return;
-  stop_helper(d);
   drop_stream(d);
   lift_poolFree(&d->pool);
   free(d->buf);
@@ -1158,7 +1160,8 @@ static int write_output(sl_DCtx *d, sl_Mesh *out, const sl_Buffers *dst) {
 }
 
 sl_Buffers sl_buffersFor(const sl_frameInfo *fi) {
-  const uint32_t L = fi->levels;
+  const uint32_t L = fi ? fi->levels : 0;
+  if (!fi || L > SL_MAX_LEVELS) return (sl_Buffers){NULL, 0, NULL, 0, NULL, 0};
   return (sl_Buffers){NULL, 3 * (size_t)fi->vertexCount[L], NULL, (size_t)fi->faceCount[L] + 1, NULL,
                       fi->cornerCount[L]};
 }

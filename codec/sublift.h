@@ -174,14 +174,19 @@ typedef struct {
   uint32_t *faceIndex;
   size_t faceIndexCap;
 } sl_Buffers;
-/* The capacities fi's stream needs (the pointers NULL): allocate each array with its *Cap elements. */
+/* The capacities fi's stream needs (the pointers NULL): allocate each array with its *Cap elements. fi must come
+ * from an sl_getFrameInfo that returned SL_OK (else, for levels beyond SL_MAX_LEVELS, all capacities are 0). */
 sl_Buffers sl_buffersFor(const sl_frameInfo *fi);
 /* One shot with a context kept from stream to stream (sl_createDCtx; its dParams apply): the context keeps its
  * large arrays for the next stream, so decoding many streams in a row does not have the kernel map and zero
  * their pages again each time (bench/README.md, "Decoding context reuse"). dst NULL: the library allocates out's
- * arrays, as sl_decompress (release with sl_freeMesh); else out's arrays are dst's (never sl_freeMesh them),
- * SL_ERR_DST_SMALL if one is too short for the header's counts, checked before anything is decoded; on any
- * error out is zeroed and dst's contents are unspecified. The context is reset first (sl_resetDCtx). */
+ * arrays, as sl_decompress (release with sl_freeMesh); else out's arrays are dst's (never sl_freeMesh them).
+ * When the header parses, dst is checked before anything is decoded: SL_ERR_PARAM if a pointer is NULL,
+ * SL_ERR_DST_SMALL if an array is too short for the header's counts (a header that does not parse gives the
+ * error sl_decompress gives). On any error out is zeroed and dst's contents are unspecified. The context is reset
+ * first (sl_resetDCtx). Memory: after the call the context still holds the stream's working set (about the
+ * 300 bytes per finest vertex of sl_dParams.maxVertices' note), and the next stream's reset frees what that
+ * stream did not reuse; only sl_freeDCtx gives all of it back. */
 int sl_decompressDCtx(sl_DCtx *d, sl_Mesh *out, const sl_Buffers *dst, const void *src, size_t n);
 
 /* ---- progressive decoding ------------------------------------------------------------------------
@@ -206,8 +211,8 @@ typedef struct {
 
 sl_DCtx *sl_createDCtx(const sl_dParams *dp);   /* NULL on allocation failure; dp may be NULL   */
 void sl_freeDCtx(sl_DCtx *d);                   /* accepts NULL                                  */
-/* Back to the state of a new context (same dParams), for the next stream, keeping the large arrays of the
- * previous one for reuse; the pointers of its sl_Level results become invalid. Accepts NULL. */
+/* Back to the state of a new context (same dParams; its threads joined), for the next stream, keeping the large
+ * arrays of the previous one for reuse; the pointers of its sl_Level results become invalid. Accepts NULL. */
 void sl_resetDCtx(sl_DCtx *d);
 int sl_feed(sl_DCtx *d, const void *data, size_t size);  /* copies; <0 on error (sticky)          */
 /* SL_OK: *out holds the next level (levels 0..L in order, the finest in hierarchy vertex order);

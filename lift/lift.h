@@ -215,7 +215,8 @@ enum { LIFT_POOL_MIN = 4096 };
 typedef struct lift_Pool {
   struct lift_PoolBlock { void *p; size_t bytes; unsigned gen, out; } *blk; /* out: taken, not given back */
   size_t count, cap;
-  unsigned gen; /* lift_poolTrim's generation */
+  unsigned gen;  /* lift_poolTrim's generation                                        */
+  int active;    /* a block was taken or given back since the last trim               */
 } lift_Pool;
 /* n elements of `size` bytes (uninitialised) from the smallest cached block that holds them and is at most
  * twice their size, else malloc. pool may be NULL (malloc). NULL on overflow or failure. */
@@ -225,7 +226,8 @@ void *lift_poolAllocZero(lift_Pool *pool, size_t n, size_t size); /* the same, z
  * large, else freed. */
 void lift_poolRelease(lift_Pool *pool, void *p, size_t n, size_t size);
 /* After a stream: frees the cached blocks that were not given back since the previous trim (what the stream did
- * not use), so the pool holds at most the blocks one stream allocated; forgets those still taken (handed over). */
+ * not use), so the pool holds at most the blocks one stream allocated; forgets those still taken (handed over).
+ * A trim with no stream since the last one (no block taken or given back) keeps everything. */
 void lift_poolTrim(lift_Pool *pool);
 void lift_poolFree(lift_Pool *pool); /* frees every cached block; accepts NULL */
 

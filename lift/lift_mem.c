@@ -48,6 +48,7 @@ void *lift_poolAlloc(lift_Pool *pool, size_t n, size_t size) {
     if (!b->out && b->bytes >= bytes && b->bytes / 2 <= bytes && (best == pool->count || b->bytes < pool->blk[best].bytes))
       best = i;
   }
+  pool->active = 1;
   if (best < pool->count) {
     pool->blk[best].out = 1;
     return pool->blk[best].p;
@@ -68,6 +69,7 @@ void lift_poolRelease(lift_Pool *pool, void *p, size_t n, size_t size) {
   if (pool && pool_bytes(n, size) >= LIFT_POOL_MIN)
     for (size_t i = 0; i < pool->count; i++)
       if (pool->blk[i].p == p && pool->blk[i].out) {
+        pool->active = 1;
         pool->blk[i].out = 0;
         pool->blk[i].gen = pool->gen;
         return;
@@ -76,7 +78,7 @@ void lift_poolRelease(lift_Pool *pool, void *p, size_t n, size_t size) {
 }
 
 void lift_poolTrim(lift_Pool *pool) {
-  if (!pool) return;
+  if (!pool || !pool->active) return;
   size_t k = 0;
   for (size_t i = 0; i < pool->count; i++) {
     if (pool->blk[i].out) continue; /* handed over: the new owner frees it */
@@ -85,6 +87,7 @@ void lift_poolTrim(lift_Pool *pool) {
   }
   pool->count = k;
   pool->gen++;
+  pool->active = 0;
 }
 
 void lift_poolFree(lift_Pool *pool) {

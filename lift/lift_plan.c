@@ -55,7 +55,8 @@ void lift_planFree(lift_Plan *p) {
   if (!p) return;
   for (int k = 0; k < p->levels; k++) {
     if (p->state && p->state[k] && p->ops[k]) p->ops[k]->freeState(p->state[k]);
-    if (p->scale) lift_poolRelease(p->pool, p->scale[k], (size_t)p->lev[k].nv + 1, sizeof(double));
+    if (p->scale && p->scale[k]) /* then lev[k] is set: it was copied first */
+      lift_poolRelease(p->pool, p->scale[k], (size_t)p->lev[k].nv + 1, sizeof(double));
   }
   free(p->lev);
   free(p->ops);

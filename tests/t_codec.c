@@ -1,5 +1,7 @@
 /* t_codec.c -- the codec end to end: lossless round trips for every scheme and topology, keep-order,
  * progressive decoding of every prefix, single-bit corruption, hostile headers, limits. */
+#define _POSIX_C_SOURCE 200809L /* opendir: the decoder's threads, counted in /proc/self/task */
+#include <dirent.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -786,6 +788,16 @@ static void testRefusals(t_Counts *tc) {
   mesh_free(&base);
 }
 
+/* Threads of this process (Linux: /proc/self/task), or -1 where that cannot be read. */
+static int threadCount(void) {
+  DIR *dir = opendir("/proc/self/task");
+  if (!dir) return -1;
+  int n = 0;
+  for (struct dirent *e; (e = readdir(dir));) n += e->d_name[0] != '.';
+  closedir(dir);
+  return n;
+}
+
 /* Exactly the same decoded mesh: counts, quantization, every coordinate and every face array. */
 static int sameDecoded(const sl_Mesh *a, const sl_Mesh *b) {
   return sameArrays(a, b) && a->hasQuant == b->hasQuant && !memcmp(a->origin, b->origin, sizeof a->origin) &&
@@ -798,7 +810,7 @@ static int sameDecoded(const sl_Mesh *a, const sl_Mesh *b) {
  * the sizes the header gives. Every result must equal a fresh context's, and an error must neither leak into
  * the next stream nor differ from a fresh context's. */
 static void testReuse(t_Counts *tc) {
-  enum { NS = 7 };
+  enum { NS = 8 };
   uint8_t *buf[NS] = {NULL};
   size_t len[NS] = {0};
   unsigned long long seed = 11;
@@ -825,6 +837,10 @@ static void testReuse(t_Counts *tc) {
     buf[4] = encode(&m, SL_SCHEME_CUBIC, 1, &len[4], NULL, &rc);
     mesh_free(&m);
   }
+  memset(&m, 0, sizeof m); /* a finest level large enough for the shear helper (testHelper's case 1) */
+  CHECK(tc, rm_presetMeshNormal("two-blobs", LIFT_TOPO_TRI, 5, 2, &m, NULL, &err) == 0);
+  buf[7] = encode(&m, SL_SCHEME_AUTO, 0, &len[7], NULL, &rc);
+  mesh_free(&m);
   if (buf[0]) { /* stream 0 with a bit flipped in its last level, and cut short */
     buf[5] = malloc(len[0]);
     memcpy(buf[5], buf[0], len[0]);
@@ -843,9 +859,10 @@ static void testReuse(t_Counts *tc) {
   sl_Mesh ref[NS];
   int refRc[NS];
   for (int i = 0; i < NS; i++) refRc[i] = sl_decompress(&ref[i], buf[i], len[i], NULL);
-  CHECK(tc, refRc[0] == SL_OK && refRc[1] == SL_OK && refRc[2] == SL_OK && refRc[3] == SL_OK && refRc[4] == SL_OK);
+  CHECK(tc, refRc[0] == SL_OK && refRc[1] == SL_OK && refRc[2] == SL_OK && refRc[3] == SL_OK && refRc[4] == SL_OK &&
+                refRc[7] == SL_OK);
   CHECK(tc, refRc[5] == SL_ERR_CORRUPT && refRc[6] == SL_ERR_TRUNCATED);
-  static const int order[] = {0, 3, 1, 5, 2, 4, 0, 6, 1, 2, 3, 3, 4, 0, 5, 5, 2, 1, 6, 0};
+  static const int order[] = {0, 3, 1, 7, 3, 5, 2, 4, 0, 6, 1, 2, 3, 7, 7, 3, 4, 0, 5, 5, 2, 1, 6, 0};
   for (int threads = 1; threads <= 2; threads++) {
     sl_dParams dp;
     sl_defaultDParams(&dp);
@@ -927,6 +944,19 @@ static void testReuse(t_Counts *tc) {
              sl_errorName(rc));
       CHECK(tc, levels >= 3);
       sl_freeDCtx(fresh);
+    }
+    /* the threads stay within sl_dParams.threads while streams come and go, and a reset joins them */
+    sl_resetDCtx(dc);
+    const int before = threadCount(); /* this thread alone: every context so far has been reset or freed */
+    CHECK(tc, before == 1 || before == -1);
+    for (int k = 0; k < 2 && before > 0; k++) {
+      sl_Mesh got;
+      rc = sl_decompressDCtx(dc, &got, NULL, buf[k ? 3 : 7], len[k ? 3 : 7]); /* the helper, then Loop's finisher */
+      CHECK(tc, rc == SL_OK && threadCount() <= before + threads - 1);
+      if (rc == SL_OK) sl_freeMesh(&got);
+      sl_resetDCtx(dc);
+      CHECKF(tc, threadCount() == before, "threads %d: %d threads after a reset, %d before", threads, threadCount(),
+             before);
     }
     sl_freeDCtx(dc);
   }

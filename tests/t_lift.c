@@ -777,9 +777,63 @@ static void cosTest(t_Counts *tc) {
   CHECKF(tc, worst < 2e-15, /* the libm reference itself carries the rounding of 2*pi*j/n */ "lift_cos2pi off by %g", worst);
 }
 
+/* lift_Pool: a block comes back to the same size class after a trim, keeps its true size when a smaller request
+ * took it, is not handed to a request more than twice smaller or any larger one, small blocks are not cached, a
+ * trim with no stream since the last one keeps everything, and a block not taken in a stream is dropped. */
+static void poolTest(t_Counts *tc) {
+  lift_Pool pool;
+  memset(&pool, 0, sizeof pool);
+  unsigned char *a = lift_poolAlloc(&pool, 100000, 1);
+  CHECK(tc, a != NULL);
+  if (!a) return;
+  a[99999] = 7;
+  lift_poolRelease(&pool, a, 100000, 1);
+  lift_poolTrim(&pool);
+  lift_poolTrim(&pool); /* nothing since the last trim: nothing dropped */
+  unsigned char *b = lift_poolAlloc(&pool, 60000, 1); /* within twice: the cached block */
+  CHECK(tc, b == a);
+  unsigned char *c = lift_poolAlloc(&pool, 60000, 1); /* the one block is out: a new one */
+  CHECK(tc, c != NULL && c != a);
+  lift_poolRelease(&pool, b, 60000, 1);
+  lift_poolRelease(&pool, c, 60000, 1);
+  lift_poolTrim(&pool);
+  unsigned char *d = lift_poolAlloc(&pool, 100000, 1); /* a's true size was kept: it holds 100 000 again */
+  CHECK(tc, d == a);
+  unsigned char *e = lift_poolAlloc(&pool, 40000, 1); /* c (60 001 bytes) is within twice of 40 000 */
+  CHECK(tc, e == c);
+  unsigned char *f = lift_poolAlloc(&pool, 20000, 1); /* nothing cached is left */
+  CHECK(tc, f != NULL && f != a && f != c);
+  lift_poolRelease(&pool, f, 20000, 1);
+  unsigned char *g = lift_poolAlloc(&pool, 9000, 1); /* f holds 20 001: more than twice of 9 001 */
+  CHECK(tc, g != NULL && g != f);
+  lift_poolRelease(&pool, g, 9000, 1);
+  unsigned char *h = lift_poolAlloc(&pool, 30000, 1); /* larger than f and g: not them */
+  CHECK(tc, h != NULL && h != f && h != g);
+  lift_poolRelease(&pool, h, 30000, 1);
+  lift_poolRelease(&pool, d, 100000, 1);
+  lift_poolRelease(&pool, e, 40000, 1);
+  unsigned char *z = lift_poolAllocZero(&pool, 1000, 1); /* below LIFT_POOL_MIN: plain malloc, zeroed */
+  int zero = z != NULL;
+  for (int i = 0; z && i < 1000; i++) zero &= z[i] == 0;
+  CHECK(tc, zero);
+  lift_poolRelease(&pool, z, 1000, 1);
+  CHECK(tc, pool.count == 5); /* a, c, f, g, h: z was freed, not cached */
+  lift_poolTrim(&pool); /* all five came back in this stream: kept */
+  CHECK(tc, pool.count == 5);
+  void *again = lift_poolAlloc(&pool, 100000, 1);
+  CHECK(tc, again == a);
+  lift_poolRelease(&pool, again, 100000, 1);
+  lift_poolTrim(&pool); /* a stream that took only a: the other four are dropped */
+  CHECK(tc, pool.count == 1 && pool.blk[0].p == a);
+  lift_poolFree(&pool);
+  CHECK(tc, pool.count == 0 && pool.blk == NULL);
+  lift_poolFree(NULL);
+}
+
 int main(void) {
   t_Counts tc = {0, 0};
   unsigned long long seed = 12345;
+  poolTest(&tc);
   cosTest(&tc);
   errorTest(&tc);
   omegaTest(&tc);
