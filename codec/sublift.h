@@ -188,6 +188,18 @@ sl_Buffers sl_buffersFor(const sl_frameInfo *fi);
  * 300 bytes per finest vertex of sl_dParams.maxVertices' note), and the next stream's reset frees what that
  * stream did not reuse; only sl_freeDCtx gives all of it back. */
 int sl_decompressDCtx(sl_DCtx *d, sl_Mesh *out, const sl_Buffers *dst, const void *src, size_t n);
+/* Typical loop over many streams, into arrays the caller keeps:
+ *
+ *   sl_DCtx *d = sl_createDCtx(NULL);
+ *   for each stream (src, n):
+ *     sl_frameInfo fi;
+ *     if (sl_getFrameInfo(&fi, src, n) != SL_OK) continue;
+ *     sl_Buffers need = sl_buffersFor(&fi);           // grow the caller's arrays to these capacities
+ *     sl_Buffers dst = {pos, posCap, fs, fsCap, fx, fxCap};
+ *     sl_Mesh m;
+ *     if (sl_decompressDCtx(d, &m, &dst, src, n) == SL_OK) use(&m);   // m's arrays are pos, fs, fx
+ *   sl_freeDCtx(d);
+ */
 
 /* ---- progressive decoding ------------------------------------------------------------------------
  * Feed bytes as they arrive; each time a level's block is complete, sl_nextLevel returns that level's
