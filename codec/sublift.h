@@ -203,7 +203,7 @@ int sl_decompressDCtx(sl_DCtx *d, sl_Mesh *out, const sl_Buffers *dst, const voi
 
 /* ---- progressive decoding ------------------------------------------------------------------------
  * Feed bytes as they arrive; each time a level's block is complete, sl_nextLevel returns that level's
- * mesh. Typical loop:
+ * mesh. A context takes one stream; sl_resetDCtx readies it for the next. Typical loop:
  *
  *   sl_DCtx *d = sl_createDCtx(NULL);
  *   while ((n = read(sock, buf, sizeof buf)) > 0) {
