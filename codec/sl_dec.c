@@ -29,7 +29,7 @@ struct sl_DCtx_s {
   mesh_Hier h;
   lift_Plan *plan;
   int32_t *coef, *xyz;   /* decoded coefficients (contexts read these) and the synthesis state   */
-  size_t n3;             /* their length: 3 * the finest level's vertex count (also the preview's) */
+  size_t n3;             /* their length, 3 V_L (also the preview's): kept, since fi may be a rejected header's */
   double *preview;       /* allocated on first use; one-shot decoding needs none                */
   int noPreview;
   sl_CoefModels *cm;     /* zeroed (fresh) a level class of a set at a time, on first use: zero_models */
@@ -1103,6 +1103,7 @@ static int write_output(sl_DCtx *d, sl_Mesh *out, const sl_Buffers *dst) {
   const uint32_t nv = d->h.nVerts[L], nf = d->h.nFaces[L];
   const lift_Csr *f = mesh_hierFaces(&d->h, L);
   const size_t nc = f->start[nf];
+  const int32_t *synth = d->xyz;
   if (dst) {
     out->pos = dst->pos;
     out->faceStart = dst->faceStart;
@@ -1110,13 +1111,9 @@ static int write_output(sl_DCtx *d, sl_Mesh *out, const sl_Buffers *dst) {
   } else if (!d->fi.keepOrder) {
     out->pos = d->xyz;
     d->xyz = NULL;
-    if (mesh_hierTakeFaces(&d->h, &out->faceStart, &out->faceIndex) != 0) {
+    if (mesh_hierTakeFaces(&d->h, &out->faceStart, &out->faceIndex) != 0) { /* f keeps pointing at taken ones */
       out->faceStart = malloc(((size_t)nf + 1) * sizeof *out->faceStart);
       out->faceIndex = malloc(nc * sizeof *out->faceIndex);
-      if (out->faceStart && out->faceIndex) {
-        memcpy(out->faceStart, f->start, ((size_t)nf + 1) * sizeof *out->faceStart);
-        memcpy(out->faceIndex, f->idx, nc * sizeof *out->faceIndex);
-      }
     }
   } else {
     out->pos = malloc(3 * (size_t)nv * sizeof *out->pos);
@@ -1135,12 +1132,10 @@ static int write_output(sl_DCtx *d, sl_Mesh *out, const sl_Buffers *dst) {
   out->hasQuant = d->fi.hasQuant;
   memcpy(out->origin, d->fi.origin, sizeof out->origin);
   out->step = d->fi.step;
-  if (!d->fi.keepOrder) {
-    if (dst) {
-      memcpy(out->pos, d->xyz, 3 * (size_t)nv * sizeof *out->pos);
-      memcpy(out->faceStart, f->start, ((size_t)nf + 1) * sizeof *out->faceStart);
-      memcpy(out->faceIndex, f->idx, nc * sizeof *out->faceIndex);
-    }
+  if (!d->fi.keepOrder) { /* hierarchy order: copy what is not the hierarchy's own arrays */
+    if (out->pos != synth) memcpy(out->pos, synth, 3 * (size_t)nv * sizeof *out->pos);
+    if (out->faceStart != f->start) memcpy(out->faceStart, f->start, ((size_t)nf + 1) * sizeof *out->faceStart);
+    if (out->faceIndex != f->idx) memcpy(out->faceIndex, f->idx, nc * sizeof *out->faceIndex);
     return SL_OK;
   }
   /* back to the input's vertex and face order (FORMAT.md#order-block) */

@@ -4,14 +4,7 @@
 
 #include "lift.h"
 
-void *lift_allocZero(size_t n, size_t size) {
-  if (size && n > (SIZE_MAX - 1) / size) return NULL;
-  void *p = malloc(n * size + 1);
-  if (p) memset(p, 0, n * size);
-  return p;
-}
-
-/* Bytes of n elements of `size` (one more, as lift_allocZero: malloc(0) may be NULL); 0 on overflow. */
+/* Bytes of n elements of `size`, one more (malloc(0) may be NULL); 0 on overflow. */
 static size_t pool_bytes(size_t n, size_t size) {
   if (size && n > (SIZE_MAX - 1) / size) return 0;
   return n * size + 1;
@@ -63,6 +56,8 @@ void *lift_poolAllocZero(lift_Pool *pool, size_t n, size_t size) {
   if (p) memset(p, 0, n * size);
   return p;
 }
+
+void *lift_allocZero(size_t n, size_t size) { return lift_poolAllocZero(NULL, n, size); }
 
 void lift_poolRelease(lift_Pool *pool, void *p, size_t n, size_t size) {
   if (!p) return;
