@@ -309,40 +309,26 @@ static uint32_t add_row(uint32_t *out, uint32_t n, const lift_Csr *csr, uint32_t
   return n;
 }
 
-/* Neighbour lists, two passes: count (out == NULL), then fill. See FORMAT.md#coefficients. */
+/* Neighbour lists, two passes: count (out == NULL), then fill. See FORMAT.md#coefficients: an edge point's
+ * same-level neighbours are the edge points around both endpoints, its coarser ones the endpoints; a quad face
+ * point's are its own edge points only, a Doo-Sabin corner's the corners of its V-face (format 5: the wider
+ * lists of format 4 coded larger and decoded slower). */
 static uint32_t level_nbrs(const lift_Level *lv, uint32_t baseVerts, uint32_t s, uint32_t *same, uint32_t *nSame,
-                           uint32_t *coarse, uint32_t *nCoarse, const uint32_t *cornerFace, const uint32_t *cornerVert) {
+                           uint32_t *coarse, uint32_t *nCoarse, const uint32_t *cornerVert) {
   uint32_t first = lv->nv, ns = 0, nc = 0;
   uint32_t *S = same, *C = coarse; /* NULL: count only */
 #define PUSH(arr, n, v) do { if (arr) (arr)[n] = (v); (n)++; } while (0)
   if (lv->topo == LIFT_TOPO_DUAL) {
-    uint32_t f = cornerFace[s - first], v = cornerVert[s - first];
-    ns = add_row(S, ns, &lv->faceCorners, f, first, s, s);
-    ns = add_row(S, ns, &lv->vertCorners, v, first, s, s);
-    if (v >= baseVerts) PUSH(C, nc, v);
+    ns = add_row(S, ns, &lv->vertCorners, cornerVert[s - first], first, s, s);
   } else if (s < lv->nv + lv->ne) { /* edge point */
     uint32_t e = s - lv->nv, a = lv->edgeVerts[2 * e], b = lv->edgeVerts[2 * e + 1];
     ns = add_row(S, ns, &lv->vertEdges, a, first, s, s);
     ns = add_row(S, ns, &lv->vertEdges, b, first, s, s);
     if (a >= baseVerts) PUSH(C, nc, a);
     if (b >= baseVerts) PUSH(C, nc, b);
-    if (lv->topo == LIFT_TOPO_TRI)
-      for (int w = 0; w < 2; w++) {
-        uint32_t x = lv->edgeWings[2 * e + w];
-        if (x != LIFT_NONE && x >= baseVerts) PUSH(C, nc, x);
-      }
   } else { /* face point */
     uint32_t f = s - lv->nv - lv->ne;
-    for (uint32_t k = lv->faceEdges.start[f]; k < lv->faceEdges.start[f + 1]; k++) {
-      uint32_t es = lv->faceEdges.idx[k], e = es - lv->nv;
-      PUSH(S, ns, es);
-      for (int side = 0; side < 2; side++) {
-        uint32_t g = lv->edgeFaces[2 * e + side];
-        if (g != LIFT_NONE && g < s) PUSH(S, ns, g);
-      }
-    }
-    for (uint32_t k = lv->faceVerts.start[f]; k < lv->faceVerts.start[f + 1]; k++)
-      if (lv->faceVerts.idx[k] >= baseVerts) PUSH(C, nc, lv->faceVerts.idx[k]);
+    for (uint32_t k = lv->faceEdges.start[f]; k < lv->faceEdges.start[f + 1]; k++) PUSH(S, ns, lv->faceEdges.idx[k]);
   }
 #undef PUSH
   *nSame = ns;
@@ -356,14 +342,10 @@ int sl_buildLevelCtx(sl_LevelCtx *c, const lift_Level *lv, uint32_t baseVerts) {
   c->first = first;
   c->end = end;
   c->typeSplit = lv->topo == LIFT_TOPO_QUAD ? lv->nv + lv->ne : end;
-  uint32_t *cornerFace = NULL, *cornerVert = NULL;
-  if (lv->topo == LIFT_TOPO_DUAL) { /* which F-face and V-face each detail slot belongs to */
-    cornerFace = malloc((size_t)n * sizeof *cornerFace + 1);
+  uint32_t *cornerVert = NULL;
+  if (lv->topo == LIFT_TOPO_DUAL) { /* which V-face each detail slot belongs to */
     cornerVert = malloc((size_t)n * sizeof *cornerVert + 1);
-    if (!cornerFace || !cornerVert) goto oom;
-    for (uint32_t f = 0; f < lv->faceCorners.rows; f++)
-      for (uint32_t k = lv->faceCorners.start[f]; k < lv->faceCorners.start[f + 1]; k++)
-        if (lv->faceCorners.idx[k] >= first) cornerFace[lv->faceCorners.idx[k] - first] = f;
+    if (!cornerVert) goto oom;
     for (uint32_t v = 0; v < lv->vertCorners.rows; v++)
       for (uint32_t k = lv->vertCorners.start[v]; k < lv->vertCorners.start[v + 1]; k++)
         if (lv->vertCorners.idx[k] >= first) cornerVert[lv->vertCorners.idx[k] - first] = v;
@@ -374,7 +356,7 @@ int sl_buildLevelCtx(sl_LevelCtx *c, const lift_Level *lv, uint32_t baseVerts) {
   size_t totS = 0, totC = 0;
   for (uint32_t s = first; s < end; s++) {
     uint32_t ns, nc;
-    level_nbrs(lv, baseVerts, s, NULL, &ns, NULL, &nc, cornerFace, cornerVert);
+    level_nbrs(lv, baseVerts, s, NULL, &ns, NULL, &nc, cornerVert);
     c->sameStart[s - first] = (uint32_t)totS;
     c->coarseStart[s - first] = (uint32_t)totC;
     totS += ns;
@@ -388,13 +370,11 @@ int sl_buildLevelCtx(sl_LevelCtx *c, const lift_Level *lv, uint32_t baseVerts) {
   for (uint32_t s = first; s < end; s++) {
     uint32_t ns, nc;
     level_nbrs(lv, baseVerts, s, c->same + c->sameStart[s - first], &ns, c->coarse + c->coarseStart[s - first], &nc,
-               cornerFace, cornerVert);
+               cornerVert);
   }
-  free(cornerFace);
   free(cornerVert);
   return SL_OK;
 oom:
-  free(cornerFace);
   free(cornerVert);
   sl_freeLevelCtx(c);
   return SL_ERR_MEMORY;

@@ -684,8 +684,8 @@ done:
 
 /* Running sums of decoded details (FORMAT.md#coefficients): the same-level neighbours of an edge point (a, b)
  * that are below it are exactly the edge points around a and around b decoded so far, and those of a Doo-Sabin
- * corner the corners of its F-face and V-face decoded so far. Adding each detail to the sums of its endpoints
- * (or its faces) once decoded makes every such context O(1); the encoder's explicit lists give the same sums. */
+ * corner the corners of its V-face decoded so far. Adding each detail to the sums of its endpoints (or its
+ * V-face) once decoded makes every such context O(1); the encoder's explicit lists give the same sums. */
 typedef struct {
   int64_t sum[3];
   uint64_t mag[3];
@@ -714,22 +714,31 @@ static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_
                            uint32_t nc, int alphaQ, const sl_Shear *sh, const int32_t *frac, uint32_t i) {
   int ctx[3], sctx[3];
   int32_t pr[3];
-  sl_slotFinish(ctxBase, sum, mag, ns, csum, cmag, nc, alphaQ, ctx, sctx, pr);
   int32_t *x = coef + 3 * (size_t)s;
   int64_t v[3];
-  if (sh) {
-    const int k = sh->lead[i];
+  if (sh) { /* the other axes' models only where the slot is off its line (rare on a normal remesh) */
+    const int k = sh->lead[i], detail = sh->form == SL_FORM_DETAIL;
+    sl_axisFinish(ctxBase, sum, mag, ns, csum, cmag, nc, alphaQ, k, ctx, sctx, pr);
     const int64_t lead = ent_decSIntS(e, &cm->m[ctx[k]], &cm->sign[ctx[k]][sctx[k]]);
     v[k] = lead + pr[k];
+    const int off = ent_decBit(e, &cm->off[sl_ctxClassType(ctx[k])]);
     /* the other axes: sheared by the lead detail (no neighbour prediction), or by the lead residual */
-    const int64_t by = sh->form == SL_FORM_DETAIL ? v[k] : lead;
+    const int64_t by = detail ? v[k] : lead;
+    int64_t first = 0;
     for (int a = 0, t = 0; a < 3; a++) {
       if (a == k) continue;
-      const int m = SL_CTX_SHEARED + ctx[a];
-      const int64_t pa = sh->form == SL_FORM_DETAIL ? 0 : pr[a];
-      v[a] = ent_decSIntS(e, &cm->m[m], &cm->sign[m][sctx[a]]) + lift_shearTerm(sh->ratio[2 * (size_t)i + t++], by) + pa;
+      int64_t c = 0;
+      if (off || !detail) sl_axisFinish(ctxBase, sum, mag, ns, csum, cmag, nc, alphaQ, a, ctx, sctx, pr);
+      if (off) { /* not both zero: the second is coded without its zero flag if the first is zero */
+        const int m = SL_CTX_SHEARED + ctx[a];
+        c = t == 1 && first == 0 ? ent_decSIntNonzeroS(e, &cm->m[m], &cm->sign[m][sctx[a]])
+                                 : ent_decSIntS(e, &cm->m[m], &cm->sign[m][sctx[a]]);
+        first = t == 0 ? c : first;
+      }
+      v[a] = c + lift_shearTerm(sh->ratio[2 * (size_t)i + t++], by) + (detail ? 0 : pr[a]);
     }
   } else if (frac) {
+    sl_slotFinish(ctxBase, sum, mag, ns, csum, cmag, nc, alphaQ, ctx, sctx, pr);
     for (int a = 0; a < 3; a++) {
       const int32_t f = frac[a];
       int sc;
@@ -738,6 +747,7 @@ static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_
       v[a] = pr[a] + (f < 0 ? -r : r);
     }
   } else {
+    sl_slotFinish(ctxBase, sum, mag, ns, csum, cmag, nc, alphaQ, ctx, sctx, pr);
     for (int a = 0; a < 3; a++) v[a] = pr[a] + (int64_t)ent_decSIntS(e, &cm->m[ctx[a]], &cm->sign[ctx[a]][sctx[a]]);
   }
   for (int a = 0; a < 3; a++) {
@@ -787,6 +797,7 @@ static void zero_models(sl_DCtx *d, int c, int frac) {
     const size_t n = SL_CTX_COUNT / SL_CTX_LEVELS, at = (size_t)set * SL_CTX_COUNT + (size_t)c * n;
     memset(&d->cm->m[at], 0, n * sizeof d->cm->m[0]);
     memset(&d->cm->sign[at], 0, n * sizeof d->cm->sign[0]);
+    if (set == 1) memset(&d->cm->off[c * SL_CTX_TYPES], 0, SL_CTX_TYPES * sizeof d->cm->off[0]); /* shear frames' */
     d->cmZeroed[set][c] = 1;
   }
 }
@@ -802,40 +813,30 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
   int q0 = pred & 15, q1 = pred >> 4;
   int rc = SL_OK;
   zero_models(d, levelClass, frac || dp);
-  if (lv->topo == LIFT_TOPO_DUAL) {
-    uint32_t first = nv, n = lv->nFine - first, nf = lv->nf;
-    uint32_t *slotFace = lift_poolAlloc(&d->pool, n, sizeof *slotFace), *slotVert = lift_poolAlloc(&d->pool, n, sizeof *slotVert);
-    dec_Acc *acc = lift_poolAllocZero(&d->pool, (size_t)nf + nv, sizeof *acc); /* F-faces, then V-faces */
-    if (!slotFace || !slotVert || !acc) rc = SL_ERR_MEMORY;
-    for (uint32_t f = 0; rc == SL_OK && f < nf; f++)
-      for (uint32_t k = lv->faceCorners.start[f]; k < lv->faceCorners.start[f + 1]; k++)
-        if (lv->faceCorners.idx[k] >= first) slotFace[lv->faceCorners.idx[k] - first] = f;
+  if (lv->topo == LIFT_TOPO_DUAL) { /* a corner's context: the corners of its V-face decoded so far */
+    uint32_t first = nv, n = lv->nFine - first;
+    uint32_t *slotVert = lift_poolAlloc(&d->pool, n, sizeof *slotVert);
+    dec_Acc *acc = lift_poolAllocZero(&d->pool, nv, sizeof *acc); /* per V-face */
+    if (!slotVert || !acc) rc = SL_ERR_MEMORY;
     for (uint32_t v = 0; rc == SL_OK && v < nv; v++)
       for (uint32_t k = lv->vertCorners.start[v]; k < lv->vertCorners.start[v + 1]; k++)
         if (lv->vertCorners.idx[k] >= first) slotVert[lv->vertCorners.idx[k] - first] = v;
+    const int64_t csum[3] = {0, 0, 0};
+    const uint64_t cmag[3] = {0, 0, 0};
     for (uint32_t i = 0; rc == SL_OK && i < n && !e->over; i++) {
-      uint32_t f = slotFace[i], v = slotVert[i];
-      dec_Acc *F = &acc[f], *V = &acc[nf + v];
-      int64_t sum[3];
-      uint64_t mag[3], cmag[3] = {0, 0, 0};
-      int64_t csum[3] = {0, 0, 0};
-      uint32_t nc = 0;
-      for (int a = 0; a < 3; a++) sum[a] = F->sum[a] + V->sum[a], mag[a] = F->mag[a] + V->mag[a];
-      coarse_add(csum, cmag, &nc, coef, v, baseVerts);
-      rc = dec_slot(e, d->cm, coef, first + i, base0, sum, mag, F->n + V->n, csum, cmag, nc, q0, sh,
+      dec_Acc *V = &acc[slotVert[i]];
+      rc = dec_slot(e, d->cm, coef, first + i, base0, V->sum, V->mag, V->n, csum, cmag, 0, q0, sh,
                     frac ? frac + 3 * (size_t)i : NULL, i);
-      acc_add(F, coef + 3 * (size_t)(first + i));
       acc_add(V, coef + 3 * (size_t)(first + i));
     }
-    lift_poolRelease(&d->pool, slotFace, n, sizeof *slotFace);
     lift_poolRelease(&d->pool, slotVert, n, sizeof *slotVert);
-    lift_poolRelease(&d->pool, acc, (size_t)nf + nv, sizeof *acc);
+    lift_poolRelease(&d->pool, acc, nv, sizeof *acc);
     return rc;
   }
   /* edge points (quad and triangle) */
   dec_Acc *acc = lift_poolAllocZero(&d->pool, nv, sizeof *acc);
   if (!acc) return SL_ERR_MEMORY;
-  const uint32_t *ev = lv->edgeVerts, *wings = lv->topo == LIFT_TOPO_TRI ? lv->edgeWings : NULL;
+  const uint32_t *ev = lv->edgeVerts;
   for (uint32_t ed = 0; rc == SL_OK && ed < ne && !e->over; ed++) {
     dec_Acc *A = &acc[ev[2 * ed]], *B = &acc[ev[2 * ed + 1]];
     int64_t sum[3];
@@ -845,10 +846,6 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
     for (int a = 0; a < 3; a++) sum[a] = A->sum[a] + B->sum[a], mag[a] = A->mag[a] + B->mag[a];
     coarse_add(csum, cmag, &nc, coef, ev[2 * ed], baseVerts);
     coarse_add(csum, cmag, &nc, coef, ev[2 * ed + 1], baseVerts);
-    if (wings) {
-      coarse_add(csum, cmag, &nc, coef, wings[2 * ed], baseVerts);
-      coarse_add(csum, cmag, &nc, coef, wings[2 * ed + 1], baseVerts);
-    }
     const int32_t *f = dp ? pred_frac(dp, nv + ed, nv + ne) : NULL;
     frames_wait(fw, ed);
     rc = dec_slot(e, d->cm, coef, nv + ed, base0, sum, mag, A->n + B->n, csum, cmag, nc, q0, sh, f, ed);
@@ -859,26 +856,20 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
   }
   lift_poolRelease(&d->pool, acc, nv, sizeof *acc);
   if (lv->topo != LIFT_TOPO_QUAD || rc != SL_OK || e->over) return rc;
-  /* quad face points: the face's edge points and the face points across its edges decoded so far */
+  /* quad face points: the face's edge points (all decoded by now) */
+  const int64_t csum[3] = {0, 0, 0};
+  const uint64_t cmag[3] = {0, 0, 0};
   for (uint32_t f = 0; rc == SL_OK && f < lv->nf && !e->over; f++) {
-    uint32_t s = nv + ne + f, ns = 0, nc = 0;
+    const uint32_t s = nv + ne + f, k0 = lv->faceEdges.start[f], k1 = lv->faceEdges.start[f + 1];
     int64_t sum[3] = {0, 0, 0};
-    uint64_t mag[3] = {0, 0, 0}, cmag[3] = {0, 0, 0};
-      int64_t csum[3] = {0, 0, 0};
-    for (uint32_t k = lv->faceEdges.start[f]; k < lv->faceEdges.start[f + 1]; k++) {
-      uint32_t es = lv->faceEdges.idx[k], ed = es - nv, t[3] = {es, lv->edgeFaces[2 * ed], lv->edgeFaces[2 * ed + 1]};
-      for (int j = 0; j < 3; j++) {
-        if (t[j] == LIFT_NONE || t[j] >= s) continue;
-        const int32_t *x = coef + 3 * (size_t)t[j];
-        for (int a = 0; a < 3; a++) sum[a] += x[a], mag[a] += (uint64_t)(x[a] < 0 ? -(int64_t)x[a] : x[a]);
-        ns++;
-      }
+    uint64_t mag[3] = {0, 0, 0};
+    for (uint32_t k = k0; k < k1; k++) {
+      const int32_t *x = coef + 3 * (size_t)lv->faceEdges.idx[k];
+      for (int a = 0; a < 3; a++) sum[a] += x[a], mag[a] += (uint64_t)(x[a] < 0 ? -(int64_t)x[a] : x[a]);
     }
-    for (uint32_t k = lv->faceVerts.start[f]; k < lv->faceVerts.start[f + 1]; k++)
-      coarse_add(csum, cmag, &nc, coef, lv->faceVerts.idx[k], baseVerts);
     const int32_t *fq = dp ? pred_frac(dp, s, lv->nFine) : NULL;
     frames_wait(fw, ne + f);
-    rc = dec_slot(e, d->cm, coef, s, base1, sum, mag, ns, csum, cmag, nc, q1, sh, fq, ne + f);
+    rc = dec_slot(e, d->cm, coef, s, base1, sum, mag, k1 - k0, csum, cmag, 0, q1, sh, fq, ne + f);
     if (rc == SL_OK) frames_decoded(fw, ne + f + 1);
     if (dp && rc == SL_OK) pred_store(dp, s, coef);
   }

@@ -94,13 +94,21 @@ static size_t code_level(const sl_LevelCtx *c, int levelClass, const int32_t *co
     const int64_t lead = (int64_t)x[k] - p[k];
     if (lead > INT32_MAX || lead < -INT32_MAX) return 0;
     ent_encSIntS(&e, &cm->m[ctx[k]], &cm->sign[ctx[k]][sctx[k]], (int32_t)lead);
+    int64_t v[2];
+    int ax[2];
     for (int a = 0, t = 0; a < 3; a++) {
       if (a == k) continue;
-      const int r = sh->ratio[2 * (size_t)i + t++];
-      const int64_t v = detail ? (int64_t)x[a] - lift_shearTerm(r, x[k]) : (int64_t)x[a] - p[a] - lift_shearTerm(r, lead);
-      if (v > INT32_MAX || v < -INT32_MAX) return 0;
-      const int m = SL_CTX_SHEARED + ctx[a];
-      ent_encSIntS(&e, &cm->m[m], &cm->sign[m][sctx[a]], (int32_t)v);
+      const int r = sh->ratio[2 * (size_t)i + t];
+      v[t] = detail ? (int64_t)x[a] - lift_shearTerm(r, x[k]) : (int64_t)x[a] - p[a] - lift_shearTerm(r, lead);
+      if (v[t] > INT32_MAX || v[t] < -INT32_MAX) return 0;
+      ax[t++] = a;
+    }
+    const int off = v[0] != 0 || v[1] != 0; /* 0: the slot lies on its frame's line (both others zero) */
+    ent_encBit(&e, &cm->off[sl_ctxClassType(ctx[k])], off);
+    for (int t = 0; t < 2 && off; t++) { /* the second is not zero if the first is */
+      const int m = SL_CTX_SHEARED + ctx[ax[t]];
+      if (t == 1 && v[0] == 0) ent_encSIntNonzeroS(&e, &cm->m[m], &cm->sign[m][sctx[ax[t]]], (int32_t)v[t]);
+      else ent_encSIntS(&e, &cm->m[m], &cm->sign[m][sctx[ax[t]]], (int32_t)v[t]);
     }
   }
   size_t n;
@@ -113,6 +121,7 @@ static void copy_sets(sl_CoefModels *dst, const sl_CoefModels *src, const sl_She
   const size_t first = sh || !frac ? 0 : SL_CTX_FRAC(0), end = sh ? 2 * SL_CTX_COUNT : frac ? SL_CTX_FRAC(SL_FRAC_BINS) : SL_CTX_COUNT;
   memcpy(&dst->m[first], &src->m[first], (end - first) * sizeof dst->m[0]);
   memcpy(&dst->sign[first], &src->sign[first], (end - first) * sizeof dst->sign[0]);
+  if (sh) memcpy(dst->off, src->off, sizeof dst->off);
 }
 
 /* Sum of |residual| of the slots of one type for every prediction weight q/8: a cheap stand-in for the

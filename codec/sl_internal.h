@@ -56,6 +56,8 @@ static inline uint64_t sl_mix64(uint64_t x) {
 #define SL_CTX_SAME 8     /* buckets of the same-level neighbour magnitude                        */
 #define SL_CTX_COARSE 3   /* buckets of the coarser-level neighbour magnitude                      */
 #define SL_CTX_COUNT (SL_CTX_LEVELS * SL_CTX_TYPES * SL_CTX_SAME * SL_CTX_COARSE)
+/* The class-and-type part of a model index (levelClass * SL_CTX_TYPES + type): a shear slot's off bit model. */
+static inline int sl_ctxClassType(int ctx) { return ctx / (SL_CTX_SAME * SL_CTX_COARSE); }
 #define SL_CTX_SIGN 9     /* per model: sign of (same-level sum - n * prediction) x sign of the coarser sum   */
 
 /* Per level: for each detail slot, the neighbours whose coefficients the decoder knows before it (the encoder's
@@ -81,6 +83,7 @@ void sl_freeLevelCtx(sl_LevelCtx *c);
 typedef struct {
   ent_IntModel m[SL_CTX_SETS * SL_CTX_COUNT];
   ent_Bit sign[SL_CTX_SETS * SL_CTX_COUNT][SL_CTX_SIGN]; /* the sign bits, instead of m[i].sign */
+  ent_Bit off[SL_CTX_LEVELS * SL_CTX_TYPES]; /* a shear slot's "off its line" bit, by level class and type */
 } sl_CoefModels;
 
 /* ---- rounding offsets (FORMAT.md#rounding-offsets) --------------------------------------------------------
@@ -133,24 +136,28 @@ static inline uint32_t sl_bucket(uint64_t sum, uint32_t n, uint32_t maxBucket) {
 
 static inline int sl_sign3(int64_t x) { return x > 0 ? 2 : x < 0 ? 1 : 0; }
 
-/* Model index, sign context and prediction of the three axes of a slot from its neighbour sums
- * (FORMAT.md#coefficients): sum and mag are the signed and absolute sums of the ns same-level neighbours, csum
- * and cmag those of the nc coarser neighbours; ctxBase = (levelClass * SL_CTX_TYPES + type) * SL_CTX_SAME. */
+/* Model index, sign context and prediction of axis a of a slot (sl_axisFinish), or of all three (sl_slotFinish),
+ * from its neighbour sums (FORMAT.md#coefficients): sum and mag are the signed and absolute sums of the ns
+ * same-level neighbours, csum and cmag those of the nc coarser neighbours; ctxBase = (levelClass *
+ * SL_CTX_TYPES + type) * SL_CTX_SAME. */
+static inline void sl_axisFinish(int ctxBase, const int64_t sum[3], const uint64_t mag[3], uint32_t ns,
+                                 const int64_t csum[3], const uint64_t cmag[3], uint32_t nc, int alphaQ, int a,
+                                 int ctx[3], int sctx[3], int32_t pred[3]) {
+  ctx[a] = (int)((ctxBase + sl_bucket(mag[a], ns, SL_CTX_SAME - 1)) * SL_CTX_COARSE +
+                 sl_bucket(cmag[a], nc, SL_CTX_COARSE - 1));
+  if (ns == 0 || alphaQ == 0) {
+    pred[a] = 0;
+  } else { /* floor((alphaQ * sum + 4 ns) / (8 ns)) */
+    int64_t d = 8 * (int64_t)ns, t = sum[a] * alphaQ + d / 2, q = t / d;
+    pred[a] = (int32_t)(q - ((t % d != 0) & (t < 0)));
+  }
+  /* ns < 2^32 and |pred| <= 2^30, so |ns * pred| < 2^62; |sum| < ns * 2^31 likewise: no int64 overflow */
+  sctx[a] = sl_sign3(sum[a] - (int64_t)ns * pred[a]) * 3 + sl_sign3(csum[a]);
+}
 static inline void sl_slotFinish(int ctxBase, const int64_t sum[3], const uint64_t mag[3], uint32_t ns,
                                  const int64_t csum[3], const uint64_t cmag[3], uint32_t nc, int alphaQ,
                                  int ctx[3], int sctx[3], int32_t pred[3]) {
-  for (int a = 0; a < 3; a++) {
-    ctx[a] = (int)((ctxBase + sl_bucket(mag[a], ns, SL_CTX_SAME - 1)) * SL_CTX_COARSE +
-                   sl_bucket(cmag[a], nc, SL_CTX_COARSE - 1));
-    if (ns == 0 || alphaQ == 0) {
-      pred[a] = 0;
-    } else { /* floor((alphaQ * sum + 4 ns) / (8 ns)) */
-      int64_t d = 8 * (int64_t)ns, t = sum[a] * alphaQ + d / 2, q = t / d;
-      pred[a] = (int32_t)(q - ((t % d != 0) & (t < 0)));
-    }
-    /* ns < 2^32 and |pred| <= 2^30, so |ns * pred| < 2^62; |sum| < ns * 2^31 likewise: no int64 overflow */
-    sctx[a] = sl_sign3(sum[a] - (int64_t)ns * pred[a]) * 3 + sl_sign3(csum[a]);
-  }
+  for (int a = 0; a < 3; a++) sl_axisFinish(ctxBase, sum, mag, ns, csum, cmag, nc, alphaQ, a, ctx, sctx, pred);
 }
 
 /* Model index (FORMAT.md#coefficients) and prediction of the three axes of detail slot s, from the

@@ -187,6 +187,8 @@ void ent_encUInt(ent_Enc *e, ent_IntModel *m, uint32_t value);
 void ent_encSInt(ent_Enc *e, ent_IntModel *m, int32_t value);
 /* Like ent_encSInt, with the sign coded by `sign` instead of m->sign (sign contexts chosen by the caller). */
 void ent_encSIntS(ent_Enc *e, ent_IntModel *m, ent_Bit *sign, int32_t value);
+/* Like ent_encSIntS for a value the decoder knows is not zero: no zero flag (m->zero is left as it is). */
+void ent_encSIntNonzeroS(ent_Enc *e, ent_IntModel *m, ent_Bit *sign, int32_t value);
 /* Flush. *size (may be NULL) gets the stream size; returns ENT_OK or ENT_ERR_OVERFLOW (size > cap). */
 int ent_encFinish(ent_Enc *e, size_t *size);
 
@@ -241,10 +243,11 @@ ENT_INLINE int ent_decBit(ent_Dec *d, ent_Bit *b) {
 uint32_t ent_decBypass(ent_Dec *d, int nbits); /* nbits in [0, 32] */
 uint32_t ent_decUInt(ent_Dec *d, ent_IntModel *m);
 int32_t ent_decSInt(ent_Dec *d, ent_IntModel *m); /* impossible magnitudes set the corrupt flag, return 0 */
-int32_t ent_decSIntNonzero_(ent_Dec *d, ent_IntModel *m, ent_Bit *sign); /* internal: after a zero flag of 1 */
+/* A value known to be non-zero (ent_encSIntNonzeroS): ent_decSIntS's sign and magnitude without its zero flag. */
+int32_t ent_decSIntNonzeroS(ent_Dec *d, ent_IntModel *m, ent_Bit *sign);
 /* Like ent_decSInt, with the sign decoded by `sign`. Inline zero flag: most coefficients are zero. */
 ENT_INLINE int32_t ent_decSIntS(ent_Dec *d, ent_IntModel *m, ent_Bit *sign) {
-  return ent_decBit(d, &m->zero) ? ent_decSIntNonzero_(d, m, sign) : 0;
+  return ent_decBit(d, &m->zero) ? ent_decSIntNonzeroS(d, m, sign) : 0;
 }
 
 /* Bytes consumed so far, zero bytes fed past the end included. A complete decode of a complete stream

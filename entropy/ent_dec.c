@@ -68,7 +68,7 @@ uint32_t ent_decUInt(ent_Dec *d, ent_IntModel *m) {
 
 int32_t ent_decSInt(ent_Dec *d, ent_IntModel *m) { return ent_decSIntS(d, m, &m->sign); }
 
-int32_t ent_decSIntNonzero_(ent_Dec *d, ent_IntModel *m, ent_Bit *sign) {
+int32_t ent_decSIntNonzeroS(ent_Dec *d, ent_IntModel *m, ent_Bit *sign) {
   int neg = ent_decBit(d, sign);
   uint32_t mag = decMag(d, m);
   if (neg) {

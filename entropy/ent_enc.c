@@ -83,7 +83,10 @@ void ent_encSInt(ent_Enc *e, ent_IntModel *m, int32_t value) { ent_encSIntS(e, m
 
 void ent_encSIntS(ent_Enc *e, ent_IntModel *m, ent_Bit *sign, int32_t value) {
   ent_encBit(e, &m->zero, value != 0);
-  if (!value) return;
+  if (value) ent_encSIntNonzeroS(e, m, sign, value);
+}
+
+void ent_encSIntNonzeroS(ent_Enc *e, ent_IntModel *m, ent_Bit *sign, int32_t value) {
   ent_encBit(e, sign, value < 0);
   uint32_t mag = value < 0 ? 0u - (uint32_t)value : (uint32_t)value; /* INT32_MIN -> 2^31 */
   encMag(e, m, mag);

@@ -401,6 +401,44 @@ static void testSignModels(t_Counts *tc) {
   free(ctx);
 }
 
+/* Values known to be non-zero (ent_encSIntNonzeroS), interleaved with ordinary ones on the same model: the
+ * round trip holds, the zero flag is neither coded nor adapted for them, and so they cost less than the
+ * same values through ent_encSIntS (every extreme magnitude included). */
+static void testNonzero(t_Counts *tc) {
+  enum { N = 100000 };
+  int32_t *v = malloc(N * sizeof *v);
+  uint8_t *buf = malloc((size_t)N * 12 + 64), *known = malloc(N);
+  unsigned long long s = 77;
+  makeInts(v, N, &s);
+  v[0] = INT32_MIN, v[1] = INT32_MAX, v[2] = 1, v[3] = -1;
+  for (int i = 0; i < N; i++) known[i] = v[i] != 0 && (i < 4 || (t_rand(&s) & 1));
+  size_t sizes[2];
+  for (int useKnown = 0; useKnown < 2; useKnown++) {
+    ent_IntModel me, md;
+    ent_Bit se, sd;
+    ent_intInit(&me), ent_intInit(&md), ent_bitInit(&se), ent_bitInit(&sd);
+    ent_Enc e;
+    ent_encInit(&e, buf, (size_t)N * 12 + 64);
+    for (int i = 0; i < N; i++) {
+      if (useKnown && known[i]) ent_encSIntNonzeroS(&e, &me, &se, v[i]);
+      else ent_encSIntS(&e, &me, &se, v[i]);
+    }
+    CHECK(tc, ent_encFinish(&e, &sizes[useKnown]) == ENT_OK);
+    ent_Dec d;
+    ent_decInit(&d, buf, sizes[useKnown]);
+    int bad = 0;
+    for (int i = 0; i < N; i++)
+      bad += (useKnown && known[i] ? ent_decSIntNonzeroS(&d, &md, &sd) : ent_decSIntS(&d, &md, &sd)) != v[i];
+    CHECKF(tc, bad == 0 && ent_decStatus(&d) == ENT_OK && ent_decConsumed(&d) == sizes[useKnown], "%d mismatches", bad);
+    CHECK(tc, memcmp(&me, &md, sizeof me) == 0 && memcmp(&se, &sd, sizeof se) == 0);
+  }
+  CHECKF(tc, sizes[1] < sizes[0], "known non-zero values: %zu bytes, coded with their zero flags %zu", sizes[1],
+         sizes[0]);
+  free(v);
+  free(buf);
+  free(known);
+}
+
 /* Two-sided geometric (Laplacian-like) integers: close to their order-0 empirical entropy. */
 static void testIntEfficiency(t_Counts *tc) {
   static const double scales[] = {0.3, 2.0, 40.0, 3000.0};
@@ -608,6 +646,7 @@ int main(void) {
   testIntegers(&tc);
   testIntEfficiency(&tc);
   testSignModels(&tc);
+  testNonzero(&tc);
   testOverflow(&tc);
   testTruncation(&tc);
   testGarbage(&tc);

@@ -75,7 +75,7 @@ def truncated(why):
 
 # ---- constants -------------------------------------------------------------------------------------------
 MAGIC = b'SLFT'
-VERSION = 4
+VERSION = 5
 MAX_LEVELS = 12
 MAX_DEGREE = 64
 MAX_COEF = 1 << 30
