@@ -400,6 +400,10 @@ static int parse_header(sl_frameInfo *fi, const uint8_t *p, size_t n, uint64_t m
         fi->cornerCount[k] > MESH_MAX_FACE_DEGREE * (uint64_t)fi->faceCount[k] ||
         (k > 0 && fi->vertexCount[k] <= fi->vertexCount[k - 1]))
       return SL_ERR_CORRUPT;
+    /* every refined level has F_k <= 3 V_k and C_k <= 8 V_k (FORMAT.md#header): arrays sized from a header's finest
+     * counts stay within a few times its vertex count */
+    if (k > 0 && (fi->faceCount[k] > 3 * (uint64_t)fi->vertexCount[k] || fi->cornerCount[k] > 8 * (uint64_t)fi->vertexCount[k]))
+      return SL_ERR_CORRUPT;
   }
   return SL_OK;
 }

@@ -175,7 +175,11 @@ typedef struct {
   size_t faceIndexCap;
 } sl_Buffers;
 /* The capacities fi's stream needs (the pointers NULL): allocate each array with its *Cap elements. fi must come
- * from an sl_getFrameInfo that returned SL_OK (else, for levels beyond SL_MAX_LEVELS, all capacities are 0). */
+ * from an sl_getFrameInfo that returned SL_OK (else, for levels beyond SL_MAX_LEVELS, all capacities are 0). A
+ * header that parses promises at most 3 faces and 8 corners per finest vertex when levels > 0, so the arrays
+ * take at most about 56 bytes per vertex it promises (a base-only stream, levels = 0, may promise up to 2^28
+ * faces and 2^29 + 64 corners whatever its vertex count: the default limit's). Check the counts against what
+ * you accept before allocating for an untrusted stream. */
 sl_Buffers sl_buffersFor(const sl_frameInfo *fi);
 /* One shot with a context kept from stream to stream (sl_createDCtx; its dParams apply): the context keeps its
  * large arrays for the next stream, so decoding many streams in a row does not have the kernel map and zero

@@ -266,6 +266,12 @@ static void g_makeErrors(t_Counts *tc, const uint8_t *s, size_t n, const sl_enco
   g_writeError(tc, "CORRUPT", "vertices-not-increasing", r, m);
   free(r);
   g = fi;
+  g.faceCount[3] = 3 * g.vertexCount[3] + 1; /* within the limit, but no refined level has that many faces */
+  g.cornerCount[3] = 4 * g.faceCount[3];
+  r = g_reheader(s, n, &g, SL_FORMAT_VERSION, &m);
+  g_writeError(tc, "CORRUPT", "faces-beyond-vertices", r, m);
+  free(r);
+  g = fi;
   g.levels = 2; /* drops level 3: its block then trails a complete two-level frame */
   r = g_reheader(s, n, &g, SL_FORMAT_VERSION, &m);
   g_writeError(tc, "TRAILING", "fewer-levels", r, m);

@@ -204,7 +204,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   /* the same context once more, one shot (sl_decompressDCtx resets it, keeping its arrays): the one-shot result,
    * into caller arrays of exactly the header's sizes when it parses */
   sl_Buffers dst = {NULL, 0, NULL, 0, NULL, 0};
-  if (rf == SL_OK && fi.vertexCount[fi.levels] <= dp.maxVertices) {
+  if (rf == SL_OK && fi.vertexCount[fi.levels] <= dp.maxVertices && fi.faceCount[fi.levels] <= 4 * dp.maxVertices &&
+      fi.cornerCount[fi.levels] <= 8 * dp.maxVertices + 64) { /* what the decoder's limit lets through */
     dst = sl_buffersFor(&fi);
     dst.pos = malloc(dst.posCap * sizeof *dst.pos);
     dst.faceStart = malloc(dst.faceStartCap * sizeof *dst.faceStart);

@@ -230,7 +230,7 @@ def make(dump, src, outdir, prefix, sweep=True):
     cs.add('limit-below', b, 'SL_ERR_LIMIT', max_vertices=VL - 1)
     if L:
         m = h.V[L - 1] + 1
-        F = (8 * m + 64) // 3 - 1
+        F = 8 * m // 3 - 1  # C = 3 F within 8 V_L (FORMAT.md count rules) and the limit
         low = fr.header(counts=counts(VL=m, FL=F, CL=3 * F)) + body
         if len(low) <= S.frame_bound(S.parse_header(low, 1 << 26)):
             cs.add('hier-limit', low, 'SL_ERR_LIMIT', max_vertices=m)

@@ -320,6 +320,8 @@ def parse_header(b, max_vertices):
             corrupt('level %d: V_k = %d not above V_(k-1) = %d' % (k, V, h.V[k - 1]))
         if not 3 * F <= C <= 64 * F:
             corrupt('level %d: C_k = %d outside 3 F_k .. 64 F_k (F_k = %d)' % (k, C, F))
+        if k > 0 and (F > 3 * V or C > 8 * V):
+            corrupt('level %d: F_k = %d or C_k = %d beyond 3 V_k or 8 V_k (V_k = %d)' % (k, F, C, V))
     return h
 
 
