@@ -826,6 +826,20 @@ static int refine_choice(enc_State *st, const sl_Mesh *m, const sl_cParams *p, c
       }
     }
   }
+  /* auto: the finest step, by far the largest, once more with each scheme over the coarser choice made since
+   * (the greedy step measured it before that choice; liver quad 12 bits: cc, cc, cc -> cc, cc, interp-quad) */
+  for (int a = 0; rc == SL_OK && !p->best && a < nc; a++) {
+    memcpy(trial, best, sizeof trial);
+    if (trial[L - 1] == cand[a]) continue;
+    trial[L - 1] = cand[a];
+    memcpy(st->scheme, trial, sizeof trial);
+    if (transform(st, pos, NULL, 0) != SL_OK) continue;
+    size_t n;
+    if ((rc = frame_size(st, m, p, buf, bestSize < cap ? bestSize : cap, &n)) == SL_OK && n < bestSize) {
+      bestSize = n;
+      memcpy(best, trial, sizeof best);
+    }
+  }
   free(buf);
   if (rc != SL_OK) return rc;
   memcpy(st->scheme, best, sizeof best);
