@@ -703,26 +703,54 @@ static inline void acc_add(dec_Acc *A, const int32_t *x) {
   }
   A->n++;
 }
-static inline void coarse_add(int64_t csum[3], uint64_t cmag[3], uint32_t *nc, const int32_t *coef, uint32_t v,
-                              uint32_t baseVerts) {
-  if (v == LIFT_NONE || v < baseVerts) return;
-  const int32_t *x = coef + 3 * (size_t)v;
-  for (int a = 0; a < 3; a++) csum[a] += x[a], cmag[a] += (uint64_t)(x[a] < 0 ? -(int64_t)x[a] : x[a]);
-  (*nc)++;
+/* A slot's neighbours as the decoder holds them: the running sums of one or two accumulators (same level) and up
+ * to two coarser coefficients, read one axis at a time: a slot on its shear frame's line needs its lead axis only. */
+typedef struct {
+  const dec_Acc *A, *B;   /* B may be NULL                                   */
+  const int32_t *c0, *c1; /* coarser neighbours' coefficients, or NULL       */
+} dec_Nbr;
+static inline uint64_t abs64(int64_t x) { return (uint64_t)(x < 0 ? -x : x); }
+/* Model index, sign context and prediction of axis a (sl_axisFinish over the sums of nb) */
+static inline void nbr_axis(const dec_Nbr *nb, int ctxBase, int alphaQ, int a, int ctx[3], int sctx[3], int32_t pr[3]) {
+  int64_t sum[3], csum[3];
+  uint64_t mag[3], cmag[3];
+  uint32_t ns = nb->A->n, nc = 0;
+  sum[a] = nb->A->sum[a], mag[a] = nb->A->mag[a];
+  if (nb->B) sum[a] += nb->B->sum[a], mag[a] += nb->B->mag[a], ns += nb->B->n;
+  csum[a] = 0, cmag[a] = 0;
+  if (nb->c0) csum[a] += nb->c0[a], cmag[a] += abs64(nb->c0[a]), nc++;
+  if (nb->c1) csum[a] += nb->c1[a], cmag[a] += abs64(nb->c1[a]), nc++;
+  sl_axisFinish(ctxBase, sum, mag, ns, csum, cmag, nc, alphaQ, a, ctx, sctx, pr);
+}
+/* All three axes at once (sl_slotFinish), for plain and rounding-offset slots */
+static inline void nbr_all(const dec_Nbr *nb, int ctxBase, int alphaQ, int ctx[3], int sctx[3], int32_t pr[3]) {
+  int64_t sum[3], csum[3] = {0, 0, 0};
+  uint64_t mag[3], cmag[3] = {0, 0, 0};
+  uint32_t ns = nb->A->n, nc = (nb->c0 != NULL) + (nb->c1 != NULL);
+  for (int a = 0; a < 3; a++) {
+    sum[a] = nb->A->sum[a] + (nb->B ? nb->B->sum[a] : 0), mag[a] = nb->A->mag[a] + (nb->B ? nb->B->mag[a] : 0);
+    if (nb->c0) csum[a] += nb->c0[a], cmag[a] += abs64(nb->c0[a]);
+    if (nb->c1) csum[a] += nb->c1[a], cmag[a] += abs64(nb->c1[a]);
+  }
+  if (nb->B) ns += nb->B->n;
+  sl_slotFinish(ctxBase, sum, mag, ns, csum, cmag, nc, alphaQ, ctx, sctx, pr);
+}
+/* A coarser neighbour's coefficients, or NULL where v holds no detail (a base vertex) */
+static inline const int32_t *coarse_coef(const int32_t *coef, uint32_t v, uint32_t baseVerts) {
+  return v < baseVerts ? NULL : coef + 3 * (size_t)v;
 }
 
 /* Decode slot s's three coefficients from its neighbour sums; i = s's index among the level's details. sh: the
  * level's shear frames, or NULL; frac: the slot's three rounding offsets on a predict-only level, or NULL. */
-static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_t s, int ctxBase, const int64_t sum[3],
-                           const uint64_t mag[3], uint32_t ns, const int64_t csum[3], const uint64_t cmag[3],
-                           uint32_t nc, int alphaQ, const sl_Shear *sh, const int32_t *frac, uint32_t i) {
+static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_t s, int ctxBase, const dec_Nbr *nb,
+                           int alphaQ, const sl_Shear *sh, const int32_t *frac, uint32_t i) {
   int ctx[3], sctx[3];
   int32_t pr[3];
   int32_t *x = coef + 3 * (size_t)s;
   int64_t v[3];
   if (sh) { /* the other axes' models only where the slot is off its line (rare on a normal remesh) */
     const int k = sh->lead[i], detail = sh->form == SL_FORM_DETAIL;
-    sl_axisFinish(ctxBase, sum, mag, ns, csum, cmag, nc, alphaQ, k, ctx, sctx, pr);
+    nbr_axis(nb, ctxBase, alphaQ, k, ctx, sctx, pr);
     const int64_t lead = ent_decSIntS(e, &cm->m[ctx[k]], &cm->sign[ctx[k]][sctx[k]]);
     v[k] = lead + pr[k];
     const int off = ent_decBit(e, &cm->off[sl_ctxClassType(ctx[k])]);
@@ -732,7 +760,7 @@ static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_
     for (int a = 0, t = 0; a < 3; a++) {
       if (a == k) continue;
       int64_t c = 0;
-      if (off || !detail) sl_axisFinish(ctxBase, sum, mag, ns, csum, cmag, nc, alphaQ, a, ctx, sctx, pr);
+      if (off || !detail) nbr_axis(nb, ctxBase, alphaQ, a, ctx, sctx, pr);
       if (off) { /* not both zero: the second is coded without its zero flag if the first is zero */
         const int m = SL_CTX_SHEARED + ctx[a];
         c = t == 1 && first == 0 ? ent_decSIntNonzeroS(e, &cm->m[m], &cm->sign[m][sctx[a]])
@@ -742,7 +770,7 @@ static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_
       v[a] = c + lift_shearTerm(sh->ratio[2 * (size_t)i + t++], by) + (detail ? 0 : pr[a]);
     }
   } else if (frac) {
-    sl_slotFinish(ctxBase, sum, mag, ns, csum, cmag, nc, alphaQ, ctx, sctx, pr);
+    nbr_all(nb, ctxBase, alphaQ, ctx, sctx, pr);
     for (int a = 0; a < 3; a++) {
       const int32_t f = frac[a];
       int sc;
@@ -751,7 +779,7 @@ static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_
       v[a] = pr[a] + (f < 0 ? -r : r);
     }
   } else {
-    sl_slotFinish(ctxBase, sum, mag, ns, csum, cmag, nc, alphaQ, ctx, sctx, pr);
+    nbr_all(nb, ctxBase, alphaQ, ctx, sctx, pr);
     for (int a = 0; a < 3; a++) v[a] = pr[a] + (int64_t)ent_decSIntS(e, &cm->m[ctx[a]], &cm->sign[ctx[a]][sctx[a]]);
   }
   for (int a = 0; a < 3; a++) {
@@ -825,12 +853,10 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
     for (uint32_t v = 0; rc == SL_OK && v < nv; v++)
       for (uint32_t k = lv->vertCorners.start[v]; k < lv->vertCorners.start[v + 1]; k++)
         if (lv->vertCorners.idx[k] >= first) slotVert[lv->vertCorners.idx[k] - first] = v;
-    const int64_t csum[3] = {0, 0, 0};
-    const uint64_t cmag[3] = {0, 0, 0};
     for (uint32_t i = 0; rc == SL_OK && i < n && !e->over; i++) {
       dec_Acc *V = &acc[slotVert[i]];
-      rc = dec_slot(e, d->cm, coef, first + i, base0, V->sum, V->mag, V->n, csum, cmag, 0, q0, sh,
-                    frac ? frac + 3 * (size_t)i : NULL, i);
+      const dec_Nbr nb = {V, NULL, NULL, NULL};
+      rc = dec_slot(e, d->cm, coef, first + i, base0, &nb, q0, sh, frac ? frac + 3 * (size_t)i : NULL, i);
       acc_add(V, coef + 3 * (size_t)(first + i));
     }
     lift_poolRelease(&d->pool, slotVert, n, sizeof *slotVert);
@@ -843,16 +869,10 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
   const uint32_t *ev = lv->edgeVerts;
   for (uint32_t ed = 0; rc == SL_OK && ed < ne && !e->over; ed++) {
     dec_Acc *A = &acc[ev[2 * ed]], *B = &acc[ev[2 * ed + 1]];
-    int64_t sum[3];
-    uint64_t mag[3], cmag[3] = {0, 0, 0};
-      int64_t csum[3] = {0, 0, 0};
-    uint32_t nc = 0;
-    for (int a = 0; a < 3; a++) sum[a] = A->sum[a] + B->sum[a], mag[a] = A->mag[a] + B->mag[a];
-    coarse_add(csum, cmag, &nc, coef, ev[2 * ed], baseVerts);
-    coarse_add(csum, cmag, &nc, coef, ev[2 * ed + 1], baseVerts);
+    const dec_Nbr nb = {A, B, coarse_coef(coef, ev[2 * ed], baseVerts), coarse_coef(coef, ev[2 * ed + 1], baseVerts)};
     const int32_t *f = dp ? pred_frac(dp, nv + ed, nv + ne) : NULL;
     frames_wait(fw, ed);
-    rc = dec_slot(e, d->cm, coef, nv + ed, base0, sum, mag, A->n + B->n, csum, cmag, nc, q0, sh, f, ed);
+    rc = dec_slot(e, d->cm, coef, nv + ed, base0, &nb, q0, sh, f, ed);
     if (rc == SL_OK) frames_decoded(fw, ed + 1);
     if (dp && rc == SL_OK) pred_store(dp, nv + ed, coef);
     acc_add(A, coef + 3 * ((size_t)nv + ed));
@@ -861,19 +881,14 @@ static int decode_coded(sl_DCtx *d, int level, int levelClass, int pred, const s
   lift_poolRelease(&d->pool, acc, nv, sizeof *acc);
   if (lv->topo != LIFT_TOPO_QUAD || rc != SL_OK || e->over) return rc;
   /* quad face points: the face's edge points (all decoded by now) */
-  const int64_t csum[3] = {0, 0, 0};
-  const uint64_t cmag[3] = {0, 0, 0};
   for (uint32_t f = 0; rc == SL_OK && f < lv->nf && !e->over; f++) {
     const uint32_t s = nv + ne + f, k0 = lv->faceEdges.start[f], k1 = lv->faceEdges.start[f + 1];
-    int64_t sum[3] = {0, 0, 0};
-    uint64_t mag[3] = {0, 0, 0};
-    for (uint32_t k = k0; k < k1; k++) {
-      const int32_t *x = coef + 3 * (size_t)lv->faceEdges.idx[k];
-      for (int a = 0; a < 3; a++) sum[a] += x[a], mag[a] += (uint64_t)(x[a] < 0 ? -(int64_t)x[a] : x[a]);
-    }
+    dec_Acc F = {{0, 0, 0}, {0, 0, 0}, 0};
+    for (uint32_t k = k0; k < k1; k++) acc_add(&F, coef + 3 * (size_t)lv->faceEdges.idx[k]);
+    const dec_Nbr nb = {&F, NULL, NULL, NULL};
     const int32_t *fq = dp ? pred_frac(dp, s, lv->nFine) : NULL;
     frames_wait(fw, ne + f);
-    rc = dec_slot(e, d->cm, coef, s, base1, sum, mag, k1 - k0, csum, cmag, 0, q1, sh, fq, ne + f);
+    rc = dec_slot(e, d->cm, coef, s, base1, &nb, q1, sh, fq, ne + f);
     if (rc == SL_OK) frames_decoded(fw, ne + f + 1);
     if (dp && rc == SL_OK) pred_store(dp, s, coef);
   }
