@@ -98,6 +98,9 @@ run demo --levels 3
 if grep -q "verify: OK" out.txt && grep -q "(the finest 2 normal)" out.txt; then ok; else bad "demo (default) did not verify"; fi
 default=$(sed -n 's/^  sublift (everything counted) *\([0-9]*\) B.*/\1/p' out.txt)
 if [ -n "$default" ] && [ -n "$smooth" ] && [ "$default" -lt "$smooth" ]; then ok; else bad "demo default: $default B, smooth $smooth B"; fi
+# -o into a directory that does not exist: the files are not written, so the demo fails (and says why)
+if "$SUBLIFT" demo --levels 2 -o no/such/dir >out.txt 2>err.txt; then bad "demo -o into a missing directory exited 0"
+elif grep -q "^sublift demo: cannot create" err.txt; then ok; else bad "demo -o missing dir: $(head -2 err.txt)"; fi
 run demo --levels 3 --normal all
 if grep -q "verify: OK" out.txt && grep -q "(the finest 3 normal)" out.txt; then ok; else bad "demo --normal did not verify"; fi
 normal=$(sed -n 's/^  sublift (everything counted) *\([0-9]*\) B.*/\1/p' out.txt)

@@ -593,12 +593,12 @@ int cmd_demo(int argc, char **argv) {
     printf("  for reference, the smooth remesh (--normal 0): Bertram et al. cubic, coefficients only: 11.8 KB;\n"
            "  draco -cl 10: 20983 B\n");
   printf("verify: %s\n", bad ? why : "OK, every coordinate and every face decoded exactly");
-  if (keep) {
+  if (keep) { /* files asked for and not written: a failure, not a note */
     char path[4096], werr[512];
     snprintf(path, sizeof path, "%s/%s.ply", keep, preset);
-    if (mesh_write(&m, path, NULL, &err) < 0) fprintf(stderr, "sublift demo: %s\n", err.msg);
+    if (mesh_write(&m, path, NULL, &err) < 0) fprintf(stderr, "sublift demo: %s\n", err.msg), bad = 1;
     snprintf(path, sizeof path, "%s/%s.slift", keep, preset);
-    if (writeFile(path, buf, n, werr, sizeof werr)) fprintf(stderr, "sublift demo: %s\n", werr);
+    if (writeFile(path, buf, n, werr, sizeof werr)) fprintf(stderr, "sublift demo: %s\n", werr), bad = 1;
   }
   free(ply);
   free(buf);
