@@ -748,7 +748,8 @@ static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_
   int32_t pr[3];
   int32_t *x = coef + 3 * (size_t)s;
   int64_t v[3];
-  if (sh) { /* the other axes' models only where the slot is off its line (rare on a normal remesh) */
+  if (sh) { /* the other axes are read only where the slot is off its line (rare on a normal remesh); their
+             * contexts are computed only there too, or for their predictions in frames of the residuals */
     const int k = sh->lead[i], detail = sh->form == SL_FORM_DETAIL;
     nbr_axis(nb, ctxBase, alphaQ, k, ctx, sctx, pr);
     const int64_t lead = ent_decSIntS(e, &cm->m[ctx[k]], &cm->sign[ctx[k]][sctx[k]]);

@@ -58,9 +58,9 @@ size_t sl_compressBound(const sl_Mesh *m) {
 
 /* ---- payloads --------------------------------------------------------------------------------------- */
 /* Coded payload of the details of one level into buf: the predictor byte, then the range-coded shear flag (and
- * with it the form bit) and residuals, in shear frames of sh->form if sh is not NULL, else with rounding-offset
- * models if frac is not NULL (3 per detail slot). Returns its size, or 0 if it did not fit (it stops as soon as
- * it cannot) or a residual left the SInt range. */
+ * with it the form bit) and residuals, in shear frames of sh->form (an off bit per slot) if sh is not NULL, else
+ * with rounding-offset models if frac is not NULL (3 per detail slot). Returns its size, or 0 if it did not fit
+ * (it stops as soon as it cannot) or a residual left the SInt range. */
 static size_t code_level(const sl_LevelCtx *c, int levelClass, const int32_t *coef, sl_CoefModels *cm,
                          int pred, const sl_Shear *sh, const int32_t *frac, uint8_t *buf, size_t cap) {
   if (cap < 1) return 0;
@@ -828,7 +828,7 @@ static int refine_choice(enc_State *st, const sl_Mesh *m, const sl_cParams *p, c
   }
   /* auto: the finest step, by far the largest, once more with each scheme over the coarser choice made since
    * (the greedy step measured it before that choice; liver quad 12 bits: cc, cc, cc -> cc, cc, interp-quad) */
-  for (int a = 0; rc == SL_OK && !p->best && a < nc; a++) {
+  for (int a = 0; rc == SL_OK && !p->best && L >= 2 && a < nc; a++) { /* L = 1: the single schemes above */
     memcpy(trial, best, sizeof trial);
     if (trial[L - 1] == cand[a]) continue;
     trial[L - 1] = cand[a];

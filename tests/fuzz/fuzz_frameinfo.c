@@ -1,6 +1,7 @@
 /* fuzz_frameinfo.c -- libFuzzer target: the header parser (sl_getFrameInfo) on arbitrary bytes.
  * Properties: no crash or UB; a parsed header obeys FORMAT.md's rules (levels <= 12, schemes run on the
- * topology, counts positive and increasing, corners within 3..64 per face, finite quantization); the result
+ * topology, counts positive and increasing, corners within 3..64 per face, a refined level's faces and corners
+ * within 3 and 8 per vertex, finite quantization); the result
  * depends only on the header bytes (parsing exactly headerSize bytes gives the same info) and every shorter
  * prefix of a valid header asks for more input. */
 #include <math.h>
@@ -44,6 +45,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     FZ_REQUIRE(fi.cornerCount[k] >= 3 * (uint64_t)fi.faceCount[k] && fi.cornerCount[k] <= 64 * (uint64_t)fi.faceCount[k],
                "level %u: %u corners for %u faces", k, fi.cornerCount[k], fi.faceCount[k]);
     FZ_REQUIRE(k == 0 || fi.vertexCount[k] > fi.vertexCount[k - 1], "level %u: vertices do not increase", k);
+    FZ_REQUIRE(k == 0 || (fi.faceCount[k] <= 3 * (uint64_t)fi.vertexCount[k] &&
+                          fi.cornerCount[k] <= 8 * (uint64_t)fi.vertexCount[k]),
+               "level %u: %u faces, %u corners for %u vertices", k, fi.faceCount[k], fi.cornerCount[k], fi.vertexCount[k]);
   }
   FZ_REQUIRE(fi.hasQuant == ((fi.flags & 1) != 0) && fi.keepOrder == ((fi.flags & 2) != 0) && fi.flags < 4, "flags");
   if (fi.hasQuant)

@@ -5,8 +5,8 @@
 #   committed (previous) version the seed held, so run this before committing the new goldens;
 # - shear-* and helper-tri5-normal: re-encoded with the CLI from the remeshes they were made of;
 # - every other seed that starts with a stream of the previous version (after its option bytes, or at byte 0
-#   in frameinfo/) gets the current version byte: fuzzed inputs keep their shape, and the fuzzer finds the
-#   rest (their coded level payloads now mean something else).
+#   in frameinfo/) gets the current version byte, and a new Header_CRC where its old one was valid: fuzzed inputs
+#   keep their shape, and the fuzzer finds the rest (their coded level payloads now mean something else).
 set -eu
 S=build/release/sublift
 [ -x "$S" ] || { echo "reseed: build the CLI first (make)" >&2; exit 1; }
@@ -39,16 +39,35 @@ enc "$tmp/t5.ply" helper-tri5-normal
 
 # the rest: the version byte
 python3 - "$ver" "$D" tests/fuzz/corpus/frameinfo <<'EOF'
-import os, sys
+import os, sys, zlib
 ver = int(sys.argv[1])
-moved = 0
+
+def header_end(b, at):
+    """Offset of Header_CRC in the stream at b[at:], or None where the header does not parse (FORMAT.md Header)."""
+    levels = b[at + 7] if len(b) > at + 7 else 0
+    i = at + 8 + levels
+    for _ in range(3 * (levels + 1)):  # the count varints
+        while i < len(b) and b[i] & 128:
+            i += 1
+        i += 1
+    if len(b) > at + 5 and b[at + 5] & 1:  # quantization
+        i += 32
+    return i if i + 4 <= len(b) else None
+
+moved = fixed = 0
 for d, at in ((sys.argv[2], 2), (sys.argv[3], 0)):
     for name in sorted(os.listdir(d)):
         p = os.path.join(d, name)
         b = bytearray(open(p, 'rb').read())
-        if b[at:at + 4] == b'SLFT' and len(b) > at + 4 and b[at + 4] == ver - 1:
-            b[at + 4] = ver
-            open(p, 'wb').write(b)
-            moved += 1
-print('reseed: %d seeds moved to version %d' % (moved, ver))
+        if b[at:at + 4] != b'SLFT' or len(b) <= at + 4 or b[at + 4] != ver - 1:
+            continue
+        e = header_end(b, at)
+        crc_ok = e is not None and zlib.crc32(b[at:e]) == int.from_bytes(b[e:e + 4], 'little')
+        b[at + 4] = ver
+        if crc_ok:  # keep a valid Header_CRC valid (it covers the version byte); a broken one stays broken
+            b[e:e + 4] = zlib.crc32(b[at:e]).to_bytes(4, 'little')
+            fixed += 1
+        open(p, 'wb').write(b)
+        moved += 1
+print('reseed: %d seeds moved to version %d, %d with their Header_CRC rewritten' % (moved, ver, fixed))
 EOF
