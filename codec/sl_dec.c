@@ -402,7 +402,8 @@ static int parse_header(sl_frameInfo *fi, const uint8_t *p, size_t n, uint64_t m
       return SL_ERR_CORRUPT;
     /* every refined level has F_k <= 3 V_k and C_k <= 8 V_k (FORMAT.md#header): arrays sized from a header's finest
      * counts stay within a few times its vertex count */
-    if (k > 0 && (fi->faceCount[k] > 3 * (uint64_t)fi->vertexCount[k] || fi->cornerCount[k] > 8 * (uint64_t)fi->vertexCount[k]))
+    if (k > 0 && (fi->faceCount[k] > 3 * (uint64_t)fi->vertexCount[k] ||
+                  fi->cornerCount[k] > 8 * (uint64_t)fi->vertexCount[k]))
       return SL_ERR_CORRUPT;
   }
   return SL_OK;
@@ -696,11 +697,9 @@ typedef struct {
   uint32_t n;
 } dec_Acc;
 
+static inline uint64_t abs64(int64_t x) { return (uint64_t)(x < 0 ? -x : x); }
 static inline void acc_add(dec_Acc *A, const int32_t *x) {
-  for (int a = 0; a < 3; a++) {
-    A->sum[a] += x[a];
-    A->mag[a] += (uint64_t)(x[a] < 0 ? -(int64_t)x[a] : x[a]);
-  }
+  for (int a = 0; a < 3; a++) A->sum[a] += x[a], A->mag[a] += abs64(x[a]);
   A->n++;
 }
 /* A slot's neighbours as the decoder holds them: the running sums of one or two accumulators (same level) and up
@@ -709,7 +708,6 @@ typedef struct {
   const dec_Acc *A, *B;   /* B may be NULL                                   */
   const int32_t *c0, *c1; /* coarser neighbours' coefficients, or NULL       */
 } dec_Nbr;
-static inline uint64_t abs64(int64_t x) { return (uint64_t)(x < 0 ? -x : x); }
 /* Model index, sign context and prediction of axis a (sl_axisFinish over the sums of nb) */
 static inline void nbr_axis(const dec_Nbr *nb, int ctxBase, int alphaQ, int a, int ctx[3], int sctx[3], int32_t pr[3]) {
   int64_t sum[3], csum[3];
@@ -721,19 +719,6 @@ static inline void nbr_axis(const dec_Nbr *nb, int ctxBase, int alphaQ, int a, i
   if (nb->c0) csum[a] += nb->c0[a], cmag[a] += abs64(nb->c0[a]), nc++;
   if (nb->c1) csum[a] += nb->c1[a], cmag[a] += abs64(nb->c1[a]), nc++;
   sl_axisFinish(ctxBase, sum, mag, ns, csum, cmag, nc, alphaQ, a, ctx, sctx, pr);
-}
-/* All three axes at once (sl_slotFinish), for plain and rounding-offset slots */
-static inline void nbr_all(const dec_Nbr *nb, int ctxBase, int alphaQ, int ctx[3], int sctx[3], int32_t pr[3]) {
-  int64_t sum[3], csum[3] = {0, 0, 0};
-  uint64_t mag[3], cmag[3] = {0, 0, 0};
-  uint32_t ns = nb->A->n, nc = (nb->c0 != NULL) + (nb->c1 != NULL);
-  for (int a = 0; a < 3; a++) {
-    sum[a] = nb->A->sum[a] + (nb->B ? nb->B->sum[a] : 0), mag[a] = nb->A->mag[a] + (nb->B ? nb->B->mag[a] : 0);
-    if (nb->c0) csum[a] += nb->c0[a], cmag[a] += abs64(nb->c0[a]);
-    if (nb->c1) csum[a] += nb->c1[a], cmag[a] += abs64(nb->c1[a]);
-  }
-  if (nb->B) ns += nb->B->n;
-  sl_slotFinish(ctxBase, sum, mag, ns, csum, cmag, nc, alphaQ, ctx, sctx, pr);
 }
 /* A coarser neighbour's coefficients, or NULL where v holds no detail (a base vertex) */
 static inline const int32_t *coarse_coef(const int32_t *coef, uint32_t v, uint32_t baseVerts) {
@@ -771,7 +756,7 @@ static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_
       v[a] = c + lift_shearTerm(sh->ratio[2 * (size_t)i + t++], by) + (detail ? 0 : pr[a]);
     }
   } else if (frac) {
-    nbr_all(nb, ctxBase, alphaQ, ctx, sctx, pr);
+    for (int a = 0; a < 3; a++) nbr_axis(nb, ctxBase, alphaQ, a, ctx, sctx, pr);
     for (int a = 0; a < 3; a++) {
       const int32_t f = frac[a];
       int sc;
@@ -780,7 +765,7 @@ static inline int dec_slot(ent_Dec *e, sl_CoefModels *cm, int32_t *coef, uint32_
       v[a] = pr[a] + (f < 0 ? -r : r);
     }
   } else {
-    nbr_all(nb, ctxBase, alphaQ, ctx, sctx, pr);
+    for (int a = 0; a < 3; a++) nbr_axis(nb, ctxBase, alphaQ, a, ctx, sctx, pr);
     for (int a = 0; a < 3; a++) v[a] = pr[a] + (int64_t)ent_decSIntS(e, &cm->m[ctx[a]], &cm->sign[ctx[a]][sctx[a]]);
   }
   for (int a = 0; a < 3; a++) {

@@ -761,6 +761,19 @@ static int frame_size(enc_State *st, const sl_Mesh *m, const sl_cParams *p, uint
 /* With SL_SCHEME_AUTO the greedy choice is also measured against every single scheme for all levels, so
  * auto is never larger than the best of them; --best adds every two-scheme split (scheme A up to some
  * level, B above it). The smallest frame wins; ties keep the earlier candidate. */
+/* The frame of schemes trial, if they run on this hierarchy, measured up to *bestSize (a larger frame loses:
+ * measuring stops there); if smaller it becomes the best (*bestSize, best[]). 1 if it did; *rc: frame_size's. */
+static int keep_smaller(enc_State *st, const sl_Mesh *m, const sl_cParams *p, const int32_t *pos, const int *trial,
+                        uint8_t *buf, size_t cap, size_t *bestSize, int *best, int *rc) {
+  memcpy(st->scheme, trial, sizeof st->scheme);
+  if (transform(st, pos, NULL, 0) != SL_OK) return 0; /* not available here */
+  size_t n;
+  if ((*rc = frame_size(st, m, p, buf, *bestSize < cap ? *bestSize : cap, &n)) != SL_OK || n >= *bestSize) return 0;
+  *bestSize = n;
+  memcpy(best, trial, sizeof st->scheme);
+  return 1;
+}
+
 static int refine_choice(enc_State *st, const sl_Mesh *m, const sl_cParams *p, const int32_t *pos, char *why,
                          size_t whyCap) {
   int L = st->h.levels, cand[8], nc = candidates(st->h.topo, cand);
@@ -773,16 +786,9 @@ static int refine_choice(enc_State *st, const sl_Mesh *m, const sl_cParams *p, c
   for (int a = 0; a < nc && rc == SL_OK; a++)
     for (int b = 0; b < nc && rc == SL_OK; b++) {
       if (b != a && !p->best) continue;
-      for (int split = a == b ? L : 1; split <= L; split++) { /* levels < split use a, the rest b */
+      for (int split = a == b ? L : 1; split <= L && rc == SL_OK; split++) { /* levels < split use a, the rest b */
         for (int k = 0; k < L; k++) trial[k] = k < split ? cand[a] : cand[b];
-        memcpy(st->scheme, trial, sizeof trial);
-        if (transform(st, pos, NULL, 0) != SL_OK) continue; /* not available here */
-        size_t n; /* a frame above bestSize loses: measuring stops there (SIZE_MAX) */
-        if ((rc = frame_size(st, m, p, buf, bestSize < cap ? bestSize : cap, &n)) != SL_OK) break;
-        if (n < bestSize) {
-          bestSize = n;
-          memcpy(best, trial, sizeof best);
-        }
+        keep_smaller(st, m, p, pos, trial, buf, cap, &bestSize, best, &rc);
       }
     }
   /* auto: the greedy step sees only its own level's cost, while a scheme also changes the coarser levels it
@@ -804,26 +810,12 @@ static int refine_choice(enc_State *st, const sl_Mesh *m, const sl_cParams *p, c
       for (int a = -1; a < nc && rc == SL_OK; a++) { /* a = -1: the choice so far */
         for (int k = 0; k < L; k++) trial[k] = a < 0 || k >= k0 ? cur[k] : cand[a];
         if (a >= 0 && !memcmp(trial, cur, (size_t)L * sizeof *trial)) continue;
-        memcpy(st->scheme, trial, sizeof trial);
-        if (transform(st, pos, NULL, 0) != SL_OK) continue;
-        size_t n;
-        if ((rc = frame_size(st, m, p, buf, rankBest < cap ? rankBest : cap, &n)) != SL_OK) break;
-        if (n < rankBest) {
-          rankBest = n;
-          memcpy(pick, trial, sizeof pick);
-        }
+        keep_smaller(st, m, p, pos, trial, buf, cap, &rankBest, pick, &rc);
       }
       st->codedLevels = L;
       st->quickPred = 0;
       if (rc != SL_OK || !memcmp(pick, cur, (size_t)L * sizeof *pick)) continue;
-      memcpy(st->scheme, pick, sizeof pick);
-      size_t n;
-      if (transform(st, pos, NULL, 0) == SL_OK &&
-          (rc = frame_size(st, m, p, buf, bestSize < cap ? bestSize : cap, &n)) == SL_OK && n < bestSize) {
-        bestSize = n;
-        memcpy(best, pick, sizeof best);
-        memcpy(cur, pick, sizeof cur);
-      }
+      if (keep_smaller(st, m, p, pos, pick, buf, cap, &bestSize, best, &rc)) memcpy(cur, pick, sizeof cur);
     }
   }
   /* auto: the finest step, by far the largest, once more with each scheme over the coarser choice made since
@@ -832,13 +824,7 @@ static int refine_choice(enc_State *st, const sl_Mesh *m, const sl_cParams *p, c
     memcpy(trial, best, sizeof trial);
     if (trial[L - 1] == cand[a]) continue;
     trial[L - 1] = cand[a];
-    memcpy(st->scheme, trial, sizeof trial);
-    if (transform(st, pos, NULL, 0) != SL_OK) continue;
-    size_t n;
-    if ((rc = frame_size(st, m, p, buf, bestSize < cap ? bestSize : cap, &n)) == SL_OK && n < bestSize) {
-      bestSize = n;
-      memcpy(best, trial, sizeof best);
-    }
+    keep_smaller(st, m, p, pos, trial, buf, cap, &bestSize, best, &rc);
   }
   free(buf);
   if (rc != SL_OK) return rc;
