@@ -27,7 +27,7 @@
 extern "C" {
 #endif
 
-#define SL_FORMAT_VERSION 5
+#define SL_FORMAT_VERSION 6
 #define SL_MAX_LEVELS 12
 #define SL_MAX_COORD (1 << 24)
 

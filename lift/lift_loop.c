@@ -27,7 +27,8 @@ typedef struct {
   double *beta, *delta; /* per coarse vertex, for the float refinement */
   /* lp_finish's shared input and output, until it has built a3 */
   double *alpha, *nbrW; /* per coarse vertex: lp_phi's self and neighbour weights           */
-  uint8_t *reg;         /* per coarse vertex: interior, valence 6, all neighbours so          */
+  uint8_t *inner;       /* per coarse vertex: interior of valence 5..7, ring neighbours interior */
+  uint32_t solves;      /* edges whose weights lp_omega solves for (not lp_isRegularEdge)     */
   uint32_t *upV;        /* 4 per edge: the vertices its detail updates (LIFT_NONE: unused)    */
   double *upW;          /* 4 per edge: their true-unit weights                                */
   uint32_t chunks;      /* ceil(ne / LP_CHUNK)                                                */
@@ -124,7 +125,7 @@ static void lp_free(void *state) {
   free(st->delta);
   free(st->alpha);
   free(st->nbrW);
-  free(st->reg);
+  free(st->inner);
   free(st->upV);
   free(st->upW);
   lp_rowsFree(&st->a1);
@@ -563,6 +564,18 @@ static void lp_gramFree(lp_Gram *g) {
 }
 
 /* ---- prepare --------------------------------------------------------------------------------------- */
+/* Edges that take the regular weights (SCHEMES.md 4.3): both wings, and endpoints and wings interior, of valence
+ * 5 to 7, with interior ring neighbours. The regular weights are the exact solution of the system of an edge in
+ * the valence-6 lattice (MATH.md); since format 6 they serve every edge near it too (any weights keep the
+ * transform lossless): solving those edges' own systems coded the corpus within 0.2% of the same bytes and took
+ * 30-40% of a Loop stream's decoding time. Valences 3 and 4 keep their solve: there the regular weights let the
+ * worst-case coefficient gain grow from 17 to 327 over four levels (tests/t_lift.c, adversarialTest). */
+static int lp_isRegularEdge(const lp_State *st, const lift_Level *lv, uint32_t e) {
+  const uint32_t *v = &lv->edgeVerts[2 * e], *w = &lv->edgeWings[2 * e];
+  return w[0] != LIFT_NONE && w[1] != LIFT_NONE && st->inner[v[0]] && st->inner[v[1]] && st->inner[w[0]] &&
+         st->inner[w[1]];
+}
+
 /* Scales, beta and delta, and the A1 and A2 rows: cheap, and all that previews and the coarser levels need.
  * The update weights (A3), most of a Loop plan's set-up, follow in lp_finish. */
 static int lp_prepare(void **state, const lift_Level *lv, double *sigF, double *sigC) {
@@ -580,14 +593,14 @@ static int lp_prepare(void **state, const lift_Level *lv, double *sigF, double *
   st->nbrW = malloc(((size_t)nv + 1) * sizeof(double));
   st->beta = malloc(((size_t)nv + 1) * sizeof(double));
   st->delta = malloc(((size_t)nv + 1) * sizeof(double));
-  st->reg = malloc((size_t)nv + 1);
+  st->inner = malloc((size_t)nv + 1);
   st->upV = malloc(4 * ((size_t)ne + 1) * sizeof *st->upV);
   st->upW = malloc(4 * ((size_t)ne + 1) * sizeof *st->upW);
   st->chunks = (uint32_t)(((uint64_t)ne + LP_CHUNK - 1) / LP_CHUNK);
   atomic_init(&st->span, (uint64_t)st->chunks << 32);
   atomic_init(&st->left, st->chunks);
   atomic_init(&st->callers, 0);
-  int rc = (wtmp && st->alpha && st->nbrW && st->beta && st->delta && st->reg && st->upV && st->upW) ? LIFT_OK
+  int rc = (wtmp && st->alpha && st->nbrW && st->beta && st->delta && st->inner && st->upV && st->upW) ? LIFT_OK
                                                                                                    : LIFT_ERR_MEMORY;
   if (rc == LIFT_OK) rc = lp_rowsAlloc(&st->a1, nv, lv->vertEdges.start[nv]);
   if (rc == LIFT_OK) rc = lp_rowsAlloc(&st->a2, ne, 4 * (size_t)ne);
@@ -610,13 +623,11 @@ static int lp_prepare(void **state, const lift_Level *lv, double *sigF, double *
   }
   for (uint32_t v = 0; v < nv; v++) {
     const uint32_t a = lv->vertVerts.start[v], b = lv->vertVerts.start[v + 1];
-    int ok = !lv->vertBoundary[v] && b - a == 6;
-    for (uint32_t j = a; j < b && ok; j++) {
-      const uint32_t x = lv->vertVerts.idx[j];
-      ok = !lv->vertBoundary[x] && lv->vertVerts.start[x + 1] - lv->vertVerts.start[x] == 6;
-    }
-    st->reg[v] = (uint8_t)ok;
+    int ok = !lv->vertBoundary[v] && b - a >= 5 && b - a <= 7;
+    for (uint32_t j = a; j < b && ok; j++) ok = !lv->vertBoundary[lv->vertVerts.idx[j]];
+    st->inner[v] = (uint8_t)ok;
   }
+  for (uint32_t e = 0; e < ne; e++) st->solves += !lp_isRegularEdge(st, lv, e);
   for (uint32_t v = 0, k = 0; v < nv && rc == LIFT_OK; v++) {
     const uint32_t a = lv->vertEdges.start[v], b = lv->vertEdges.start[v + 1];
     st->a1.start[v] = k;
@@ -671,17 +682,13 @@ static int lp_takeChunk(_Atomic uint64_t *span, int back, uint32_t *chunk) {
 }
 
 static void lp_edgeWeights(lp_State *st, lp_Ip *ip, const lift_Level *lv, uint32_t e0, uint32_t e1) {
-  /* Fast path (most edges of fine levels): when both endpoints and wings are interior vertices of valence 6
-   * whose neighbours are all interior of valence 6, the system is the regular one, whose exact solution
-   * MATH.md gives; it is used as is (any weights keep the transform lossless). */
   static const double k_regular[4] = {-10164.0 / 35675, -10164.0 / 35675, 2554.0 / 35675, 2554.0 / 35675};
-  const uint8_t *reg = st->reg;
   for (uint32_t e = e0; e < e1; e++) {
     const uint32_t *v = &lv->edgeVerts[2 * e], *w = &lv->edgeWings[2 * e];
     uint32_t *upV = &st->upV[4 * (size_t)e];
     double *upW = &st->upW[4 * (size_t)e];
     int m;
-    if (w[0] != LIFT_NONE && w[1] != LIFT_NONE && reg[v[0]] && reg[v[1]] && reg[w[0]] && reg[w[1]]) {
+    if (lp_isRegularEdge(st, lv, e)) {
       const uint32_t nb[4] = {v[0], v[1], w[0], w[1]};
       for (int i = 0; i < 4; i++) { upV[i] = nb[i]; upW[i] = k_regular[i]; }
       m = 4;
@@ -739,12 +746,15 @@ static int lp_finish(void *state, const lift_Level *lv, const double *sigF, cons
   const uint64_t span = atomic_load(&st->span);
   if (atomic_load(cancel) || (st->chunks && (uint32_t)span >= (uint32_t)(span >> 32)))
     return LIFT_OK; /* cancelled, or all taken: spare the scratch */
-  double *dense = lift_allocZero((size_t)lv->nFine + 1, sizeof *dense);
-  uint32_t *list = malloc(8 * (LIFT_MAX_ROW + 8) * sizeof *list);
-  double *vals = malloc(8 * (LIFT_MAX_ROW + 8) * sizeof *vals);
+  /* the solves' scratch, where there are any (closed meshes have none) */
+  const int solves = st->solves != 0;
+  double *dense = solves ? lift_allocZero((size_t)lv->nFine + 1, sizeof *dense) : NULL;
+  uint32_t *list = solves ? malloc(8 * (LIFT_MAX_ROW + 8) * sizeof *list) : NULL;
+  double *vals = solves ? malloc(8 * (LIFT_MAX_ROW + 8) * sizeof *vals) : NULL;
   lp_Gram gram;
-  int rc = lp_gramInit(&gram, lv);
-  if (!dense || !list || !vals) rc = LIFT_ERR_MEMORY;
+  memset(&gram, 0, sizeof gram);
+  int rc = solves ? lp_gramInit(&gram, lv) : LIFT_OK;
+  if (solves && (!dense || !list || !vals)) rc = LIFT_ERR_MEMORY;
   int last = 0;
   if (rc == LIFT_OK) {
     lp_Ip ip;
@@ -768,9 +778,9 @@ static int lp_finish(void *state, const lift_Level *lv, const double *sigF, cons
   *complete = 1;
   rc = lp_gather(st, lv, sigF, sigC);
   if (rc == LIFT_OK) { /* what only the chunks needed */
-    free(st->alpha), free(st->nbrW), free(st->reg), free(st->upV), free(st->upW);
+    free(st->alpha), free(st->nbrW), free(st->inner), free(st->upV), free(st->upW);
     st->alpha = st->nbrW = st->upW = NULL;
-    st->reg = NULL;
+    st->inner = NULL;
     st->upV = NULL;
   }
   return rc;

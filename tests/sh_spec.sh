@@ -120,7 +120,7 @@ cli() { # cli FILE SL_ERR_...: `sublift decode` and `sublift info` fail with tha
 n=$(wc -c <q-interp.slft)
 head -c $((n - 7)) q-interp.slft >cut.slft;                  cli cut.slft SL_ERR_TRUNCATED
 { cat q-interp.slft; printf 'x'; } >trail.slft;               cli trail.slft SL_ERR_TRAILING
-{ head -c 4 q-interp.slft; printf '\006'; tail -c +6 q-interp.slft; } >version.slft; cli version.slft SL_ERR_VERSION
+{ head -c 4 q-interp.slft; printf '\007'; tail -c +6 q-interp.slft; } >version.slft; cli version.slft SL_ERR_VERSION
 { head -c 20 q-interp.slft; printf '\377'; tail -c +22 q-interp.slft; } >hdr.slft; cli hdr.slft SL_ERR_CORRUPT
 { head -c $((n - 2)) q-interp.slft; printf '\125\252'; } >crc.slft; cli crc.slft SL_ERR_CORRUPT
 

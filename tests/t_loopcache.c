@@ -1,6 +1,7 @@
 /* t_loopcache.c -- the fast paths of lift_loop.c against their plain forms, bit for bit (checkasm style):
  * update weights from the Gram cache vs. the direct solve (lift_loopUpdateWeights) on irregular,
- * open and randomly flipped triangle meshes over several levels; the memoized solve vs. lp_solve;
+ * open and randomly flipped triangle meshes over several levels; which edges take the regular weights instead
+ * (SCHEMES.md 4.3, written out again); the memoized solve vs. lp_solve;
  * lp_quant (and its last-row reuse) vs. the bisection search; lp_roundShift vs. lift_roundShift; the
  * one-sweep lp_pass vs. a per-coordinate pass.
  * The file is included so that its static functions can be called; lift_loop.o is then not linked. */
@@ -124,6 +125,69 @@ static void omegaTests(t_Counts *tc) {
     edges += omegaCase(tc, &m, 2);
   }
   printf("loopcache: cached vs. direct update weights compared on %d edges\n", edges);
+}
+
+/* Which edges take the regular weights (lp_isRegularEdge, st->solves) against SCHEMES.md 4.3 written out again:
+ * both wings; a, b, w0, w1 interior, of valence 5 to 7, with interior ring neighbours. */
+static int specRegular(const lift_Level *lv, uint32_t e) {
+  const uint32_t u[4] = {lv->edgeVerts[2 * e], lv->edgeVerts[2 * e + 1], lv->edgeWings[2 * e], lv->edgeWings[2 * e + 1]};
+  for (int i = 0; i < 4; i++) {
+    if (u[i] == LIFT_NONE || lv->vertBoundary[u[i]]) return 0;
+    const uint32_t a = lv->vertVerts.start[u[i]], b = lv->vertVerts.start[u[i] + 1];
+    if (b - a < 5 || b - a > 7) return 0;
+    for (uint32_t j = a; j < b; j++)
+      if (lv->vertBoundary[lv->vertVerts.idx[j]]) return 0;
+  }
+  return 1;
+}
+static void regularCase(t_Counts *tc, const g_Mesh *m, int L, uint32_t counts[2]) {
+  mesh_Hier h;
+  mesh_Err err = {{0}};
+  memset(&h, 0, sizeof h);
+  if (mesh_buildHier(&h, LIFT_TOPO_TRI, L, m->nv, m->nf, m->start, m->idx, 1u << 22, &err)) {
+    fprintf(stderr, "%s: %s\n", m->name, err.msg);
+    CHECK(tc, 0);
+    return;
+  }
+  for (int k = 0; k < L; k++) {
+    const lift_Level *lv = &h.lev[k];
+    double *sigF = malloc((lv->nFine + 1) * sizeof *sigF), *sigC = malloc((lv->nv + 1) * sizeof *sigC);
+    void *state = NULL;
+    for (uint32_t i = 0; sigF && i < lv->nFine; i++) sigF[i] = 1.0;
+    const int ok = sigF && sigC && lp_prepare(&state, lv, sigF, sigC) == LIFT_OK;
+    CHECKF(tc, ok, "%s level %d: lp_prepare", m->name, k);
+    if (ok) {
+      const lp_State *st = state;
+      uint32_t bad = 0, solves = 0;
+      for (uint32_t e = 0; e < lv->ne; e++) {
+        const int r = specRegular(lv, e);
+        bad += lp_isRegularEdge(st, lv, e) != r;
+        solves += !r;
+        counts[r]++;
+      }
+      CHECKF(tc, bad == 0 && st->solves == solves, "%s level %d: %u edges misclassified, %u solves for %u", m->name, k,
+             bad, st->solves, solves);
+    }
+    lp_free(state);
+    free(sigF);
+    free(sigC);
+  }
+  mesh_freeHier(&h);
+}
+static void regularRuleTests(t_Counts *tc) {
+  g_Mesh m;
+  uint32_t counts[2] = {0, 0}; /* edges solved, edges regular */
+  for (int n = 3; n <= 9; n++)
+    for (int open = 0; open <= 1; open++) {
+      g_bipyramid(&m, n, open);
+      regularCase(tc, &m, 3, counts);
+    }
+  unsigned long long seed = 777;
+  triTorus(&m, 8, 7);
+  flipRandom(&m, 80, &seed); /* valences 3 to 9 */
+  regularCase(tc, &m, 2, counts);
+  CHECKF(tc, counts[0] > 0 && counts[1] > 0, "regular %u, solved %u: both kinds expected", counts[1], counts[0]);
+  printf("loopcache: regular-weight rule checked on %u edges (%u regular)\n", counts[0] + counts[1], counts[1]);
 }
 
 /* The solve memo on random systems that share G (or r), of every size, some singular. */
@@ -266,6 +330,7 @@ static void passTest(t_Counts *tc) {
 int main(void) {
   t_Counts tc = {0, 0};
   omegaTests(&tc);
+  regularRuleTests(&tc);
   solveMemoTest(&tc);
   quantTest(&tc);
   roundShiftTest(&tc);

@@ -75,7 +75,7 @@ def truncated(why):
 
 # ---- constants -------------------------------------------------------------------------------------------
 MAGIC = b'SLFT'
-VERSION = 5
+VERSION = 6
 MAX_LEVELS = 12
 MAX_DEGREE = 64
 MAX_COEF = 1 << 30
