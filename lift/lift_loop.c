@@ -567,8 +567,8 @@ static void lp_gramFree(lp_Gram *g) {
 /* Edges that take the regular weights (SCHEMES.md 4.3): both wings, and endpoints and wings interior, of valence
  * 5 to 7, with interior ring neighbours. The regular weights are the exact solution of the system of an edge in
  * the valence-6 lattice (MATH.md); since format 6 they serve every edge near it too (any weights keep the
- * transform lossless): solving those edges' own systems coded the corpus within 0.2% of the same bytes and took
- * 30-40% of a Loop stream's decoding time. Valences 3 and 4 keep their solve: there the regular weights let the
+ * transform lossless): solving those edges' own systems coded the corpus within 0.2% of the same bytes and took up
+ * to 40% of a Loop stream's decoding time. Valences 3 and 4 keep their solve: there the regular weights let the
  * worst-case coefficient gain grow from 17 to 327 over four levels (tests/t_lift.c, adversarialTest). */
 static int lp_isRegularEdge(const lp_State *st, const lift_Level *lv, uint32_t e) {
   const uint32_t *v = &lv->edgeVerts[2 * e], *w = &lv->edgeWings[2 * e];
