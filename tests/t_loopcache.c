@@ -58,15 +58,21 @@ static void flipRandom(g_Mesh *m, int flips, unsigned long long *seed) {
 }
 
 /* ---- update weights: Gram cache vs. direct ----------------------------------------------------------- */
-static int omegaCase(t_Counts *tc, const g_Mesh *m, int L) {
-  mesh_Hier h;
+/* The L-level triangle hierarchy over m; 0 (a failed check) if it cannot be built. */
+static int buildTri(t_Counts *tc, const g_Mesh *m, int L, mesh_Hier *h) {
   mesh_Err err = {{0}};
-  memset(&h, 0, sizeof h);
-  if (mesh_buildHier(&h, LIFT_TOPO_TRI, L, m->nv, m->nf, m->start, m->idx, 1u << 22, &err)) {
+  memset(h, 0, sizeof *h);
+  if (mesh_buildHier(h, LIFT_TOPO_TRI, L, m->nv, m->nf, m->start, m->idx, 1u << 22, &err)) {
     fprintf(stderr, "%s: %s\n", m->name, err.msg);
     CHECK(tc, 0);
     return 0;
   }
+  return 1;
+}
+
+static int omegaCase(t_Counts *tc, const g_Mesh *m, int L) {
+  mesh_Hier h;
+  if (!buildTri(tc, m, L, &h)) return 0;
   int edges = 0;
   for (int k = 0; k < L; k++) {
     const lift_Level *lv = &h.lev[k];
@@ -142,13 +148,7 @@ static int specRegular(const lift_Level *lv, uint32_t e) {
 }
 static void regularCase(t_Counts *tc, const g_Mesh *m, int L, uint32_t counts[2]) {
   mesh_Hier h;
-  mesh_Err err = {{0}};
-  memset(&h, 0, sizeof h);
-  if (mesh_buildHier(&h, LIFT_TOPO_TRI, L, m->nv, m->nf, m->start, m->idx, 1u << 22, &err)) {
-    fprintf(stderr, "%s: %s\n", m->name, err.msg);
-    CHECK(tc, 0);
-    return;
-  }
+  if (!buildTri(tc, m, L, &h)) return;
   for (int k = 0; k < L; k++) {
     const lift_Level *lv = &h.lev[k];
     double *sigF = malloc((lv->nFine + 1) * sizeof *sigF), *sigC = malloc((lv->nv + 1) * sizeof *sigC);
