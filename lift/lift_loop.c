@@ -27,7 +27,7 @@ typedef struct {
   double *beta, *delta; /* per coarse vertex, for the float refinement */
   /* lp_finish's shared input and output, until it has built a3 */
   double *alpha, *nbrW; /* per coarse vertex: lp_phi's self and neighbour weights           */
-  uint8_t *inner;       /* per coarse vertex: interior of valence 5..7, ring neighbours interior */
+  uint8_t *inner;       /* per coarse vertex: interior of valence 5..9, ring neighbours interior */
   uint32_t solves;      /* edges whose weights lp_omega solves for (not lp_isRegularEdge)     */
   uint32_t *upV;        /* 4 per edge: the vertices its detail updates (LIFT_NONE: unused)    */
   double *upW;          /* 4 per edge: their true-unit weights                                */
@@ -565,11 +565,12 @@ static void lp_gramFree(lp_Gram *g) {
 
 /* ---- prepare --------------------------------------------------------------------------------------- */
 /* Edges that take the regular weights (SCHEMES.md 4.3): both wings, and endpoints and wings interior, of valence
- * 5 to 7, with interior ring neighbours. The regular weights are the exact solution of the system of an edge in
+ * 5 to 9, with interior ring neighbours. The regular weights are the exact solution of the system of an edge in
  * the valence-6 lattice (MATH.md); since format 6 they serve every edge near it too (any weights keep the
  * transform lossless): solving those edges' own systems coded the corpus within 0.2% of the same bytes and took up
  * to 40% of a Loop stream's decoding time. Valences 3 and 4 keep their solve: there the regular weights let the
- * worst-case coefficient gain grow from 17 to 327 over four levels (tests/t_lift.c, adversarialTest). */
+ * worst-case coefficient gain grow from 17 to 327 over four levels (tests/t_lift.c, adversarialTest); above 9
+ * the gain climbs with the valence (a valence-16 apex: 9.3 -> 14.0). */
 static int lp_isRegularEdge(const lp_State *st, const lift_Level *lv, uint32_t e) {
   const uint32_t *v = &lv->edgeVerts[2 * e], *w = &lv->edgeWings[2 * e];
   return w[0] != LIFT_NONE && w[1] != LIFT_NONE && st->inner[v[0]] && st->inner[v[1]] && st->inner[w[0]] &&
@@ -623,7 +624,7 @@ static int lp_prepare(void **state, const lift_Level *lv, double *sigF, double *
   }
   for (uint32_t v = 0; v < nv; v++) {
     const uint32_t a = lv->vertVerts.start[v], b = lv->vertVerts.start[v + 1];
-    int ok = !lv->vertBoundary[v] && b - a >= 5 && b - a <= 7;
+    int ok = !lv->vertBoundary[v] && b - a >= 5 && b - a <= 9;
     for (uint32_t j = a; j < b && ok; j++) ok = !lv->vertBoundary[lv->vertVerts.idx[j]];
     st->inner[v] = (uint8_t)ok;
   }

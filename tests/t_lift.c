@@ -874,7 +874,7 @@ int main(void) {
     adversarialTest(&tc, &b, LIFT_TOPO_QUAD, 5, LIFT_CUBIC);
     bipyramid(&b, 3);
     adversarialTest(&tc, &b, LIFT_TOPO_TRI, 4, LIFT_LOOP);
-    bipyramid(&b, 7); /* apexes of valence 7 and the levels' edges around them take the regular Loop weights */
+    bipyramid(&b, 9); /* apexes of valence 9 and the levels' edges around them take the regular Loop weights */
     adversarialTest(&tc, &b, LIFT_TOPO_TRI, 4, LIFT_LOOP);
     icosahedron(&b); /* valence 5 everywhere: every edge regular, no solve */
     adversarialTest(&tc, &b, LIFT_TOPO_TRI, 5, LIFT_LOOP);

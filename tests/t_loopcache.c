@@ -134,13 +134,13 @@ static void omegaTests(t_Counts *tc) {
 }
 
 /* Which edges take the regular weights (lp_isRegularEdge, st->solves) against SCHEMES.md 4.3 written out again:
- * both wings; a, b, w0, w1 interior, of valence 5 to 7, with interior ring neighbours. */
+ * both wings; a, b, w0, w1 interior, of valence 5 to 9, with interior ring neighbours. */
 static int specRegular(const lift_Level *lv, uint32_t e) {
   const uint32_t u[4] = {lv->edgeVerts[2 * e], lv->edgeVerts[2 * e + 1], lv->edgeWings[2 * e], lv->edgeWings[2 * e + 1]};
   for (int i = 0; i < 4; i++) {
     if (u[i] == LIFT_NONE || lv->vertBoundary[u[i]]) return 0;
     const uint32_t a = lv->vertVerts.start[u[i]], b = lv->vertVerts.start[u[i] + 1];
-    if (b - a < 5 || b - a > 7) return 0;
+    if (b - a < 5 || b - a > 9) return 0;
     for (uint32_t j = a; j < b; j++)
       if (lv->vertBoundary[lv->vertVerts.idx[j]]) return 0;
   }
@@ -177,7 +177,7 @@ static void regularCase(t_Counts *tc, const g_Mesh *m, int L, uint32_t counts[2]
 static void regularRuleTests(t_Counts *tc) {
   g_Mesh m;
   uint32_t counts[2] = {0, 0}; /* edges solved, edges regular */
-  for (int n = 3; n <= 9; n++)
+  for (int n = 3; n <= 10; n++) /* apexes of valence 3 to 10: both sides of both bounds */
     for (int open = 0; open <= 1; open++) {
       g_bipyramid(&m, n, open);
       regularCase(tc, &m, 3, counts);
