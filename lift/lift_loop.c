@@ -569,8 +569,8 @@ static void lp_gramFree(lp_Gram *g) {
  * the valence-6 lattice (MATH.md); since format 6 they serve every edge near it too (any weights keep the
  * transform lossless): solving those edges' own systems coded the corpus within 0.2% of the same bytes and took up
  * to 40% of a Loop stream's decoding time. Valences 3 and 4 keep their solve: there the regular weights let the
- * worst-case coefficient gain grow from 17 to 327 over four levels (tests/t_lift.c, adversarialTest); above 9
- * the gain climbs with the valence (a valence-16 apex: 9.3 -> 14.0). */
+ * worst-case coefficient gain grow from 17 to 327 (valence 3) or 28 (valence 4) over four levels (tests/t_lift.c,
+ * adversarialTest); above 9 the gain climbs with the valence (a valence-16 apex: 9.3 -> 14.0). */
 static int lp_isRegularEdge(const lp_State *st, const lift_Level *lv, uint32_t e) {
   const uint32_t *v = &lv->edgeVerts[2 * e], *w = &lv->edgeWings[2 * e];
   return w[0] != LIFT_NONE && w[1] != LIFT_NONE && st->inner[v[0]] && st->inner[v[1]] && st->inner[w[0]] &&
@@ -747,7 +747,7 @@ static int lp_finish(void *state, const lift_Level *lv, const double *sigF, cons
   const uint64_t span = atomic_load(&st->span);
   if (atomic_load(cancel) || (st->chunks && (uint32_t)span >= (uint32_t)(span >> 32)))
     return LIFT_OK; /* cancelled, or all taken: spare the scratch */
-  /* the solves' scratch, where there are any (closed meshes have none) */
+  /* the solves' scratch, only where some edge solves (none on bases of valences 5 to 9 alone) */
   const int solves = st->solves != 0;
   double *dense = solves ? lift_allocZero((size_t)lv->nFine + 1, sizeof *dense) : NULL;
   uint32_t *list = solves ? malloc(8 * (LIFT_MAX_ROW + 8) * sizeof *list) : NULL;
